@@ -1,0 +1,35 @@
+"""The paper's decision rule and the 2-D hypervolume of a front."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def choose(F: np.ndarray) -> int:
+    """Index of the solution with the least sum of min-max normalised objectives.
+
+    F is (k, m). An objective that is constant over the front contributes 0. Ties go to the
+    smaller f1, then f2, ..., then the lower index, so the choice is deterministic.
+    """
+    F = np.asarray(F, dtype=float)
+    if F.ndim != 2 or len(F) == 0:
+        raise ValueError("choose: the front is empty")
+    lo, hi = F.min(axis=0), F.max(axis=0)
+    span = np.where(hi > lo, hi - lo, 1.0)
+    total = ((F - lo) / span).sum(axis=1)
+    keys = [np.arange(len(F))] + [F[:, j] for j in range(F.shape[1] - 1, -1, -1)] + [total]
+    return int(np.lexsort(keys)[0])
+
+
+def hypervolume_2d(F: np.ndarray, ref: np.ndarray) -> float:
+    """Area dominated by the points F (k, 2) and bounded by ref (2,), both minimised."""
+    F = np.asarray(F, dtype=float)
+    F = F[np.all(F < ref, axis=1)]
+    if len(F) == 0:
+        return 0.0
+    F = F[np.lexsort((F[:, 1], F[:, 0]))]
+    best = np.minimum.accumulate(F[:, 1])  # non-dominated staircase, sorted by f1
+    keep = np.concatenate([[True], best[1:] < best[:-1]])
+    f1, f2 = F[keep, 0], best[keep]
+    widths = np.diff(np.append(f1, ref[0]))
+    return float(np.sum(widths * (ref[1] - f2)))

@@ -1,0 +1,79 @@
+"""Box frame and the rigid step motion: turn by alpha about the pivot I, then translate by d.
+
+This is eqs. (1)-(8) of the paper with the sign of eqs. (2), (4), (6) corrected: a
+counter-clockwise rotation by alpha about I maps (x, y) to
+x' = x_I (1 - cos a) + x cos a - sin a (y - y_I), y' = y_I (1 - cos a) + y cos a + sin a (x - x_I).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import rotate
+from .params import ModelParams
+
+
+def body_points(params: ModelParams) -> tuple[np.ndarray, np.ndarray]:
+    """Points of the footprint in the body frame (forward, left) and their disc radii.
+
+    Returns (6, 2) points: box corners front-right, front-left, rear-left, rear-right (CCW),
+    then the centres of R1 (behind E, left) and R2 (behind F, right); and (6,) radii
+    (0 for corners, the robot radius for the robots).
+    """
+    hl, hw, c, r = (params.box_length_m / 2, params.box_width_m / 2, params.contact_offset_m,
+                    params.robot_radius_m)
+    pts = np.array([[hl, -hw], [hl, hw], [-hl, hw], [-hl, -hw], [-hl - r, c], [-hl - r, -c]])
+    radii = np.array([0.0, 0.0, 0.0, 0.0, r, r])
+    return pts, radii
+
+
+def to_world(pose: np.ndarray, body: np.ndarray) -> np.ndarray:
+    """Body-frame points (k, 2) at poses (..., 3) -> world points (..., k, 2)."""
+    pose = np.asarray(pose, dtype=float)
+    return pose[..., None, :2] + rotate(body, pose[..., None, 2])
+
+
+def box_corners(pose: np.ndarray, params: ModelParams) -> np.ndarray:
+    """The four corners (CCW) of the box at poses (..., 3) -> (..., 4, 2)."""
+    return to_world(pose, body_points(params)[0][:4])
+
+
+def contact_points(pose: np.ndarray, params: ModelParams) -> tuple[np.ndarray, np.ndarray]:
+    """Contact points E (R1, left of the heading) and F (R2, right): each (..., 2)."""
+    hl, c = params.box_length_m / 2, params.contact_offset_m
+    ef = to_world(pose, np.array([[-hl, c], [-hl, -c]]))
+    return ef[..., 0, :], ef[..., 1, :]
+
+
+def pivot_point(pose: np.ndarray, d1: np.ndarray, params: ModelParams) -> np.ndarray:
+    """Pivot I on EF at distance d1 from E towards F; pose (..., 3), d1 (...) -> (..., 2)."""
+    pose = np.asarray(pose, dtype=float)
+    d1 = np.asarray(d1, dtype=float)
+    hl, c = params.box_length_m / 2, params.contact_offset_m
+    body = np.stack([np.full_like(d1, -hl), c - d1], axis=-1)
+    return pose[..., :2] + rotate(body, pose[..., 2])
+
+
+def rotate_about(p: np.ndarray, pivot: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Corrected eqs. (1)-(6): rotate points p (..., 2) by alpha (...) about pivot (..., 2)."""
+    return pivot + rotate(p - pivot, alpha)
+
+
+def step_poses(pose: np.ndarray, X: np.ndarray,
+               params: ModelParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Apply decisions X (n, 5) = (alpha, d1, f_rot, f_trans, d) from one pose (3,).
+
+    Returns the pivots (n, 2), the poses after the turn (n, 3) and after the translation
+    (n, 3). The heading after the turn is heading + alpha (not wrapped), and the
+    translation of eqs. (7)-(8) runs along that new heading.
+    """
+    pose = np.asarray(pose, dtype=float)
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    alpha, d1, d = X[:, 0], X[:, 1], X[:, 4]
+    pivot = pivot_point(pose, d1, params)
+    centre = rotate_about(np.broadcast_to(pose[:2], pivot.shape), pivot, alpha)
+    heading = pose[2] + alpha
+    mid = np.column_stack([centre, heading])
+    end = np.column_stack([centre[:, 0] + d * np.cos(heading), centre[:, 1] + d * np.sin(heading),
+                           heading])
+    return pivot, mid, end

@@ -1,0 +1,569 @@
+"""Coello, Pulido & Lechuga (2004) grid-based MOPSO as a vectorised, seeded pymoo algorithm."""
+
+from __future__ import annotations
+
+import functools
+import math
+
+import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.core.termination import Termination
+from pymoo.termination.max_eval import MaximumFunctionCallTermination
+from pymoo.termination.max_gen import MaximumGenerationTermination
+from pymoo.util.display.multi import MultiObjectiveOutput
+
+__all__ = [
+    "MOPSO",
+    "coello_mutation",
+    "constrained_dominates",
+    "dominance_matrix",
+    "grid_cells",
+    "hypercube_fitness",
+    "max_iter_from_termination",
+    "merge_nondominated",
+    "mutation_probability",
+    "nondominated_mask",
+    "pbest_replace_mask",
+    "polynomial_mutation",
+    "select_leaders",
+    "truncate_crowded",
+    "update_repository",
+]
+
+# =========================================================================================
+# Kernels: pure functions of arrays; every random draw comes from the `rng` argument.
+# =========================================================================================
+
+
+def constrained_dominates(
+    Fa: np.ndarray, CVa: np.ndarray, Fb: np.ndarray, CVb: np.ndarray
+) -> np.ndarray:
+    """Deb's constrained dominance of a over b, broadcasting over leading axes.
+
+    Fa: (..., m), CVa: (...), Fb: (..., m), CVb: (...) -> bool (...).
+    Feasible (CV <= 0) beats infeasible; two infeasible compare by total violation only;
+    two feasible compare by Pareto dominance (minimisation).
+    """
+    fa, fb = CVa <= 0.0, CVb <= 0.0
+    pareto = np.all(Fa <= Fb, axis=-1) & np.any(Fa < Fb, axis=-1)
+    return (fa & ~fb) | (~fa & ~fb & (CVa < CVb)) | (fa & fb & pareto)
+
+
+def _le_ge(Fa: np.ndarray, Fb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """LE[i, j] = Fa[i] <= Fb[j] and GE[i, j] = Fa[i] >= Fb[j] in every objective.
+
+    Fa: (na, m), Fb: (nb, m) -> two bool (na, nb). One (na, nb) plane per objective: m is
+    small and this is several times faster than reducing over an m axis or transposing.
+    """
+    le = Fa[:, None, 0] <= Fb[None, :, 0]
+    ge = Fa[:, None, 0] >= Fb[None, :, 0]
+    for k in range(1, Fa.shape[1]):
+        le &= Fa[:, None, k] <= Fb[None, :, k]
+        ge &= Fa[:, None, k] >= Fb[None, :, k]
+    return le, ge
+
+
+def _dominance(
+    Fa: np.ndarray, CVa: np.ndarray, Fb: np.ndarray, CVb: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(D, EQ): D[i, j] = a_i dominates b_j (Deb's rules), EQ[i, j] = same F and CV. (na, nb)."""
+    le, ge = _le_ge(Fa, Fb)
+    D = le & ~ge
+    eq = le & ge
+    fa, fb = CVa <= 0.0, CVb <= 0.0
+    if not (fa.all() and fb.all()):
+        fi, fj = fa[:, None], fb[None, :]
+        lt = CVa[:, None] < CVb[None, :]
+        D = (fi & fj & D) | (fi & ~fj) | (~fi & ~fj & lt)
+        eq &= CVa[:, None] == CVb[None, :]
+    return D, eq
+
+
+@functools.lru_cache(maxsize=8)
+def _earlier(n: int) -> np.ndarray:
+    """Read-only (n, n) mask, [i, j] = i < j; cached because np.triu costs more than the test."""
+    m = np.triu(np.ones((n, n), dtype=bool), 1)
+    m.flags.writeable = False
+    return m
+
+
+def dominance_matrix(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
+    """Pairwise constrained dominance. F: (n, m), CV: (n,) -> D: (n, n), D[i, j] = i dominates j."""
+    return _dominance(F, CV, F, CV)[0]
+
+
+def nondominated_mask(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
+    """Rows that no other row dominates, keeping only the first of exact duplicates.
+
+    F: (n, m), CV: (n,) -> bool (n,). Duplicates (same F and CV) are dropped after their first
+    occurrence so that a repeated point cannot fill the repository.
+    """
+    D, eq = _dominance(F, CV, F, CV)
+    return ~np.any(D | (eq & _earlier(len(F))), axis=0)
+
+
+def merge_nondominated(
+    F_rep: np.ndarray, CV_rep: np.ndarray, F_new: np.ndarray, CV_new: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """`nondominated_mask` of the union [rep; new] when rep is already mutually non-dominated.
+
+    F_rep: (k, m), CV_rep: (k,), F_new: (n, m), CV_new: (n,) -> (keep_rep bool (k,),
+    keep_new bool (n,)). Filters the new points among themselves first, then compares only the
+    survivors with the repository: by transitivity the result equals the full filter.
+    """
+    keep_new = nondominated_mask(F_new, CV_new)
+    keep_rep = np.ones(len(F_rep), dtype=bool)
+    s = np.flatnonzero(keep_new)
+    if len(F_rep) and len(s):
+        D_rs, eq_rs = _dominance(F_rep, CV_rep, F_new[s], CV_new[s])
+        keep_new[s] = ~np.any(D_rs | eq_rs, axis=0)  # a copy of a member is not new
+        s = np.flatnonzero(keep_new)
+        if len(s):
+            D_sr, _ = _dominance(F_new[s], CV_new[s], F_rep, CV_rep)
+            keep_rep = ~np.any(D_sr, axis=0)
+    return keep_rep, keep_new
+
+
+def grid_cells(
+    F: np.ndarray, n_div: int, lower: np.ndarray | None = None, upper: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Locate points in an adaptive hypercube grid.
+
+    F: (n, m); the grid spans [lower, upper] per objective (default: the min and max of F, so
+    it adapts to the repository) with `n_div` equal divisions. Returns
+    (idx (n, m) int per-objective division, cell (n,) int64 flat hypercube id, lower (m,),
+    upper (m,)). Points on or beyond `upper` go in the last division; a flat objective puts
+    every point in division 0.
+    """
+    lower = F.min(axis=0) if lower is None else np.asarray(lower, dtype=float)
+    upper = F.max(axis=0) if upper is None else np.asarray(upper, dtype=float)
+    width = upper - lower
+    scale = np.divide(n_div, width, out=np.zeros_like(width), where=width > 0)
+    idx = np.clip(np.floor((F - lower) * scale).astype(np.int64), 0, n_div - 1)
+    m = F.shape[1]
+    if m * math.log2(max(n_div, 2)) < 62:
+        cell = idx @ (n_div ** np.arange(m - 1, -1, -1, dtype=np.int64))
+    else:  # mixed-radix id would overflow int64: number the occupied cells instead
+        cell = np.unique(idx, axis=0, return_inverse=True)[1].reshape(-1).astype(np.int64)
+    return idx, cell, lower, upper
+
+
+def hypercube_fitness(counts: np.ndarray, x: float = 10.0) -> np.ndarray:
+    """Coello's hypercube fitness x / count. counts: (k,) members per occupied cell -> (k,)."""
+    return x / counts
+
+
+def _group(cell: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Group rows by cell: (inverse (n,), counts (k,), order (n,) rows sorted by cell, start (k,))."""
+    _, inverse, counts = np.unique(cell, return_inverse=True, return_counts=True)
+    inverse = inverse.reshape(-1)
+    order = np.argsort(inverse, kind="stable")
+    start = np.cumsum(counts) - counts
+    return inverse, counts, order, start
+
+
+def select_leaders(
+    cell: np.ndarray, n: int, rng: np.random.Generator, x: float = 10.0
+) -> np.ndarray:
+    """Pick n leaders: roulette over occupied hypercubes (fitness x / count), then a member.
+
+    cell: (k_rep,) hypercube ids of the repository members -> (n,) repository row indices.
+    """
+    _, counts, order, start = _group(cell)
+    cum = np.cumsum(hypercube_fitness(counts, x))
+    chosen = np.searchsorted(cum, rng.random(n) * cum[-1], side="right")
+    chosen = np.minimum(chosen, len(counts) - 1)  # guards u * total rounding up to the total
+    offset = np.minimum((rng.random(n) * counts[chosen]).astype(np.int64), counts[chosen] - 1)
+    return order[start[chosen] + offset]
+
+
+def truncate_crowded(cell: np.ndarray, k: int, rng: np.random.Generator) -> np.ndarray:
+    """Keep k rows, removing members from the most crowded hypercubes first.
+
+    cell: (n,) hypercube ids -> (min(n, k),) sorted row indices kept. Same outcome as removing
+    one random member of a most crowded cell (ties broken at random) n - k times: every cell is
+    levelled down to a common count, a random subset of the cells at that level lose one more,
+    and the members removed within a cell are random.
+    """
+    n = len(cell)
+    if n <= k:
+        return np.arange(n)
+    r = n - k
+    inverse, counts, order, start = _group(cell)
+    levels = np.arange(counts.max() + 2)
+    excess = np.maximum(counts[None, :] - levels[:, None], 0).sum(axis=1)  # removed at level
+    level = int(np.flatnonzero(excess >= r)[-1])  # excess[level] >= r > excess[level + 1]
+    target = np.minimum(counts, level + 1)
+    extra = r - int(excess[level + 1])
+    at_level = np.flatnonzero(counts >= level + 1)
+    target[at_level[rng.permutation(len(at_level))[:extra]]] -= 1
+    # random rank of each row inside its cell; keep the lowest `target` ranks
+    order = np.lexsort((rng.random(n), inverse))
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n) - start[inverse[order]]
+    return np.flatnonzero(rank < target[inverse])
+
+
+def update_repository(
+    F_rep: np.ndarray,
+    CV_rep: np.ndarray,
+    F_new: np.ndarray,
+    CV_new: np.ndarray,
+    k: int,
+    n_div: int,
+    rng: np.random.Generator,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Non-dominated merge plus crowded-cell truncation of repository + new particles.
+
+    F_rep: (r, m), CV_rep: (r,) current members (mutually non-dominated), F_new: (n, m),
+    CV_new: (n,) -> (keep (<=k,) row indices into the stacked [rep; new] rows,
+    cell (len(keep),) hypercube ids of the kept rows in the grid adapted to them).
+    """
+    keep_rep, keep_new = merge_nondominated(F_rep, CV_rep, F_new, CV_new)
+    keep = np.flatnonzero(np.concatenate([keep_rep, keep_new]))
+    F = np.concatenate([F_rep, F_new])[keep]
+    if len(keep) > k:
+        _, cell, _, _ = grid_cells(F, n_div)
+        sub = truncate_crowded(cell, k, rng)
+        keep, F = keep[sub], F[sub]
+    _, cell, _, _ = grid_cells(F, n_div)  # the grid adapts to the new repository
+    return keep, cell
+
+
+def pbest_replace_mask(
+    F_new: np.ndarray,
+    CV_new: np.ndarray,
+    F_pb: np.ndarray,
+    CV_pb: np.ndarray,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """Which personal bests the new positions replace. (n, m), (n,), (n, m), (n,) -> bool (n,).
+
+    Replace when the new position dominates, keep when the pbest dominates, else a fair coin.
+    """
+    coin = rng.random(len(F_new)) < 0.5
+    new_wins = constrained_dominates(F_new, CV_new, F_pb, CV_pb)
+    pb_wins = constrained_dominates(F_pb, CV_pb, F_new, CV_new)
+    return new_wins | (~pb_wins & coin)
+
+
+def mutation_probability(it: float, max_it: float, exponent: float) -> float:
+    """Coello's decaying rate (1 - it / max_it) ** exponent, clipped to [0, 1]."""
+    return float(np.clip(1.0 - it / max_it, 0.0, 1.0) ** exponent)
+
+
+def coello_mutation(
+    X: np.ndarray, xl: np.ndarray, xu: np.ndarray, p: float, rng: np.random.Generator
+) -> np.ndarray:
+    """Coello's mutation. X: (n, d), xl, xu: (d,) -> new (n, d) array.
+
+    Each particle flips a coin with probability p; a mutated particle gets one random
+    dimension redrawn uniformly in [x - r, x + r] clipped to the bounds, r = (xu - xl) * p.
+    """
+    n, d = X.shape
+    flip = rng.random(n) < p
+    dim = rng.integers(0, d, size=n)
+    u = rng.random(n)
+    rows = np.flatnonzero(flip)
+    cols = dim[rows]
+    x = X[rows, cols]
+    r = (xu[cols] - xl[cols]) * p
+    lo = np.maximum(x - r, xl[cols])
+    hi = np.minimum(x + r, xu[cols])
+    out = X.copy()
+    out[rows, cols] = lo + u[rows] * (hi - lo)
+    return out
+
+
+def polynomial_mutation(
+    X: np.ndarray,
+    xl: np.ndarray,
+    xu: np.ndarray,
+    prob: float,
+    eta: float,
+    rng: np.random.Generator,
+    fraction: float = 1.0,
+) -> np.ndarray:
+    """Deb's polynomial mutation (bounded form, as in NSGA-II/SMPSO). X: (n, d) -> (n, d).
+
+    A particle is eligible with probability `fraction`; each of its variables then mutates
+    with probability `prob`; `eta` is the distribution index. Only mutated entries are computed.
+    """
+    n, d = X.shape
+    eligible = rng.random(n) < fraction
+    rows, cols = np.nonzero((rng.random((n, d)) < prob) & eligible[:, None])
+    u = rng.random(len(rows))
+    lo, hi = xl[cols], xu[cols]
+    width = np.where(hi > lo, hi - lo, 1.0)
+    x = X[rows, cols]
+    d1, d2 = (x - lo) / width, (hi - x) / width
+    mp = 1.0 / (eta + 1.0)
+    left = u <= 0.5
+    val = np.where(
+        left,
+        2.0 * u + (1.0 - 2.0 * u) * (1.0 - d1) ** (eta + 1.0),
+        2.0 * (1.0 - u) + 2.0 * (u - 0.5) * (1.0 - d2) ** (eta + 1.0),
+    )
+    dq = np.where(left, val**mp - 1.0, 1.0 - val**mp)
+    out = X.copy()
+    out[rows, cols] = np.clip(x + dq * width, lo, hi)
+    return out
+
+
+def max_iter_from_termination(termination: Termination | None, pop_size: int) -> int | None:
+    """Total generations a termination allows (the initial swarm counts as generation 1).
+
+    ("n_gen", N) -> N; ("n_eval", N) -> ceil((N - pop_size) / pop_size) + 1; collections and
+    pymoo's default terminations -> the smallest of their limits; otherwise None.
+    """
+    found: list[float] = []
+
+    def walk(t: object, depth: int = 0) -> None:
+        if t is None or depth > 5:
+            return
+        if isinstance(t, MaximumGenerationTermination) and t.n_max_gen is not None:
+            found.append(float(t.n_max_gen))
+        elif isinstance(t, MaximumFunctionCallTermination) and t.n_max_evals is not None:
+            found.append(math.ceil((t.n_max_evals - pop_size) / pop_size) + 1)
+        for name in ("terminations", "criteria"):
+            for sub in getattr(t, name, ()) or ():
+                walk(sub, depth + 1)
+        walk(getattr(t, "termination", None), depth + 1)  # RobustTermination and friends
+
+    walk(termination)
+    finite = [f for f in found if math.isfinite(f)]
+    return max(int(min(finite)), 1) if finite else None
+
+
+# =========================================================================================
+# Algorithm
+# =========================================================================================
+
+
+class MOPSO(Algorithm):
+    """Multi-objective PSO of Coello, Pulido & Lechuga (2004) with an adaptive hypercube grid.
+
+    Faithful defaults follow the paper: ``w=0.4``, ``R1, R2 ~ U[0, 1]`` per dimension, leaders
+    by roulette over occupied hypercubes (fitness ``grid_fitness_x / count``), Coello's
+    mutation with rate ``(1 - it / max_it) ** (5 / mutation_rate)``, a repository of
+    non-dominated particles truncated in the most crowded hypercubes, and Deb's constraint
+    rules in every comparison. ``res.X`` / ``res.F`` are the final repository.
+
+    Args:
+        pop_size: Number of particles.
+        archive_size: Maximum repository size.
+        n_div: Grid divisions per objective.
+        w: Inertia weight.
+        mutation_rate: Coello's mutation rate; decay exponent is ``5 / mutation_rate``.
+        boundary: "bound" puts an out-of-bounds variable on the bound and reverses that
+            velocity component (Coello 2004); "random" re-draws it uniformly in the bounds.
+        max_iter: Generations assumed for the mutation schedule when the termination gives
+            neither ``n_gen`` nor ``n_eval`` (e.g. time-based).
+        grid_fitness_x: Numerator x of the hypercube fitness x / count.
+        velocity: "coello" (paper) or "smpso" (constriction of Nebro et al. 2009, with c1, c2
+            ~ U[1.5, 2.5] per particle and a velocity limit of ``velocity_limit`` * range).
+        velocity_limit: Per-dimension |V| limit as a fraction of (xu - xl); None means no
+            limit for "coello" and 0.5 for "smpso".
+        mutation: "coello" (paper), "polynomial" (Deb's polynomial mutation, probability
+            ``pm_prob`` per variable, default 1 / n_var, applied to a particle with the
+            probability ``pm_fraction``) or "none".
+        mutation_exponent: Overrides Coello's decay exponent ``5 / mutation_rate``.
+        pm_eta: Distribution index of the polynomial mutation.
+        pm_prob: Per-variable probability of the polynomial mutation (None -> 1 / n_var).
+        pm_fraction: Fraction of particles the polynomial mutation is applied to.
+    """
+
+    def __init__(
+        self,
+        pop_size: int = 100,
+        archive_size: int = 100,
+        n_div: int = 30,
+        w: float = 0.4,
+        mutation_rate: float = 0.5,
+        boundary: str = "bound",
+        max_iter: int = 100,
+        grid_fitness_x: float = 10.0,
+        velocity: str = "coello",
+        velocity_limit: float | None = None,
+        mutation: str = "coello",
+        mutation_exponent: float | None = None,
+        pm_eta: float = 20.0,
+        pm_prob: float | None = None,
+        pm_fraction: float = 0.15,
+        output=None,
+        **kwargs,
+    ) -> None:
+        super().__init__(output=MultiObjectiveOutput() if output is None else output, **kwargs)
+        if boundary not in ("bound", "random"):
+            raise ValueError(f"boundary must be 'bound' or 'random', got {boundary!r}")
+        if velocity not in ("coello", "smpso"):
+            raise ValueError(f"velocity must be 'coello' or 'smpso', got {velocity!r}")
+        if mutation not in ("coello", "polynomial", "none"):
+            raise ValueError(f"mutation must be 'coello', 'polynomial' or 'none', got {mutation!r}")
+        if pop_size < 1 or archive_size < 1 or n_div < 1 or mutation_rate <= 0:
+            raise ValueError("pop_size, archive_size, n_div and mutation_rate must be positive")
+        self.pop_size = int(pop_size)
+        self.archive_size = int(archive_size)
+        self.n_div = int(n_div)
+        self.w = float(w)
+        self.mutation_rate = float(mutation_rate)
+        self.boundary = boundary
+        self.max_iter = int(max_iter)
+        self.grid_fitness_x = float(grid_fitness_x)
+        self.velocity = velocity
+        self.velocity_limit = velocity_limit
+        self.mutation = mutation
+        self.mutation_exponent = mutation_exponent
+        self.pm_eta = float(pm_eta)
+        self.pm_prob = pm_prob
+        self.pm_fraction = float(pm_fraction)
+        # swarm state, all plain arrays (n = pop_size, d = n_var, m = n_obj)
+        self.X: np.ndarray | None = None  # (n, d) positions
+        self.V: np.ndarray | None = None  # (n, d) velocities
+        self.pbest_X: np.ndarray | None = None  # (n, d)
+        self.pbest_F: np.ndarray | None = None  # (n, m)
+        self.pbest_CV: np.ndarray | None = None  # (n,)
+        # the leader repository (not `self.archive`, which pymoo's base class owns)
+        self.repository: Population | None = None
+        self.rep_X: np.ndarray | None = None  # (k, d)
+        self.rep_F: np.ndarray | None = None  # (k, m)
+        self.rep_CV: np.ndarray | None = None  # (k,)
+        self.rep_cell: np.ndarray | None = None  # (k,) hypercube ids
+        self.n_max_iter: int = self.max_iter
+        self._proposed: Population | None = None
+        self._proposed_X: np.ndarray | None = None
+
+    # ------------------------------------------------------------------ pymoo hooks
+
+    def _setup(self, problem: Problem, **kwargs) -> None:
+        if problem.xl is None or problem.xu is None:
+            raise ValueError("MOPSO needs a problem with finite bounds xl, xu")
+        self.xl = np.asarray(problem.xl, dtype=float) * np.ones(problem.n_var)
+        self.xu = np.asarray(problem.xu, dtype=float) * np.ones(problem.n_var)
+        self._constrained = problem.n_ieq_constr + problem.n_eq_constr > 0
+        derived = max_iter_from_termination(self.termination, self.pop_size)
+        self.n_max_iter = self.max_iter if derived is None else derived
+        self._exponent = (
+            5.0 / self.mutation_rate if self.mutation_exponent is None else self.mutation_exponent
+        )
+        limit = self.velocity_limit
+        if limit is None and self.velocity == "smpso":
+            limit = 0.5
+        self._vmax = None if limit is None else limit * (self.xu - self.xl)
+
+    def _initialize_infill(self) -> Population:
+        rng = self.random_state
+        n, d = self.pop_size, self.problem.n_var
+        X = self.xl + rng.random((n, d)) * (self.xu - self.xl)
+        self.V = np.zeros((n, d))
+        return self._propose(X)
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        self.X = X
+        self.pbest_X, self.pbest_F, self.pbest_CV = X.copy(), F.copy(), CV.copy()
+        self.repository = Population.empty()
+        self.rep_X = np.empty((0, X.shape[1]))
+        self.rep_F = np.empty((0, F.shape[1]))
+        self.rep_CV = np.empty(0)
+        self._update_repository(infills, X, F, CV)
+
+    def _infill(self) -> Population:
+        rng = self.random_state
+        n, d = self.X.shape
+        X, V = self.X, self.V
+        leader = self.rep_X[select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)]
+        r1 = rng.random((n, d))
+        r2 = rng.random((n, d))
+        if self.velocity == "coello":
+            V = self.w * V + r1 * (self.pbest_X - X) + r2 * (leader - X)
+        else:  # SMPSO: random acceleration coefficients and constriction factor per particle
+            c1 = rng.uniform(1.5, 2.5, size=(n, 1))
+            c2 = rng.uniform(1.5, 2.5, size=(n, 1))
+            phi = c1 + c2
+            chi = np.where(
+                phi > 4.0, 2.0 / np.abs(2.0 - phi - np.sqrt(np.abs(phi**2 - 4.0 * phi))), 1.0
+            )
+            V = chi * (self.w * V + c1 * r1 * (self.pbest_X - X) + c2 * r2 * (leader - X))
+        if self._vmax is not None:
+            V = np.clip(V, -self._vmax, self._vmax)
+        X = X + V
+        X, V = self._repair(X, V, rng)
+        X = self._mutate(X, rng)
+        self.V = V
+        return self._propose(X)
+
+    def _advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        self.X = X
+        self._update_repository(infills, X, F, CV)
+        replace = pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV, self.random_state)
+        self.pbest_X[replace] = X[replace]
+        self.pbest_F[replace] = F[replace]
+        self.pbest_CV[replace] = CV[replace]
+
+    def _set_optimum(self) -> None:
+        # the repository is the result; it is already non-dominated under Deb's rules
+        self.opt = self.repository
+
+    # ------------------------------------------------------------------ helpers
+
+    def _arrays(self, pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # pymoo keeps values per Individual; reading the attributes directly is ~3x faster
+        # than Population.get, and X is reused when `pop` is the batch this swarm proposed
+        if pop is self._proposed:
+            X = self._proposed_X
+        else:
+            X = np.array([ind.X for ind in pop], dtype=float)
+        F = np.array([ind.F for ind in pop], dtype=float)
+        if self._constrained:
+            CV = np.array([ind.CV[0] for ind in pop], dtype=float)
+        else:  # skip pymoo's lazy per-individual CV computation, it is zero by definition
+            CV = np.zeros(len(pop))
+        return X, F, CV
+
+    def _propose(self, X: np.ndarray) -> Population:
+        self._proposed, self._proposed_X = Population.new("X", X), X
+        return self._proposed
+
+    def _update_repository(
+        self, infills: Population, X: np.ndarray, F: np.ndarray, CV: np.ndarray
+    ) -> None:
+        keep, cell = update_repository(
+            self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
+        )
+        cand_F = np.concatenate([self.rep_F, F])
+        cand_CV = np.concatenate([self.rep_CV, CV])
+        inds = np.concatenate([np.asarray(self.repository, dtype=object), np.asarray(infills)])
+        self.repository = inds[keep].view(Population)
+        self.rep_X = np.concatenate([self.rep_X, X])[keep]
+        self.rep_F = cand_F[keep]
+        self.rep_CV = cand_CV[keep]
+        self.rep_cell = cell
+
+    def _repair(
+        self, X: np.ndarray, V: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        low, high = X < self.xl, X > self.xu
+        out = low | high
+        if self.boundary == "bound":
+            X = np.clip(X, self.xl, self.xu)
+            V = np.where(out, -V, V)
+        else:
+            fresh = self.xl + rng.random(X.shape) * (self.xu - self.xl)
+            X = np.where(out, fresh, X)
+            V = np.where(out, 0.0, V)  # a re-initialised variable starts at rest, like at t=0
+        return X, V
+
+    def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        if self.mutation == "coello":
+            p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
+            return coello_mutation(X, self.xl, self.xu, p, rng)
+        if self.mutation == "polynomial":
+            prob = 1.0 / X.shape[1] if self.pm_prob is None else self.pm_prob
+            return polynomial_mutation(
+                X, self.xl, self.xu, prob, self.pm_eta, rng, fraction=self.pm_fraction
+            )
+        return X
