@@ -20,14 +20,9 @@ import numpy as np
 
 from .arena import Arena
 from .geometry import (
-    arc_segment_interior_distance,
     convex_overlap,
-    in_arc,
-    point_arc_interior_distance,
     point_in_convex,
     point_segment_distance,
-    rotate,
-    segments_cross,
 )
 from .kinematics import body_points, to_world
 from .params import ModelParams
@@ -65,13 +60,79 @@ def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.nd
     return np.where(touching | (d <= 0), 0.0, d)
 
 
+class _EdgeSet:
+    """Obstacle edges a -> a + e of some obstacles, as coordinate columns (M, 1)."""
+
+    def __init__(self, polys: list[np.ndarray]) -> None:
+        a = np.vstack(polys) if polys else np.zeros((0, 2))
+        b = np.vstack([np.roll(o, -1, axis=0) for o in polys]) if polys else np.zeros((0, 2))
+        # (M, 1) columns: the edge axis leads every array built from them
+        self.ax, self.ay = a[:, 0:1].copy(), a[:, 1:2].copy()
+        self.ex, self.ey = b[:, 0:1] - a[:, 0:1], b[:, 1:2] - a[:, 1:2]
+        len2 = self.ex**2 + self.ey**2
+        self.inv_len2 = 1.0 / np.where(len2 > 0, len2, 1.0)
+        self.inv_len = np.sqrt(self.inv_len2)
+        self.size = len(a)
+
+
+def _inside(theta: np.ndarray, theta0: np.ndarray, sign: np.ndarray, sweep: np.ndarray,
+            sweep_wrap: np.ndarray) -> np.ndarray:
+    """True where angle theta lies on the arc from theta0 turning by sign * sweep.
+
+    sweep = |turn| <= pi/2 and sweep_wrap = sweep - 2 pi; angles are atan2 values, so the
+    signed difference lies in (-2 pi, 2 pi) and one wrap-around test suffices.
+    """
+    x = sign * (theta - theta0)
+    return ((x >= 0) & (x <= sweep)) | (x <= sweep_wrap)
+
+
+def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.ndarray,
+                 sweep_wrap: np.ndarray, seg: dict[str, np.ndarray]) -> np.ndarray:
+    """Interior arc-segment distance (see geometry.arc_segment_interior_distance).
+
+    Arcs share one centre per candidate: rho, th0 (1, n, A); sign, sweep (1, n, 1). The
+    segment data ``seg`` is relative to that centre, (S, n, 1): param tau of the foot of the
+    perpendicular, its distance h, its angle th_foot, orient = +-1 (is the segment's
+    direction counter-clockwise of the foot direction), and inv_len (S, 1, 1).
+    Returns (S, n, A): 0 where they cross, h - rho where the closest approach is interior
+    to both, inf otherwise. Segments lead so that reducing over them runs on whole slabs.
+    """
+    h, tau, thf, orient = seg["h"], seg["tau"], seg["th_foot"], seg["orient"]
+    far = h >= rho
+    gap = np.where(far & seg["on_seg"] & _inside(thf, th0, sign, sweep, sweep_wrap), h - rho,
+                   np.inf)
+    ang = orient * np.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
+    half = np.sqrt(np.maximum(rho * rho - h * h, 0.0)) * seg["inv_len"]
+    t_hi, t_lo = tau + half, tau - half
+    hit = (((t_hi >= 0) & (t_hi <= 1) & _inside(thf + ang, th0, sign, sweep, sweep_wrap))
+           | ((t_lo >= 0) & (t_lo <= 1) & _inside(thf - ang, th0, sign, sweep, sweep_wrap)))
+    return np.where(~far & hit, 0.0, gap)
+
+
+def _segment_data(cx: np.ndarray, cy: np.ndarray, es: _EdgeSet) -> dict[str, np.ndarray]:
+    """Foot of the perpendicular from centres (1, n) onto segments (S, 1) -> (S, n, 1)."""
+    tau = ((cx - es.ax) * es.ex + (cy - es.ay) * es.ey) * es.inv_len2  # (S, n)
+    fx = es.ax + tau * es.ex - cx
+    fy = es.ay + tau * es.ey - cy
+    h = np.sqrt(fx * fx + fy * fy)
+    # centre on the segment's line: the foot direction is the left normal of the segment
+    on_line = h <= 1e-12
+    fx = np.where(on_line, -es.ey, fx)
+    fy = np.where(on_line, es.ex, fy)
+    orient = np.where(fx * es.ey - fy * es.ex >= 0, 1.0, -1.0)
+    return {"tau": tau[..., None], "h": h[..., None], "th_foot": np.arctan2(fy, fx)[..., None],
+            "orient": orient[..., None], "on_seg": ((tau >= 0) & (tau <= 1))[..., None],
+            "inv_len": es.inv_len[..., None]}
+
+
 class StepSweep:
     """Swept and final clearance of many candidate moves from one pose, as arrays.
 
     Built once per step. Obstacles that no move from this pose can bring within
     ``min_clearance_m`` are left out of the sweep test, and those that can never be the
     nearest one at the final pose are left out of its clearance: both cuts are exact
-    (see ``_cull``), they only save work.
+    (see ``_cull``), they only save work. The kernels work on separate x and y arrays so
+    every operation runs over contiguous memory.
     """
 
     def __init__(self, arena: Arena, pose: np.ndarray, params: ModelParams) -> None:
@@ -82,10 +143,15 @@ class StepSweep:
         self.p0 = to_world(self.pose, self.body)  # (6, 2)
         c0 = self.p0[:4]
         self.box_a0, self.box_b0 = c0, np.roll(c0, -1, axis=0)
+        self.box_edges = _EdgeSet([c0])
         self.start_clearance = float(pose_clearance(arena, self.pose, params))
-        self.sweep_set, self.final_set = self._cull()
+        sweep_ids, final_ids = self._cull()
+        self.sweep_set = self._edges(sweep_ids)
+        self.final_set = self._edges(final_ids)
+        self._sweep = _EdgeSet([arena.obstacles[i] for i in sweep_ids])
+        self._final = _EdgeSet([arena.obstacles[i] for i in final_ids])
 
-    def _cull(self) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray, ...]]:
+    def _cull(self) -> tuple[list[int], list[int]]:
         p = self.params
         hl = p.box_length_m / 2
         rear = to_world(self.pose, np.array([[-hl, 0.0]]))[0]
@@ -100,7 +166,7 @@ class StepSweep:
         upper = min([wall + reach] + list(dist + reach))
         sweep = [i for i, d in enumerate(dist) if d - reach <= p.min_clearance_m + 1e-9]
         final = [i for i, d in enumerate(dist) if d - reach <= upper + 1e-9]
-        return self._edges(sweep), self._edges(final)
+        return sweep, final
 
     def _edges(self, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
         if not ids:
@@ -108,17 +174,28 @@ class StepSweep:
         polys = [self.arena.obstacles[i] for i in ids]
         return np.vstack(polys), np.vstack([np.roll(o, -1, axis=0) for o in polys])
 
-    def _pose_terms(self, pts: np.ndarray, edges: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-        """Distance terms at poses: footprint points (n, 6, 2) -> (n,), without overlap test."""
+    def _pose_terms(self, x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray,
+                    c: np.ndarray, s: np.ndarray, es: _EdgeSet) -> np.ndarray:
+        """Least distance at poses without the overlap test: points x, y (n, K) -> (n,).
+
+        Footprint points against obstacle edges, and obstacle vertices against the box
+        rectangle (measured in the box frame: centre cx, cy (1, n), heading cos c, sin s).
+        """
+        xmin, ymin, xmax, ymax = self.arena.bounds
         r = self.radii
-        d = (_walls(pts, self.arena.bounds) - r).min(-1)
-        a, b = edges
-        if len(a):
-            dp = point_segment_distance(pts[:, :, None, :], a, b) - r[:, None]
-            corners = pts[:, :4]
-            ca, cb = corners[:, None], np.roll(corners, -1, axis=1)[:, None]
-            dv = point_segment_distance(a[None, :, None, :], ca, cb)
-            d = np.minimum(d, np.minimum(dp.min((1, 2)), dv.min((1, 2))))
+        d = (np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))
+             - r).min(-1)
+        if es.size:
+            ax, ay, ex, ey = es.ax[..., None], es.ay[..., None], es.ex[..., None], es.ey[..., None]
+            wx, wy = x - ax, y - ay  # (M, n, K)
+            t = np.clip((wx * ex + wy * ey) * es.inv_len2[..., None], 0.0, 1.0)
+            dx, dy = wx - t * ex, wy - t * ey
+            dp = np.sqrt((dx * dx + dy * dy).min(0)) - r
+            vx, vy = es.ax - cx, es.ay - cy  # obstacle vertices relative to the centre (M, n)
+            gu = np.maximum(np.abs(vx * c + vy * s) - self.params.box_length_m / 2, 0.0)
+            gv = np.maximum(np.abs(vy * c - vx * s) - self.params.box_width_m / 2, 0.0)
+            dv = np.sqrt((gu * gu + gv * gv).min(0))
+            d = np.minimum(d, np.minimum(dp.min(-1), dv))
         return d
 
     def evaluate(self, pivot: np.ndarray, alpha: np.ndarray, mid: np.ndarray,
@@ -126,59 +203,78 @@ class StepSweep:
         """Swept clearance (n,) of each move and the clearance (n,) of its final pose.
 
         pivot (n, 2), alpha (n,), mid = pose after the turn (n, 3), end = final pose (n, 3).
-        The swept value is exact wherever it is below min_clearance_m + (distance to the
-        nearest obstacle left out), so the constraint it feeds is exact.
+        The swept value is exact wherever it is below min_clearance_m (obstacles left out
+        are farther than that), so the constraint it feeds is exact.
         """
-        r = self.radii
-        n = len(alpha)
-        p_mid = to_world(mid, self.body)
-        p_end = to_world(end, self.body)
-        final = self._pose_terms(p_end, self.final_set)
-        swept = np.minimum(np.minimum(final, self._pose_terms(p_mid, self.sweep_set)),
-                           self.start_clearance)
+        p, r = self.params, self.radii
+        hl, hw = p.box_length_m / 2, p.box_width_m / 2
+        bu, bv = self.body[:, 0], self.body[:, 1]
+        c, s = np.cos(mid[:, 2]), np.sin(mid[:, 2])  # (n,)
+        cx, cy = mid[:, 0], mid[:, 1]
+        tx, ty = end[:, 0] - cx, end[:, 1] - cy  # translation
+        mx = cx[:, None] + c[:, None] * bu - s[:, None] * bv  # footprint after the turn (n, K)
+        my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
+        final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
+                                 self._final)
+        swept = np.minimum(final, self._pose_terms(mx, my, cx, cy, c, s, self._sweep))
+        swept = np.minimum(swept, self.start_clearance)
 
-        # turn: footprint points run on arcs about the pivot
-        v0 = self.p0[None] - pivot[:, None]  # (n, 6, 2)
-        rho = np.sqrt(np.sum(v0 * v0, axis=-1))
-        a0 = v0 / np.maximum(rho, 1e-300)[..., None]
-        a1 = rotate(a0, alpha[:, None])
-        sign = np.where(alpha >= 0, 1.0, -1.0)
-        centre = pivot[:, None]
-        for k, (dx, dy) in enumerate(_WALL_DIRS):
-            hit = in_arc(_WALL_DIRS[k], a0, a1, sign[:, None])
-            extreme = centre[..., 0] * dx + centre[..., 1] * dy + rho  # max of p.dir on arc
-            lim = (-self.arena.bounds[0], self.arena.bounds[2], -self.arena.bounds[1],
-                   self.arena.bounds[3])[k]
-            swept = np.minimum(swept, np.where(hit, lim - extreme - r, np.inf).min(-1))
+        # turn: footprint point k runs on an arc about the pivot from angle th0[k]
+        px, py = pivot[:, 0], pivot[:, 1]
+        dx0, dy0 = self.p0[:, 0] - px[:, None], self.p0[:, 1] - py[:, None]  # (n, K)
+        rho = np.sqrt(dx0 * dx0 + dy0 * dy0)
+        th0 = np.arctan2(dy0, dx0)
+        sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
+        sweep = np.abs(alpha)[:, None]
+        wrap = sweep - 2 * np.pi
+        xmin, ymin, xmax, ymax = self.arena.bounds
+        pxk, pyk = px[:, None], py[:, None]
+        for theta, extreme in ((np.pi, xmin - (pxk - rho)), (0.0, (pxk + rho) - xmax),
+                               (-np.pi / 2, ymin - (pyk - rho)), (np.pi / 2, (pyk + rho) - ymax)):
+            hit = _inside(theta, th0, sign, sweep, wrap)
+            swept = np.minimum(swept, np.where(hit, -extreme - r, np.inf).min(-1))
 
-        a, b = self.sweep_set
-        if len(a):
-            c3 = pivot[:, None, None]
-            s3 = sign[:, None, None]
-            d_pa = point_arc_interior_distance(a[None, None], c3, rho[..., None],
-                                               a0[:, :, None], a1[:, :, None], s3)
-            d_as = arc_segment_interior_distance(c3, rho[..., None], a0[:, :, None],
-                                                 a1[:, :, None], s3, a[None, None], b[None, None])
-            swept = np.minimum(swept, (np.minimum(d_pa, d_as) - r[:, None]).min((1, 2)))
-            # obstacle vertices turn by -alpha about the pivot in the box's frame
-            w0 = a[None] - pivot[:, None]  # (n, M, 2)
-            rho_v = np.sqrt(np.sum(w0 * w0, axis=-1))
-            b0 = w0 / np.maximum(rho_v, 1e-300)[..., None]
-            b1 = rotate(b0, -alpha[:, None])
-            d_vb = arc_segment_interior_distance(c3, rho_v[..., None], b0[:, :, None],
-                                                 b1[:, :, None], -s3, self.box_a0[None, None],
-                                                 self.box_b0[None, None])
-            swept = np.minimum(swept, d_vb.reshape(n, -1).min(-1))
+        es = self._sweep
+        if es.size:
+            # obstacle vertices seen from the pivot (M, n)
+            wx, wy = es.ax - px, es.ay - py
+            dv = np.sqrt(wx * wx + wy * wy)
+            thv = np.arctan2(wy, wx)
+            on_arc = _inside(thv[..., None], th0, sign, sweep, wrap)  # (M, n, K)
+            d_pa = np.where(on_arc, np.abs(dv[..., None] - rho), np.inf)
+            d_as = _arc_segment(rho, th0, sign, sweep, wrap, _segment_data(px, py, es))
+            swept = np.minimum(swept, (np.minimum(d_pa, d_as).min(0) - r).min(-1))
+            # obstacle vertices turn by -alpha about the pivot relative to the box:
+            # arcs (1, n, M) against the four box edges (4, n, 1)
+            d_vb = _arc_segment(dv.T[None], thv.T[None], -sign, sweep, wrap,
+                                _segment_data(px, py, self.box_edges))
+            swept = np.minimum(swept, d_vb.min(0).min(-1))
 
-            # translation: footprint points run on segments p_mid -> p_end
-            pm, pe = p_mid[:, :, None], p_end[:, :, None]
-            cross_e = segments_cross(pm, pe, a[None, None], b[None, None])
-            d_vp = point_segment_distance(a[None, None], pm, pe)
-            d_tr = np.where(cross_e, 0.0, d_vp) - r[:, None]
-            swept = np.minimum(swept, d_tr.min((1, 2)))
-            shift = (end[:, :2] - mid[:, :2])[:, None]  # (n, 1, 2)
-            cm = p_mid[:, :4]
-            cross_v = segments_cross(a[None, :, None], (a[None] - shift)[:, :, None],
-                                     cm[:, None], np.roll(cm, -1, axis=1)[:, None])
-            swept = np.where(cross_v.any((1, 2)), np.minimum(swept, 0.0), swept)
+            # translation: obstacle vertices against the box rectangle; in its frame they
+            # move straight back by d, so the least distance is a gap between intervals
+            d = np.sqrt(tx * tx + ty * ty)
+            vx, vy = es.ax - cx, es.ay - cy  # (M, n)
+            u = vx * c + vy * s
+            gu = np.maximum(np.maximum(u - d - hl, -hl - u), 0.0)
+            gv = np.maximum(np.abs(vy * c - vx * s) - hw, 0.0)
+            swept = np.minimum(swept, np.sqrt((gu * gu + gv * gv).min(0)))
+            # footprint points' straight paths crossing obstacle edges (M, n, K)
+            ax, ay = es.ax[..., None], es.ay[..., None]
+            ex, ey = es.ex[..., None], es.ey[..., None]
+            tk, tyk = tx[:, None], ty[:, None]
+            qx, qy = ax - mx, ay - my
+            with np.errstate(divide="ignore", invalid="ignore"):
+                inv = 1.0 / (tk * ey - tyk * ex)
+                t = (qx * ey - qy * ex) * inv
+                w = (qx * tyk - qy * tk) * inv
+            crossed = ((t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)).any(0)  # (n, K)
+            # a crossing is a contact: the point's disc radius deep (0 for a box corner)
+            swept = np.minimum(swept, np.where(crossed, -r, np.inf).min(-1))
+            # obstacle vertices against the robots' paths
+            wx, wy = qx[..., 4:], qy[..., 4:]  # robot centre after the turn -> vertex
+            tt = np.clip((wx * tk + wy * tyk) / np.maximum(tk * tk + tyk * tyk, 1e-300),
+                         0.0, 1.0)
+            ddx, ddy = wx - tt * tk, wy - tt * tyk
+            d_rv = np.sqrt((ddx * ddx + ddy * ddy).min(0)) - r[4:]
+            swept = np.minimum(swept, d_rv.min(-1))
         return swept, final

@@ -1,0 +1,179 @@
+"""Collision and clearance code against shapely and against dense sampling of the motion."""
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, Point, Polygon, box
+
+from boxpush import ModelParams, arena_from_mapping, pose_clearance
+from boxpush.clearance import StepSweep
+from boxpush.geometry import (
+    arc_segment_interior_distance,
+    point_segment_distance,
+    rotate,
+    segments_cross,
+)
+from boxpush.kinematics import body_points, box_corners, step_poses, to_world
+
+P = ModelParams()
+
+# thin slivers and sharp corners are where an edge-based test would slip
+ARENA = arena_from_mapping({
+    "bounds": [0, 0, 12, 8], "start": [1.5, 1.5, 0.0], "goal": [10, 6],
+    "obstacles": [
+        [[4, 2], [6, 2], [6, 4], [4, 4]],
+        [[7.0, 1.0], [7.05, 1.0], [7.05, 5.0], [7.0, 5.0]],  # 5 cm thin wall
+        [[8.5, 5.0], [10.5, 5.5], [8.6, 5.2]],  # needle triangle
+        [[2.0, 5.0], [3.5, 4.5], [4.0, 6.0], [3.0, 7.0], [1.8, 6.5]],
+    ]}, name="thin")
+
+
+def shapely_footprint(pose, params=P):
+    body, radii = body_points(params)
+    pts = to_world(np.asarray(pose), body)
+    poly = Polygon(pts[:4])
+    discs = [Point(*pts[k]).buffer(radii[k], quad_segs=256) for k in (4, 5)]
+    return shapely.union_all([poly, *discs])
+
+
+def shapely_clearance(pose, arena=ARENA):
+    fp = shapely_footprint(pose)
+    walls = box(*arena.bounds)
+    if not fp.within(walls):
+        return 0.0
+    obs = [Polygon(o) for o in arena.obstacles]
+    if any(fp.intersects(o) for o in obs):
+        return 0.0
+    return min([fp.distance(walls.exterior)] + [fp.distance(o) for o in obs])
+
+
+def random_poses_near_obstacles(rng, n):
+    """Poses whose centres lie within ~1.5 m of a random obstacle vertex or edge point."""
+    out = []
+    for _ in range(n):
+        o = ARENA.obstacles[rng.integers(len(ARENA.obstacles))]
+        i = rng.integers(len(o))
+        t = rng.random() if rng.random() < 0.6 else 0.0  # corners get many samples
+        p = o[i] + t * (np.roll(o, -1, 0)[i] - o[i])
+        out.append([*(p + rng.normal(0, 0.8, 2)), rng.uniform(-np.pi, np.pi)])
+    return np.array(out)
+
+
+def test_pose_clearance_matches_shapely_on_random_poses():
+    rng = np.random.default_rng(7)
+    poses = random_poses_near_obstacles(rng, 2500)
+    ours = pose_clearance(ARENA, poses, P)
+    ref = np.array([shapely_clearance(p) for p in poses])
+    # shapely's discs are 1024-gons: their distances may be up to r (1 - cos(pi/1024)) high
+    tol = P.robot_radius_m * (1 - np.cos(np.pi / 1024)) + 1e-9
+    np.testing.assert_allclose(ours, ref, atol=tol)
+    touching = ref == 0
+    assert 200 < touching.sum() < 2300  # both cases are well represented
+    assert np.array_equal(ours == 0, touching)
+
+
+def test_corner_contact_counts_as_touching():
+    # the box's front-left corner exactly on the square obstacle's corner (4, 2)
+    hl, hw = P.box_length_m / 2, P.box_width_m / 2
+    pose = np.array([4 - hl, 2 - hw - 0.0, 0.0])
+    assert shapely_clearance(pose) == 0.0
+    assert float(pose_clearance(ARENA, pose, P)) == 0.0
+    pose[1] -= 1e-6
+    assert float(pose_clearance(ARENA, pose, P)) == pytest.approx(1e-6, abs=1e-9)
+
+
+def test_point_segment_and_crossing_kernels_match_shapely():
+    rng = np.random.default_rng(3)
+    p, a, b, c = (rng.uniform(0, 4, (3000, 2)) for _ in range(4))
+    d = point_segment_distance(p, a, b)
+    ref = np.array([Point(*p[i]).distance(LineString([a[i], b[i]])) for i in range(3000)])
+    np.testing.assert_allclose(d, ref, atol=1e-12)
+    x = segments_cross(a, b, c, p)
+    refx = np.array([LineString([a[i], b[i]]).intersects(LineString([c[i], p[i]]))
+                     for i in range(3000)])
+    assert np.array_equal(x, refx)
+
+
+def test_arc_segment_distance_against_dense_arc_samples():
+    rng = np.random.default_rng(5)
+    n = 3000
+    centre = rng.uniform(-1, 1, (n, 2))
+    rho = rng.uniform(0.2, 2, n)
+    phi = rng.uniform(-np.pi, np.pi, n)
+    alpha = rng.uniform(-np.pi / 2, np.pi / 2, n)
+    a, b = rng.uniform(-3, 3, (n, 2)), rng.uniform(-3, 3, (n, 2))
+    a0 = np.column_stack([np.cos(phi), np.sin(phi)])
+    a1 = rotate(a0, alpha)
+    sign = np.where(alpha >= 0, 1.0, -1.0)
+    interior = arc_segment_interior_distance(centre, rho, a0, a1, sign, a, b)
+    # full arc-segment distance: interior terms plus every endpoint-to-other distance
+    ts = np.linspace(0, 1, 4001)
+    arc = centre[:, None] + rho[:, None, None] * rotate(a0[:, None], alpha[:, None] * ts)
+    dense = point_segment_distance(arc, a[:, None], b[:, None]).min(1)
+    ends = np.minimum(point_segment_distance(centre + rho[:, None] * a0, a, b),
+                      point_segment_distance(centre + rho[:, None] * a1, a, b))
+    ends = np.minimum(ends, np.minimum(np.linalg.norm(arc - a[:, None], axis=-1).min(1),
+                                       np.linalg.norm(arc - b[:, None], axis=-1).min(1)))
+    exact = np.minimum(interior, ends)
+    step = rho * np.abs(alpha) / 4000  # arc length between samples
+    assert np.all(exact <= dense + 1e-9)
+    assert np.all(exact >= dense - step / 2 - 1e-9)
+
+
+def dense_swept_clearance(pose, X, n_turn=300, n_push=150):
+    """Least exact pose clearance over densely sampled poses of each move: (n,) and slack."""
+    pose = np.asarray(pose)
+    pivot, mid, end = step_poses(pose, X, P)
+    t = np.linspace(0, 1, n_turn)
+    centre = pivot[:, None] + rotate(pose[:2] - pivot[:, None], X[:, :1] * t)
+    turn = np.concatenate([centre, (pose[2] + X[:, :1] * t)[..., None]], axis=-1)
+    s = np.linspace(0, 1, n_push)
+    push = mid[:, None] + (end - mid)[:, None] * s[None, :, None]
+    poses = np.concatenate([turn, push], axis=1)
+    clear = pose_clearance(ARENA, poses, P).min(1)
+    body, radii = body_points(P)
+    reach = np.linalg.norm(to_world(pose, body) - pivot[:, None], axis=-1).max(1) + P.robot_radius_m
+    slack = np.maximum(reach * np.abs(X[:, 0]) / (n_turn - 1), X[:, 4] / (n_push - 1)) / 2
+    return clear, slack
+
+
+def test_swept_clearance_brackets_dense_sampling_of_the_motion():
+    rng = np.random.default_rng(11)
+    checked = collide = 0
+    for pose in random_poses_near_obstacles(rng, 120):
+        if float(pose_clearance(ARENA, pose, P)) <= 0.02:
+            continue
+        sweep = StepSweep(ARENA, pose, P)
+        lo, hi = np.array(P.xl), np.array(P.xu)
+        X = lo + rng.random((40, 5)) * (hi - lo)
+        pivot, mid, end = step_poses(pose, X, P)
+        swept, final = sweep.evaluate(pivot, X[:, 0], mid, end)
+        dense, slack = dense_swept_clearance(pose, X)
+        ours = np.maximum(swept, 0.0)  # dense sampling reports overlaps as 0
+        # exact value can only be below every sample and above them minus the slack
+        assert np.all(ours <= dense + 1e-9)
+        assert np.all(ours >= dense - slack - 1e-9)
+        # where the move is collision-free, the final-pose value is the exact clearance
+        ok = swept > 0
+        np.testing.assert_allclose(final[ok], pose_clearance(ARENA, end[ok], P),
+                                   atol=1e-9, rtol=0, err_msg="final-pose clearance")
+        checked += len(X)
+        collide += int(np.sum(dense == 0))
+    assert checked > 1000 and collide > 100
+
+
+def test_thin_wall_cannot_be_jumped_by_a_long_push():
+    # the box sits left of the 5 cm wall at x = 7 and pushes 1.8 m right straight through it:
+    # start and end poses are both clear, only the sweep sees the wall
+    pose = np.array([7.0 - 0.6 - 0.15, 4.5, 0.0])
+    X = np.array([[0.0, 0.25, 50.0, 50.0, 1.8]])
+    pivot, mid, end = step_poses(pose, X, P)
+    assert float(pose_clearance(ARENA, pose, P)) > 0
+    assert float(pose_clearance(ARENA, end[0], P)) > 0
+    swept, _ = StepSweep(ARENA, pose, P).evaluate(pivot, X[:, 0], mid, end)
+    assert swept[0] <= 0
+
+
+def test_corners_in_step_sweep_are_the_box_corners():
+    pose = np.array([3.0, 1.0, 0.4])
+    np.testing.assert_allclose(StepSweep(ARENA, pose, P).box_a0, box_corners(pose, P))
