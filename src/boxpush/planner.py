@@ -82,11 +82,11 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
             status, message = "reached", "within epsilon of the goal"
             break
         problem = StepProblem(arena, pose, model, distance=dist)
-        history = _FrontHistory() if keep_history else None
+        history = _FrontHistory() if keep_history else Callback()
         res = minimize(problem, factory(), ("n_eval", evaluations), seed=int(seeds[k]),
                        callback=history, verbose=False, copy_algorithm=False)
         if res.F is None or res.X is None:
-            status, message = "stuck", f"step {k}: no feasible move"
+            status, message = "stuck", f"step {k}: the optimiser found no collision-free move"
             break
         front_F = np.atleast_2d(res.F)
         front_X = np.atleast_2d(res.X)
@@ -102,7 +102,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
             front_F=front_F, front_X=front_X, chosen=i,
             evaluations=int(res.algorithm.evaluator.n_eval),
             hypervolume=hypervolume_2d(front_F, ref), reference_point=ref,
-            history=history.fronts if history is not None else [])
+            history=history.fronts if keep_history else [])
         steps.append(record)
         if on_step is not None:
             on_step(record)

@@ -1,0 +1,58 @@
+"""Arenas load from YAML and bad ones fail with one clear line naming the file and problem."""
+
+import numpy as np
+import pytest
+
+from boxpush import ArenaError, arena_from_mapping, available_arenas, load_arena
+
+GOOD = {"bounds": [0, 0, 10, 8], "start": [1.5, 1.5, 0.0], "goal": [8, 6],
+        "obstacles": [[[4, 3], [6, 3], [5, 5]]]}
+
+
+def test_default_arenas_load_and_are_valid():
+    assert {"map1", "map2"} <= set(available_arenas())
+    for name in ("map1", "map2"):
+        a = load_arena(name)
+        assert a.name == name and len(a.obstacles) >= 3
+        g = a.geometry()
+        assert set(g) == {"bounds", "obstacles", "start", "goal"}
+
+
+def test_user_arena_file_and_clockwise_polygons(tmp_path):
+    f = tmp_path / "mine.yaml"
+    f.write_text("bounds: [0, 0, 10, 8]\nstart: [1.5, 1.5, 0]\ngoal: [8, 6]\n"
+                 "obstacles:\n  - [[4, 3], [5, 5], [6, 3]]\n")  # clockwise
+    a = load_arena(f)
+    assert a.name == "mine"
+    o = a.obstacles[0]
+    assert 0.5 * np.sum(o[:, 0] * np.roll(o[:, 1], -1) - np.roll(o[:, 0], -1) * o[:, 1]) > 0
+
+
+@pytest.mark.parametrize("change,message", [
+    ({"obstacles": [[[4, 3], [6, 3], [6, 5], [5, 4], [4, 5]]]},
+     r"obstacles\[0\]: not a strictly convex"),
+    ({"obstacles": [[[8, 3], [11, 3], [9, 5]]]}, r"obstacles\[0\]: lies outside the walls"),
+    ({"start": [5, 3.5, 0]}, r"start=\[5\.0, 3\.5\] is inside an obstacle"),
+    ({"goal": [12, 6]}, r"goal=\[12\.0, 6\.0\] is outside the walls"),
+    ({"bounds": [0, 0, -1, 8]}, r"bounds=.*positive size"),
+    ({"bounds": [0, 0, 10]}, r"bounds=.*list of 4"),
+    ({"colour": "red"}, r"unknown key 'colour'"),
+    ({"obstacles": [[[1, 2], [3, 4]]]}, r"obstacles\[0\]: must be a list of at least 3"),
+])
+def test_bad_arenas_raise_one_line_errors(change, message):
+    data = {**GOOD, **change}
+    with pytest.raises(ArenaError, match=r"^arena bad\.yaml: " + message) as info:
+        arena_from_mapping(data, source="bad.yaml")
+    assert "\n" not in str(info.value)
+
+
+def test_unknown_arena_name_lists_available():
+    with pytest.raises(ArenaError, match=r"arena 'nowhere': unknown \(available: .*map1"):
+        load_arena("nowhere")
+
+
+def test_invalid_yaml_is_named(tmp_path):
+    f = tmp_path / "broken.yaml"
+    f.write_text("bounds: [0, 0, 10\n")
+    with pytest.raises(ArenaError, match=r"broken\.yaml: not valid YAML"):
+        load_arena(f)

@@ -1,0 +1,129 @@
+"""The planner reaches the goal on the default arenas, stops when stuck, and is reproducible."""
+
+import numpy as np
+import pytest
+from pymoo.algorithms.moo.nsga2 import NSGA2
+
+from boxpush import (
+    ArenaError,
+    ModelParams,
+    arena_from_mapping,
+    choose,
+    hypervolume_2d,
+    load_arena,
+    plan,
+    pose_clearance,
+)
+from boxpush.distance import GeodesicDistance
+
+WALL = arena_from_mapping({"bounds": [0, 0, 16, 10], "start": [2, 5, 0], "goal": [14, 5],
+                           "obstacles": [[[7, 2], [7.5, 2], [7.5, 8], [7, 8]]]}, name="wall")
+
+
+@pytest.mark.parametrize("name", ["map1", "map2"])
+def test_nsga2_reaches_goal_on_default_arenas_with_reduced_budget(name):
+    arena = load_arena(name)
+    traj = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000)
+    assert traj.status == "reached", traj.message
+    p = ModelParams()
+    assert np.hypot(*(traj.final_pose[:2] - arena.goal_xy)) <= p.epsilon_m
+    assert 8 <= len(traj.steps) <= 16
+    # every pose along the way keeps the hard clearance, and each step starts where the
+    # last one ended
+    poses = traj.path()
+    assert np.all(pose_clearance(arena, poses, p) >= p.min_clearance_m - 1e-9)
+    for a, b in zip(traj.steps, traj.steps[1:], strict=False):
+        np.testing.assert_array_equal(a.next_pose, b.pose)
+    # the path detours: it is longer than the straight line from start to goal
+    length = np.sum(np.hypot(*np.diff(poses[:, :2], axis=0).T))
+    assert length > 1.02 * np.hypot(*(arena.goal_xy - arena.start_pose[:2]))
+
+
+def test_step_records_are_consistent():
+    arena = load_arena("map1")
+    traj = plan(arena, NSGA2(pop_size=20), seed=3, evaluations=400, max_steps=2)
+    assert len(traj.steps) == 2 and traj.status == "max_steps"
+    for s in traj.steps:
+        c = s.components
+        assert c["f1"] == pytest.approx(c["t1"] + c["t2"] + c["t3"])
+        assert c["f2"] == pytest.approx(c["e1"] + c["e2"] + c["e3"] + c["e4"])
+        np.testing.assert_array_equal(s.front_F[s.chosen], [c["f1"], c["f2"]])
+        np.testing.assert_array_equal(s.front_X[s.chosen], s.decision)
+        assert s.chosen == choose(s.front_F)
+        assert s.evaluations == 400
+        assert s.hypervolume == pytest.approx(hypervolume_2d(s.front_F, s.reference_point))
+        assert len(s.history) >= 1 and s.history[-1][0] == 400
+    assert traj.evaluations == 800
+    quiet = plan(arena, NSGA2(pop_size=20), seed=3, evaluations=400, max_steps=2,
+                 keep_history=False)
+    assert all(s.history == [] for s in quiet.steps)
+    np.testing.assert_array_equal(quiet.path(), traj.path())
+
+
+def test_same_seed_same_trajectory_other_seed_differs():
+    arena = load_arena("map1")
+    runs = [plan(arena, NSGA2(pop_size=20), seed=s, evaluations=300, max_steps=2)
+            for s in (5, 5, 6)]
+    a, b, c = ([s.decision for s in r.steps] for r in runs)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+def test_wall_between_start_and_goal_stuck_with_euclidean_reached_with_geodesic():
+    stuck = plan(WALL, NSGA2(pop_size=40), seed=0, evaluations=2000, max_steps=30)
+    assert stuck.status == "stuck", stuck.message
+    assert len(stuck.steps) < 10  # ended by detection, well before max_steps
+    # it stalled in front of the wall, not past it
+    assert stuck.final_pose[0] < 7.0
+    around = plan(WALL, NSGA2(pop_size=40), seed=0, evaluations=2000, max_steps=30,
+                  distance="geodesic")
+    assert around.status == "reached", around.message
+    assert np.any(np.abs(around.path()[:, 1] - 5.0) > 3.0)  # went round an end of the wall
+
+
+def test_no_progress_is_detected_by_patience():
+    # a goal right behind the wall's middle: euclidean greedy pushes into the wall face
+    traj = plan(WALL, NSGA2(pop_size=40), seed=1, evaluations=2000, stall_patience=1,
+                max_steps=30)
+    assert traj.status == "stuck"
+
+
+def test_geodesic_distance_against_hand_worked_path_round_the_wall():
+    # from (2, 5) the shortest way to (14, 5) round the wall (x 7..7.5, y 2..8) inflated by
+    # W/2 = 0.4 passes the corners (6.6, 8.4) and (7.9, 8.4)
+    g = GeodesicDistance(WALL, ModelParams(), cell_m=0.05)
+    hand = (np.hypot(6.6 - 2, 8.4 - 5) + (7.9 - 6.6) + np.hypot(14 - 7.9, 8.4 - 5))
+    got = float(g(np.array([2.0, 5.0])))
+    assert hand <= got <= hand * 1.085  # 8-connected grid paths overestimate by < 8.3 %
+    assert float(g(WALL.goal_xy)) == pytest.approx(0.0, abs=0.05)
+    # far from obstacles, in sight of the goal, it is the straight-line distance
+    assert float(g(np.array([12.0, 5.0]))) == pytest.approx(2.0, rel=0.01)
+
+
+def test_bad_planner_arguments_raise():
+    arena = load_arena("map1")
+    with pytest.raises(ValueError, match=r"budget\.evaluations=0: must be a positive"):
+        plan(arena, NSGA2(pop_size=20), seed=0, evaluations=0)
+    with pytest.raises(ValueError, match=r"planner\.distance='manhattan': must be one of"):
+        plan(arena, NSGA2(pop_size=20), seed=0, evaluations=100, distance="manhattan")
+    squeezed = arena_from_mapping({"bounds": [0, 0, 10, 10], "start": [0.7, 5, 0],
+                                   "goal": [8, 5]}, name="squeezed")
+    with pytest.raises(ArenaError, match=r"start=.*clearance"):
+        plan(squeezed, NSGA2(pop_size=20), seed=0, evaluations=100)
+
+
+def test_choose_least_normalised_sum_with_deterministic_ties():
+    F = np.array([[0.0, 10.0], [1.0, 4.0], [2.0, 3.0], [4.0, 0.0]])
+    # normalised sums: 1.0, 0.65, 0.8, 1.0
+    assert choose(F) == 1
+    tie = np.array([[0.0, 1.0], [1.0, 0.0]])  # both sum to 1: smaller f1 wins
+    assert choose(tie) == 0
+    assert choose(tie[::-1]) == 1
+    assert choose(np.array([[3.0, 3.0]])) == 0
+
+
+def test_hypervolume_2d_hand_worked():
+    F = np.array([[1.0, 3.0], [2.0, 2.0], [3.0, 1.0], [2.5, 2.5]])  # last one dominated
+    # staircase under ref (4, 4): 1*(4-3)... widths 1,1,1 heights 1,2,3 -> 6
+    assert hypervolume_2d(F, np.array([4.0, 4.0])) == pytest.approx(6.0)
+    assert hypervolume_2d(F, np.array([0.5, 0.5])) == 0.0
