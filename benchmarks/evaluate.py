@@ -15,7 +15,7 @@ import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
-from boxpush import StepProblem, load_arena
+from boxpush import StepProblem, load_arena, plan
 from boxpush.mopso import MOPSO
 
 
@@ -61,14 +61,25 @@ def main() -> None:
     rng = np.random.default_rng(0)
     poses = {"start pose (open space)": arena.start_pose,
              "next to obstacle 1": np.array([5.2, 4.6, 0.69])}
-    print("| pose | obstacles in sweep | candidates/s, batch 100 | candidates/s, batch 10000 |")
+    print("| pose | obstacle edges in sweep | candidates/s, batch 100 | "
+          "candidates/s, batch 10000 |")
     print("|---|---|---|---|")
     for label, pose in poses.items():
         problem = StepProblem(arena, pose)
         n_obs = len(problem.sweep.sweep_set[0])
         b100 = throughput(problem, 100, 200_000, rng)
         b10k = throughput(problem, 10_000, 200_000, rng)
-        print(f"| {label} | {n_obs} edges | {b100:,.0f} | {b10k:,.0f} |")
+        print(f"| {label} | {n_obs} | {b100:,.0f} | {b10k:,.0f} |")
+    # the poses a real run visits: harmonic mean = total candidates / total time
+    path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+    rates = {b: [] for b in (100, 10_000)}
+    for pose in path:
+        problem = StepProblem(arena, pose)
+        for b in rates:
+            rates[b].append(throughput(problem, b, 50_000, rng))
+    mean = {b: len(v) / sum(1 / r for r in v) for b, v in rates.items()}
+    print(f"| all {len(path)} poses of a map1 run (harmonic mean) | - | {mean[100]:,.0f} | "
+          f"{mean[10_000]:,.0f} |")
     print()
     print(f"Optimiser steps ({args.evaluations} evaluations, population 100, "
           f"{args.repeats} seeds, CPU time):")

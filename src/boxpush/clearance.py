@@ -175,11 +175,13 @@ class StepSweep:
         return np.vstack(polys), np.vstack([np.roll(o, -1, axis=0) for o in polys])
 
     def _pose_terms(self, x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray,
-                    c: np.ndarray, s: np.ndarray, es: _EdgeSet) -> np.ndarray:
+                    c: np.ndarray, s: np.ndarray, es: _EdgeSet,
+                    vertices: bool = True) -> np.ndarray:
         """Least distance at poses without the overlap test: points x, y (n, K) -> (n,).
 
         Footprint points against obstacle edges, and obstacle vertices against the box
-        rectangle (measured in the box frame: centre cx, cy (1, n), heading cos c, sin s).
+        rectangle (measured in the box frame: centre cx, cy (1, n), heading cos c, sin s),
+        unless ``vertices`` is False (the caller covers them another way).
         """
         xmin, ymin, xmax, ymax = self.arena.bounds
         r = self.radii
@@ -191,11 +193,13 @@ class StepSweep:
             t = np.clip((wx * ex + wy * ey) * es.inv_len2[..., None], 0.0, 1.0)
             dx, dy = wx - t * ex, wy - t * ey
             dp = np.sqrt((dx * dx + dy * dy).min(0)) - r
+            d = np.minimum(d, dp.min(-1))
+            if not vertices:
+                return d
             vx, vy = es.ax - cx, es.ay - cy  # obstacle vertices relative to the centre (M, n)
             gu = np.maximum(np.abs(vx * c + vy * s) - self.params.box_length_m / 2, 0.0)
             gv = np.maximum(np.abs(vy * c - vx * s) - self.params.box_width_m / 2, 0.0)
-            dv = np.sqrt((gu * gu + gv * gv).min(0))
-            d = np.minimum(d, np.minimum(dp.min(-1), dv))
+            d = np.minimum(d, np.sqrt((gu * gu + gv * gv).min(0)))
         return d
 
     def evaluate(self, pivot: np.ndarray, alpha: np.ndarray, mid: np.ndarray,
@@ -216,7 +220,10 @@ class StepSweep:
         my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
         final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
                                  self._final)
-        swept = np.minimum(final, self._pose_terms(mx, my, cx, cy, c, s, self._sweep))
+        # after the turn; obstacle vertices against the box are covered by the translation's
+        # interval test below, which includes this pose
+        swept = np.minimum(final, self._pose_terms(mx, my, cx, cy, c, s, self._sweep,
+                                                   vertices=False))
         swept = np.minimum(swept, self.start_clearance)
 
         # turn: footprint point k runs on an arc about the pivot from angle th0[k]

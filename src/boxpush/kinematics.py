@@ -70,10 +70,18 @@ def step_poses(pose: np.ndarray, X: np.ndarray,
     pose = np.asarray(pose, dtype=float)
     X = np.atleast_2d(np.asarray(X, dtype=float))
     alpha, d1, d = X[:, 0], X[:, 1], X[:, 4]
-    pivot = pivot_point(pose, d1, params)
-    centre = rotate_about(np.broadcast_to(pose[:2], pivot.shape), pivot, alpha)
+    hl, off = params.box_length_m / 2, params.contact_offset_m
+    c0, s0 = np.cos(pose[2]), np.sin(pose[2])
+    # pivot in the body frame is (-L/2, offset - d1); written out per coordinate for speed
+    lat = off - d1
+    ix = pose[0] - hl * c0 - s0 * lat
+    iy = pose[1] - hl * s0 + c0 * lat
+    ca, sa = np.cos(alpha), np.sin(alpha)
+    vx, vy = pose[0] - ix, pose[1] - iy
+    cx = ix + ca * vx - sa * vy  # corrected eqs. (1)-(2)
+    cy = iy + sa * vx + ca * vy
     heading = pose[2] + alpha
-    mid = np.column_stack([centre, heading])
-    end = np.column_stack([centre[:, 0] + d * np.cos(heading), centre[:, 1] + d * np.sin(heading),
-                           heading])
+    pivot = np.column_stack([ix, iy])
+    mid = np.column_stack([cx, cy, heading])
+    end = np.column_stack([cx + d * np.cos(heading), cy + d * np.sin(heading), heading])
     return pivot, mid, end

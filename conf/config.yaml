@@ -1,0 +1,67 @@
+# Experiment configuration: one box-pushing run (python -m experiments run) or, with -m,
+# the paper's sweep over arenas x algorithms x seeds (python -m experiments run -m seed=0..9).
+# Schema: experiments.config.Config (a mistyped key or a wrong type fails at composition).
+defaults:
+  - base_config            # the structured schema (experiments/config.py)
+  - _self_
+  - arena: map1            # conf/arena/<name>.yaml
+  - algorithm: mopso       # conf/algorithm/<name>.yaml
+  - override hydra/launcher: joblib   # n_jobs=-1: all cores; hydra/launcher=basic: one at a time
+
+seed: 0                    # run seed; every step's optimiser seed is drawn from it
+
+budget:
+  evaluations: 10000       # problem evaluations per step, the same for every algorithm
+
+# Model constants and decision-variable bounds (boxpush.ModelParams), SI units.
+model:
+  box_length_m: 1.2        # L [m], box length along its heading
+  box_width_m: 0.8         # W [m], the rear edge EF the robots push on
+  mass_kg: 40.0            # m [kg], box mass
+  contact_offset_m: 0.25   # [m] each contact point's distance from the centre of EF
+  robot_radius_m: 0.15     # [m] robots are discs centred this far behind their contacts
+  k_time: 20.0             # t3 = k_time * sqrt(S) [s / sqrt(m)]
+  k_energy: 400.0          # E3 = k_energy * S [J / m]
+  k_penalty: 500.0         # E4 = k_penalty * 2^(-clearance / 1 m) [J]
+  epsilon_m: 0.3           # [m] goal reached when the box centre is this close to the goal
+  min_clearance_m: 0.05    # [m] hard constraint: swept clearance of box and robots >= this
+  alpha_max_rad: 1.0471975511965976   # [rad] turn alpha in [-alpha_max, alpha_max] (pi/3)
+  d1_min_m: 0.05           # [m] the pivot keeps this distance from both contact points
+  f_rot_min_n: 5.0         # [N] lower bound of the rotation force
+  f_rot_max_n: 100.0       # [N] upper bound of the rotation force
+  f_trans_min_n: 5.0       # [N] lower bound of the translation force
+  f_trans_max_n: 100.0     # [N] upper bound of the translation force
+  d_min_m: 0.0             # [m] lower bound of the translation distance
+  d_max_m: 2.0             # [m] upper bound of the translation distance
+
+planner:
+  max_steps: 30            # steps before a run ends with status max_steps
+  distance: euclidean      # distance to goal S: euclidean (paper's eq. 12) or geodesic
+  geodesic_cell_m: 0.1     # [m] grid cell of the geodesic distance
+  progress_tol_m: 0.001    # [m] a step gaining less than this towards the goal stalls
+  stall_patience: 3        # this many stalled steps in a row end the run as stuck
+
+output:
+  recording: true          # write recording.rrd (rerun) into every run directory
+
+hydra:
+  job:
+    name: boxpush
+    chdir: false           # runs write into hydra.runtime.output_dir explicitly
+  run:
+    dir: results/runs/${now:%Y-%m-%d}_${now:%H-%M-%S}_${arena.name}_${algorithm.name}_seed${seed}
+  sweep:
+    dir: results/sweeps/${now:%Y-%m-%d}_${now:%H-%M-%S}
+    subdir: ${arena.name}_${algorithm.name}_seed${seed}
+  sweeper:
+    params:                # the default multirun: every arena x both algorithms
+      arena: map1,map2
+      algorithm: mopso,nsga2
+  callbacks:
+    report:
+      _target_: experiments.callbacks.ReportCallback
+  help:
+    app_name: python -m experiments run
+    header: |
+      ${hydra.help.app_name}: plan box-pushing runs (one run, or a sweep with -m).
+      Example: python -m experiments run -m seed=0..9   (2 arenas x 2 algorithms x 10 seeds)

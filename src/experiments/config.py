@@ -1,0 +1,134 @@
+"""Structured-config schema of an experiment run, registered in Hydra's ConfigStore.
+
+The YAML files under ``conf/`` fill these dataclasses in; because the root config is typed,
+a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at composition.
+
+- ``base_config``: the root schema (``Config``), first entry of ``conf/config.yaml``'s defaults.
+- ``mopso_schema``, ``nsga2_schema``: the per-algorithm schemas, first entries of
+  ``conf/algorithm/<name>.yaml``'s defaults (``/<name>_schema@_here_``; stored outside any
+  group so that they are not offered as choices). A new algorithm with its own keys adds a
+  subclass of ``AlgorithmConfig`` here and stores it as ``<name>_schema``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+# conf/ lives at the repository root (src/experiments/config.py -> parents[2]).
+CONF_DIR: Path = Path(__file__).resolve().parents[2] / "conf"
+
+
+@dataclass
+class BudgetConfig:
+    evaluations: int = 10_000  # problem evaluations per step, the same for every algorithm
+
+
+@dataclass
+class ModelConfig:
+    """Mirror of boxpush.ModelParams (SI units); its __post_init__ checks the ranges."""
+
+    box_length_m: float = 1.2
+    box_width_m: float = 0.8
+    mass_kg: float = 40.0
+    contact_offset_m: float = 0.25
+    robot_radius_m: float = 0.15
+    k_time: float = 20.0
+    k_energy: float = 400.0
+    k_penalty: float = 500.0
+    epsilon_m: float = 0.3
+    min_clearance_m: float = 0.05
+    alpha_max_rad: float = math.pi / 3
+    d1_min_m: float = 0.05
+    f_rot_min_n: float = 5.0
+    f_rot_max_n: float = 100.0
+    f_trans_min_n: float = 5.0
+    f_trans_max_n: float = 100.0
+    d_min_m: float = 0.0
+    d_max_m: float = 2.0
+
+
+@dataclass
+class PlannerConfig:
+    max_steps: int = 30  # steps before a run ends with status max_steps
+    distance: str = "euclidean"  # distance to goal S: euclidean (paper) or geodesic
+    geodesic_cell_m: float = 0.1  # grid cell of the geodesic distance [m]
+    progress_tol_m: float = 0.001  # a step gaining less than this towards the goal stalls [m]
+    stall_patience: int = 3  # this many stalled steps in a row end the run as stuck
+
+
+@dataclass
+class OutputConfig:
+    recording: bool = True  # write recording.rrd (rerun) next to the CSV files
+
+
+@dataclass
+class ArenaConfig:
+    name: str = MISSING
+    bounds: list[float] = MISSING  # xmin, ymin, xmax, ymax [m]
+    start: list[float] = MISSING  # x [m], y [m], heading [rad]
+    goal: list[float] = MISSING  # x [m], y [m]
+    obstacles: list[Any] = field(default_factory=list)  # convex polygons: lists of [x, y]
+    description: str = ""
+
+
+@dataclass
+class AlgorithmConfig:
+    name: str = MISSING  # key of experiments.algorithms.REGISTRY
+    pop_size: int = 100  # population / swarm size, the same for every algorithm
+
+
+@dataclass
+class MopsoConfig(AlgorithmConfig):
+    """Keyword arguments of boxpush.mopso.MOPSO (see its docstring for their meaning)."""
+
+    archive_size: int = 100
+    n_div: int = 30
+    w: float = 0.4
+    mutation_rate: float = 0.5
+    boundary: str = "bound"
+    boundary_velocity: float = -1.0
+    grid_fitness_x: float = 10.0
+    velocity: str = "coello"
+    velocity_limit: float | None = None
+    mutation: str = "coello"
+    mutation_exponent: float | None = None
+    pm_eta: float = 20.0
+    pm_prob: float | None = None
+    pm_fraction: float = 0.15
+
+
+@dataclass
+class NSGA2Config(AlgorithmConfig):
+    """pymoo NSGA2 with its default operators; the SBX and PM parameters are exposed."""
+
+    sbx_eta: float = 15.0
+    sbx_prob: float = 0.9
+    pm_eta: float = 20.0
+
+
+@dataclass
+class Config:
+    seed: int = 0
+    budget: BudgetConfig = field(default_factory=BudgetConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+    arena: ArenaConfig = MISSING
+    algorithm: AlgorithmConfig = MISSING
+
+
+def register_configs() -> None:
+    """Store the schemas in Hydra's ConfigStore (idempotent)."""
+    cs = ConfigStore.instance()
+    cs.store(name="base_config", node=Config)
+    cs.store(name="mopso_schema", node=MopsoConfig)
+    cs.store(name="nsga2_schema", node=NSGA2Config)
+
+
+register_configs()

@@ -1,0 +1,256 @@
+"""The files of a run directory: summary.json, steps.csv, fronts.csv; atomic writes; completeness.
+
+Units (all SI, angles in radians) of ``steps.csv``, one row per step, step counted from 1:
+
+- ``x, y`` [m], ``heading`` [rad]: the box centre's pose before the step;
+  ``x_next, y_next, heading_next``: after it.
+- decision: ``alpha`` [rad] turn, ``pivot_x, pivot_y`` [m] the pivot I in world coordinates,
+  ``d1`` [m] pivot to R1's contact, ``f_rot`` [N], ``f_trans`` [N], ``d`` [m] translation.
+- time ``t1`` (rotation), ``t2`` (translation), ``t3`` (remaining-distance estimate) and
+  ``f1`` [s]; energy ``e1`` (rotation), ``e2`` (translation), ``e3`` (remaining distance),
+  ``e4`` (obstacle penalty) and ``f2`` [J]; ``clearance`` [m] of the swept footprint;
+  ``distance_to_goal`` [m] after the step (planner.distance metric).
+- ``front_size``: members of the step's final front; ``hypervolume`` [s*J] of that front
+  w.r.t. the null move's objectives.
+
+``fronts.csv`` holds every step's final front, one row per member: ``step, index`` (in the
+front sorted by f1 then f2), ``f1`` [s], ``f2`` [J], the decision ``alpha, d1, f_rot,
+f_trans, d`` and ``chosen`` (1 for the solution the step executed). Floats are written with
+``repr`` (shortest exact round-trip), so the same config and seed give byte-identical files.
+Every file is written to ``<name>.tmp`` and renamed when complete; ``summary.json`` last.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from boxpush import Trajectory
+
+SUMMARY = "summary.json"
+STEPS = "steps.csv"
+FRONTS = "fronts.csv"
+RECORDING = "recording.rrd"
+
+STEPS_COLUMNS: tuple[str, ...] = (
+    "step", "x", "y", "heading", "alpha", "pivot_x", "pivot_y", "d1", "f_rot", "f_trans", "d",
+    "x_next", "y_next", "heading_next", "t1", "t2", "t3", "f1", "e1", "e2", "e3", "e4", "f2",
+    "clearance", "distance_to_goal", "front_size", "hypervolume",
+)
+FRONTS_COLUMNS: tuple[str, ...] = (
+    "step", "index", "f1", "f2", "alpha", "d1", "f_rot", "f_trans", "d", "chosen",
+)
+SUMMARY_KEYS: tuple[str, ...] = (
+    "arena", "algorithm", "seed", "status", "message", "steps", "total_energy_J",
+    "total_time_s", "physical_energy_J", "physical_time_s", "min_clearance_m", "evaluations",
+    "wall_clock_s", "distance", "budget_evaluations", "model", "arena_geometry", "versions",
+    "config", "config_hash",
+)
+VERSION_PACKAGES: tuple[str, ...] = (
+    "boxpush", "numpy", "pandas", "pymoo", "hydra-core", "omegaconf", "rerun-sdk",
+)
+
+
+def tmp_path(path: Path) -> Path:
+    """Where ``path`` is written before it is renamed into place."""
+    return path.with_name(path.name + ".tmp")
+
+
+def atomic_write(path: Path, write: Callable[[Path], Any]) -> Path:
+    """Call ``write(tmp)`` then rename tmp to ``path``; a failure leaves ``path`` untouched."""
+    path = Path(path)
+    tmp = tmp_path(path)
+    try:
+        write(tmp)
+        with open(tmp, "rb") as fh:  # the data is on disk before the rename makes it visible
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8", newline=""))
+
+
+def _num(v: Any) -> str:
+    """Exact, platform-independent text of a number."""
+    if isinstance(v, (bool, int)):
+        return str(int(v))
+    return repr(float(v))
+
+
+def _csv_text(columns: Iterable[str], rows: Iterable[Iterable[Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for row in rows:
+        w.writerow([_num(v) for v in row])
+    return buf.getvalue()
+
+
+def steps_csv(traj: Trajectory) -> str:
+    """The text of steps.csv for a trajectory."""
+    rows = []
+    for s in traj.steps:
+        c = s.components
+        alpha, d1, f_rot, f_trans, d = (float(v) for v in s.decision)
+        rows.append([
+            s.index + 1, *map(float, s.pose), alpha, float(s.pivot[0]), float(s.pivot[1]),
+            d1, f_rot, f_trans, d, *map(float, s.next_pose),
+            *(c[k] for k in ("t1", "t2", "t3", "f1", "e1", "e2", "e3", "e4", "f2",
+                             "clearance", "distance_to_goal")),
+            len(s.front_F), s.hypervolume,
+        ])
+    return _csv_text(STEPS_COLUMNS, rows)
+
+
+def fronts_csv(traj: Trajectory) -> str:
+    """The text of fronts.csv for a trajectory."""
+    rows = []
+    for s in traj.steps:
+        for i, (f, x) in enumerate(zip(s.front_F, s.front_X, strict=True)):
+            rows.append([s.index + 1, i, float(f[0]), float(f[1]), *map(float, x),
+                         int(i == s.chosen)])
+    return _csv_text(FRONTS_COLUMNS, rows)
+
+
+def config_hash(config: Mapping[str, Any]) -> str:
+    """sha256 of the canonical JSON of a resolved job config (without the hydra node)."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=True)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of python and the packages a result depends on ("unknown" when missing)."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version()}
+    for name in VERSION_PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "unknown"
+    return out
+
+
+def _finite_or_none(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def summary_dict(traj: Trajectory, *, arena: str, algorithm: str, seed: int, distance: str,
+                 budget_evaluations: int, wall_clock_s: float, model: Mapping[str, float],
+                 arena_geometry: Mapping[str, Any], config: Mapping[str, Any]) -> dict[str, Any]:
+    """The summary.json object (keys SUMMARY_KEYS, then final_pose)."""
+    return {
+        "arena": arena,
+        "algorithm": algorithm,
+        "seed": int(seed),
+        "status": traj.status,
+        "message": traj.message,
+        "steps": len(traj.steps),
+        "total_energy_J": traj.total("f2"),
+        "total_time_s": traj.total("f1"),
+        "physical_energy_J": traj.total("e1") + traj.total("e2"),
+        "physical_time_s": traj.total("t1") + traj.total("t2"),
+        "min_clearance_m": _finite_or_none(traj.min_clearance),  # null for a 0-step run
+        "evaluations": traj.evaluations,
+        "wall_clock_s": float(wall_clock_s),
+        "distance": distance,
+        "budget_evaluations": int(budget_evaluations),
+        "model": dict(model),
+        "arena_geometry": dict(arena_geometry),
+        "versions": package_versions(),
+        "config": dict(config),
+        "config_hash": config_hash(config),
+        "final_pose": [float(v) for v in traj.final_pose],
+    }
+
+
+def summary_json(summary: Mapping[str, Any]) -> str:
+    return json.dumps(summary, indent=2, allow_nan=False) + "\n"
+
+
+def _stage(path: Path, write: Callable[[Path], Any]) -> Path:
+    """Write ``path``'s content to its tmp name, on disk; returns the tmp path."""
+    tmp = tmp_path(path)
+    write(tmp)
+    with open(tmp, "rb") as fh:
+        os.fsync(fh.fileno())
+    return tmp
+
+
+def write_run(run_dir: Path, traj: Trajectory, summary: Mapping[str, Any],
+              recording: Callable[[Path], Any] | None = None) -> list[Path]:
+    """Write steps.csv, fronts.csv, recording.rrd (if ``recording``) and summary.json.
+
+    Everything is first written to ``<name>.tmp``; only when all of it is on disk is an old
+    summary.json removed, the files renamed into place and summary.json renamed last. So a
+    run killed at any point never leaves a summary.json beside files of another run, and an
+    older complete run stays untouched until the new one is fully written.
+    ``recording(tmp_path)`` writes the recording to the path it is given.
+    """
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    writers: list[tuple[Path, Callable[[Path], Any]]] = [
+        (run_dir / STEPS, lambda p: p.write_text(steps_csv(traj), encoding="utf-8", newline="")),
+        (run_dir / FRONTS, lambda p: p.write_text(fronts_csv(traj), encoding="utf-8",
+                                                  newline="")),
+    ]
+    if recording is not None:
+        writers.append((run_dir / RECORDING, recording))
+    text = summary_json(summary)  # fails (NaN, non-JSON value) before anything is staged
+    writers.append((run_dir / SUMMARY, lambda p: p.write_text(text, encoding="utf-8")))
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for final, write in writers:
+            staged.append((_stage(final, write), final))
+    except BaseException:
+        for final, _ in writers:
+            tmp_path(final).unlink(missing_ok=True)
+        raise
+    (run_dir / SUMMARY).unlink(missing_ok=True)  # from here on the directory is incomplete
+    if recording is None:
+        (run_dir / RECORDING).unlink(missing_ok=True)  # a stale one belongs to another run
+    for tmp, final in staged:  # summary.json is last in `staged`
+        os.replace(tmp, final)
+    return [final for _, final in staged]
+
+
+def read_summary(run_dir: Path) -> dict[str, Any] | None:
+    """The parsed summary.json, or None if it is missing, unreadable or not a JSON object."""
+    try:
+        data = json.loads((Path(run_dir) / SUMMARY).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def complete_summary(run_dir: Path, expected_hash: str, *,
+                     recording: bool = False) -> dict[str, Any] | None:
+    """The summary of a complete run of the config with ``expected_hash``, else None.
+
+    Complete: summary.json parses, has every key of SUMMARY_KEYS and the same config_hash,
+    and steps.csv, fronts.csv (and recording.rrd if ``recording``) exist.
+    """
+    run_dir = Path(run_dir)
+    summary = read_summary(run_dir)
+    if summary is None or any(k not in summary for k in SUMMARY_KEYS):
+        return None
+    if summary.get("config_hash") != expected_hash:
+        return None
+    needed = [STEPS, FRONTS] + ([RECORDING] if recording else [])
+    if not all((run_dir / name).is_file() for name in needed):
+        return None
+    return summary

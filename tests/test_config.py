@@ -1,0 +1,118 @@
+"""Config composition: schema, defaults that mirror the model, and domain validation."""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
+
+import boxpush
+from boxpush.mopso import MOPSO
+from experiments.algorithms import REGISTRY, build_algorithm
+from experiments.app import ConfigError, plain_config, validate
+from experiments.config import CONF_DIR, MopsoConfig, NSGA2Config
+
+
+@pytest.fixture()
+def cfg_of():
+    """compose(overrides) -> the composed config (with its hydra node)."""
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        yield lambda *ov: compose("config", overrides=list(ov), return_hydra_config=True)
+    GlobalHydra.instance().clear()
+
+
+def test_defaults_compose_to_the_paper_setup(cfg_of):
+    cfg = cfg_of()
+    assert cfg.seed == 0
+    assert cfg.budget.evaluations == 10_000
+    assert cfg.algorithm.name == "mopso" and cfg.algorithm.pop_size == 100
+    assert cfg.arena.name == "map1"
+    assert OmegaConf.get_type(cfg.algorithm) is MopsoConfig
+    assert cfg.hydra.runtime.choices["hydra/launcher"] == "joblib"
+    assert dict(cfg.hydra.sweeper.params) == {"arena": "map1,map2", "algorithm": "mopso,nsga2"}
+    assert cfg.hydra.sweep.subdir == "map1_mopso_seed0"  # named from the run, not job number
+    assert cfg_of("seed=4", "algorithm=nsga2").hydra.sweep.subdir == "map1_nsga2_seed4"
+    assert cfg.hydra.job.chdir is False
+    assert cfg.hydra.callbacks.report._target_ == "experiments.callbacks.ReportCallback"
+
+
+def test_model_node_mirrors_every_model_param(cfg_of):
+    model = OmegaConf.to_container(cfg_of().model)
+    assert model == dataclasses.asdict(boxpush.ModelParams())
+
+
+def test_planner_node_defaults_equal_plan_defaults(cfg_of):
+    planner = OmegaConf.to_container(cfg_of().planner)
+    sig = inspect.signature(boxpush.plan).parameters
+    assert planner == {k: sig[k].default for k in planner}
+
+
+def test_mopso_node_defaults_equal_the_constructor_defaults(cfg_of):
+    alg = OmegaConf.to_container(cfg_of().algorithm)
+    sig = inspect.signature(MOPSO.__init__).parameters
+    for key, value in alg.items():
+        if key != "name":
+            assert sig[key].default == value, key
+
+
+def test_nsga2_node(cfg_of):
+    cfg = cfg_of("algorithm=nsga2")
+    assert OmegaConf.get_type(cfg.algorithm) is NSGA2Config
+    assert cfg.algorithm.pop_size == 100
+    alg = build_algorithm(OmegaConf.to_container(cfg.algorithm))
+    assert type(alg).__name__ == "NSGA2" and alg.pop_size == 100
+
+
+def test_mopso_is_built_from_its_node(cfg_of):
+    cfg = cfg_of("algorithm.pop_size=30", "algorithm.w=0.5", "algorithm.n_div=7")
+    alg = build_algorithm(OmegaConf.to_container(cfg.algorithm))
+    assert isinstance(alg, MOPSO)
+    assert (alg.pop_size, alg.w, alg.n_div, alg.archive_size) == (30, 0.5, 7, 100)
+
+
+def test_every_algorithm_file_is_registered():
+    names = sorted(p.stem for p in (CONF_DIR / "algorithm").glob("*.yaml"))
+    assert names == sorted(REGISTRY)
+
+
+@pytest.mark.parametrize("override", ["seed=abc", "model.mass_kg=heavy", "model.mas_kg=1",
+                                      "budget.evaluationz=5", "algorithm.pop_size=1.5"])
+def test_composition_rejects_wrong_keys_and_types(cfg_of, override):
+    with pytest.raises(Exception):  # noqa: B017 - Hydra wraps OmegaConf's errors
+        cfg_of(override)
+
+
+@pytest.mark.parametrize("overrides, key", [
+    (["model.mass_kg=-1"], "model.mass_kg"),
+    (["model.f_rot_max_n=-5"], "model.f_rot_"),
+    (["model.d_min_m=3"], "model.d_min_m"),
+    (["budget.evaluations=0"], "budget.evaluations"),
+    (["budget.evaluations=-3"], "budget.evaluations"),
+    (["algorithm.pop_size=0"], "algorithm.pop_size"),
+    (["seed=-1"], "seed"),
+    (["arena.start=[7.0,4.0,0.0]"], "arena.start"),
+    (["arena.goal=[12.0,7.0]"], "arena.goal"),
+    (["arena.start=[2.0,0.1,0.0]"], "arena.start"),  # box would overlap the wall
+    (["arena.bounds=[5.0,0.0,1.0,12.0]"], "arena.bounds"),
+    (["arena.name=other"], "arena.name"),
+    (["planner.distance=manhattan"], "planner.distance"),
+])
+def test_validate_rejects_bad_values(cfg_of, overrides, key):
+    cfg = cfg_of(*overrides)
+    with pytest.raises(ConfigError) as info:
+        validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith(key), msg
+
+
+def test_validate_accepts_the_defaults(cfg_of):
+    for alg in ("mopso", "nsga2"):
+        cfg = cfg_of(f"algorithm={alg}")
+        checked = validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
+        assert checked.arena.name == "map1" and checked.model == boxpush.ModelParams()
+        assert checked.algorithm().pop_size == 100
