@@ -116,3 +116,13 @@ def test_validate_accepts_the_defaults(cfg_of):
         checked = validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
         assert checked.arena.name == "map1" and checked.model == boxpush.ModelParams()
         assert checked.algorithm().pop_size == 100
+
+
+def test_mopso_tuned_is_the_documented_opt_in_variant(cfg_of):
+    cfg = cfg_of("algorithm=mopso_tuned")
+    alg = build_algorithm(OmegaConf.to_container(cfg.algorithm))
+    assert isinstance(alg, MOPSO)
+    # the keys docs/mopso.md names for the tuned variant; the rest stay faithful
+    assert (alg.w, alg.velocity, alg.mutation, alg.boundary_velocity) == (0.1, "smpso",
+                                                                          "polynomial", 0.0)
+    assert (alg.pop_size, alg.archive_size, alg.n_div) == (100, 100, 30)

@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.termination import Termination
@@ -16,6 +18,7 @@ from pymoo.util.display.multi import MultiObjectiveOutput
 
 __all__ = [
     "MOPSO",
+    "ArrayEvaluator",
     "coello_mutation",
     "constrained_dominates",
     "dominance_matrix",
@@ -28,6 +31,7 @@ __all__ = [
     "pbest_replace_mask",
     "polynomial_mutation",
     "select_leaders",
+    "total_violation",
     "truncate_crowded",
     "update_repository",
 ]
@@ -46,8 +50,15 @@ def constrained_dominates(
     Feasible (CV <= 0) beats infeasible; two infeasible compare by total violation only;
     two feasible compare by Pareto dominance (minimisation).
     """
+    le = Fa[..., 0] <= Fb[..., 0]
+    lt = Fa[..., 0] < Fb[..., 0]
+    for k in range(1, Fa.shape[-1]):  # m is small: per-objective planes beat an m-axis reduce
+        le = le & (Fa[..., k] <= Fb[..., k])
+        lt = lt | (Fa[..., k] < Fb[..., k])
+    pareto = le & lt
     fa, fb = CVa <= 0.0, CVb <= 0.0
-    pareto = np.all(Fa <= Fb, axis=-1) & np.any(Fa < Fb, axis=-1)
+    if np.all(fa) and np.all(fb):
+        return pareto
     return (fa & ~fb) | (~fa & ~fb & (CVa < CVb)) | (fa & fb & pareto)
 
 
@@ -100,8 +111,29 @@ def nondominated_mask(F: np.ndarray, CV: np.ndarray) -> np.ndarray:
     F: (n, m), CV: (n,) -> bool (n,). Duplicates (same F and CV) are dropped after their first
     occurrence so that a repeated point cannot fill the repository.
     """
+    feas = CV <= 0.0
+    if F.shape[1] == 2 and feas.any():
+        # feasible points dominate every infeasible one; filter the feasible ones by sorting
+        keep = np.zeros(len(F), dtype=bool)
+        idx = np.flatnonzero(feas)
+        keep[idx[_nondominated_2d(F[idx])]] = True
+        return keep
     D, eq = _dominance(F, CV, F, CV)
     return ~np.any(D | (eq & _earlier(len(F))), axis=0)
+
+
+def _nondominated_2d(F: np.ndarray) -> np.ndarray:
+    """Non-dominated rows of a two-objective set, first of duplicates kept. F: (n, 2) -> (k,).
+
+    After a stable sort on (f1, f2) every earlier row has f1 <= f1_i, so row i is dominated
+    (or a later duplicate) exactly when some earlier row has f2 <= f2_i.
+    """
+    order = np.lexsort((F[:, 1], F[:, 0]))
+    f2 = F[order, 1]
+    prev_min = np.empty_like(f2)
+    prev_min[0] = np.inf
+    np.minimum.accumulate(f2[:-1], out=prev_min[1:])
+    return np.sort(order[f2 < prev_min])
 
 
 def merge_nondominated(
@@ -113,6 +145,9 @@ def merge_nondominated(
     keep_new bool (n,)). Filters the new points among themselves first, then compares only the
     survivors with the repository: by transitivity the result equals the full filter.
     """
+    if F_new.shape[1] == 2:  # sorting the union is cheaper than any pairwise comparison
+        keep = nondominated_mask(np.concatenate([F_rep, F_new]), np.concatenate([CV_rep, CV_new]))
+        return keep[: len(F_rep)], keep[len(F_rep) :]
     keep_new = nondominated_mask(F_new, CV_new)
     keep_rep = np.ones(len(F_rep), dtype=bool)
     s = np.flatnonzero(keep_new)
@@ -156,7 +191,7 @@ def hypercube_fitness(counts: np.ndarray, x: float = 10.0) -> np.ndarray:
 
 
 def _group(cell: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Group rows by cell: (inverse (n,), counts (k,), order (n,) rows sorted by cell, start (k,))."""
+    """Group rows by cell -> (inverse (n,), counts (k,), order (n,) sorted by cell, start (k,))."""
     _, inverse, counts = np.unique(cell, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
     order = np.argsort(inverse, kind="stable")
@@ -191,7 +226,7 @@ def truncate_crowded(cell: np.ndarray, k: int, rng: np.random.Generator) -> np.n
     if n <= k:
         return np.arange(n)
     r = n - k
-    inverse, counts, order, start = _group(cell)
+    inverse, counts, _, start = _group(cell)
     levels = np.arange(counts.max() + 2)
     excess = np.maximum(counts[None, :] - levels[:, None], 0).sum(axis=1)  # removed at level
     level = int(np.flatnonzero(excess >= r)[-1])  # excess[level] >= r > excess[level + 1]
@@ -312,6 +347,19 @@ def polynomial_mutation(
     return out
 
 
+def total_violation(
+    G: np.ndarray, H: np.ndarray, eps_ieq: float = 0.0, eps_eq: float = 1e-4
+) -> np.ndarray:
+    """pymoo's default total constraint violation. G: (n, p), H: (n, q) -> CV (n,).
+
+    sum(max(0, G - eps_ieq)) + sum(max(0, |H| - eps_eq)), pymoo's defaults eps_ieq = 0 and
+    eps_eq = 1e-4.
+    """
+    return np.maximum(G - eps_ieq, 0.0).sum(axis=1) + np.maximum(np.abs(H) - eps_eq, 0.0).sum(
+        axis=1
+    )
+
+
 def max_iter_from_termination(termination: Termination | None, pop_size: int) -> int | None:
     """Total generations a termination allows (the initial swarm counts as generation 1).
 
@@ -341,6 +389,103 @@ def max_iter_from_termination(termination: Termination | None, pop_size: int) ->
 # Algorithm
 # =========================================================================================
 
+_TEMPLATE = Individual()
+# attributes a fresh Individual holds as empty arrays (so an empty (n, 0) result needs no copy)
+_EMPTY_BY_DEFAULT = {k for k in ("F", "G", "H") if np.size(getattr(_TEMPLATE, "_" + k, None)) == 0}
+# pymoo's default CV config if it is the plain sum form that `total_violation` reproduces
+_DEFAULT_CV = (
+    _TEMPLATE.config
+    if all(
+        _TEMPLATE.config[k]["scale"] is None
+        and _TEMPLATE.config[k]["pow"] is None
+        and _TEMPLATE.config[k]["func"] is np.sum
+        for k in ("cv_ieq", "cv_eq")
+    )
+    else None
+)
+# containers that must be fresh per Individual; the constraint config is shared read-only
+_FRESH = tuple(
+    (k, type(v))
+    for k, v in vars(_TEMPLATE).items()
+    if isinstance(v, dict | set | list) and k != "config"
+)
+
+
+class ArrayEvaluator(Evaluator):
+    """pymoo's Evaluator with the per-individual bookkeeping trimmed (MOPSO's default).
+
+    Same contract (skips evaluated individuals, counts n_eval, calls the problem once on the
+    stacked X, stores F/G/H per individual, marks them evaluated, runs the callback), but
+    assigns the rows directly instead of through Population.set/get, which dominate
+    pymoo's per-generation cost at pop_size 100. Pass ``evaluator=Evaluator()`` to use pymoo's.
+    """
+
+    def eval(
+        self,
+        problem: Problem,
+        pop,
+        skip_already_evaluated: bool | None = None,
+        evaluate_values_of: list | None = None,
+        count_evals: bool = True,
+        **kwargs,
+    ):
+        # pymoo's Evaluator.eval with a set-based "already evaluated" test
+        values = self.evaluate_values_of if evaluate_values_of is None else evaluate_values_of
+        skip = skip_already_evaluated
+        if skip is None:
+            skip = self.skip_already_evaluated
+        single = isinstance(pop, Individual)
+        if single:
+            pop = Population.create(pop)
+        if skip:
+            I = [i for i, ind in enumerate(pop) if not ind.evaluated.issuperset(values)]
+        else:
+            I = list(range(len(pop)))
+        if I:
+            self._eval(problem, pop if len(I) == len(pop) else pop[I], values, **kwargs)
+        if count_evals:
+            self.n_eval += len(I)
+        if self.callback:
+            self.callback(pop)
+        return pop[0] if single else pop
+
+    def _eval(self, problem: Problem, pop: Population, evaluate_values_of: list, **kwargs):
+        X = np.array([ind.X for ind in pop])
+        out = problem.evaluate(
+            X, return_values_of=evaluate_values_of, return_as_dictionary=True, **kwargs
+        )
+        keys = set(out)
+        for key, val in out.items():
+            if val is None:
+                continue
+            val = np.array(val)  # own the data: rows below are views into this small array
+            if val.ndim == 2 and val.shape[1] == 0 and key in _EMPTY_BY_DEFAULT:
+                continue  # e.g. G of an unconstrained problem: a fresh Individual has it already
+            for ind, v in zip(pop, val, strict=True):
+                setattr(ind, key, v)
+        for ind in pop:
+            ind.evaluated.update(keys)
+
+
+def _new_population(X: np.ndarray) -> Population:
+    """Same as Population.new("X", X) (fresh Individuals, own copy of each row), ~3x faster.
+
+    Copies the attribute dict of a default Individual instead of running its constructor;
+    containers (data, evaluated) are fresh per individual and the read-only constraint
+    config is shared.
+    """
+    base = _TEMPLATE.__dict__
+    inds = []
+    for x in X:  # building pymoo's per-individual objects is inherently one per row
+        ind = Individual.__new__(Individual)
+        d = ind.__dict__
+        d.update(base)
+        for k, kind in _FRESH:
+            d[k] = kind()
+        d["_X"] = x.copy()
+        inds.append(ind)
+    return Population(inds)
+
 
 class MOPSO(Algorithm):
     """Multi-objective PSO of Coello, Pulido & Lechuga (2004) with an adaptive hypercube grid.
@@ -358,12 +503,16 @@ class MOPSO(Algorithm):
         w: Inertia weight.
         mutation_rate: Coello's mutation rate; decay exponent is ``5 / mutation_rate``.
         boundary: "bound" puts an out-of-bounds variable on the bound and reverses that
-            velocity component (Coello 2004); "random" re-draws it uniformly in the bounds.
+            velocity component (Coello 2004); "random" re-draws it uniformly in the bounds
+            and zeroes that velocity component.
+        boundary_velocity: Factor on the velocity component of a variable put on its bound
+            (``boundary="bound"``); -1 reverses it as in the paper, e.g. -0.001 nearly stops it.
         max_iter: Generations assumed for the mutation schedule when the termination gives
             neither ``n_gen`` nor ``n_eval`` (e.g. time-based).
         grid_fitness_x: Numerator x of the hypercube fitness x / count.
-        velocity: "coello" (paper) or "smpso" (constriction of Nebro et al. 2009, with c1, c2
-            ~ U[1.5, 2.5] per particle and a velocity limit of ``velocity_limit`` * range).
+        velocity: "coello" (paper) or "smpso" (constriction of Nebro et al. 2009, with r1, r2
+            ~ U[0, 1] and c1, c2 ~ U[1.5, 2.5] per particle and a velocity limit of
+            ``velocity_limit`` * range).
         velocity_limit: Per-dimension |V| limit as a fraction of (xu - xl); None means no
             limit for "coello" and 0.5 for "smpso".
         mutation: "coello" (paper), "polynomial" (Deb's polynomial mutation, probability
@@ -383,6 +532,7 @@ class MOPSO(Algorithm):
         w: float = 0.4,
         mutation_rate: float = 0.5,
         boundary: str = "bound",
+        boundary_velocity: float = -1.0,
         max_iter: int = 100,
         grid_fitness_x: float = 10.0,
         velocity: str = "coello",
@@ -393,23 +543,36 @@ class MOPSO(Algorithm):
         pm_prob: float | None = None,
         pm_fraction: float = 0.15,
         output=None,
+        evaluator: Evaluator | None = None,
         **kwargs,
     ) -> None:
-        super().__init__(output=MultiObjectiveOutput() if output is None else output, **kwargs)
+        super().__init__(
+            output=MultiObjectiveOutput() if output is None else output,
+            evaluator=ArrayEvaluator() if evaluator is None else evaluator,
+            **kwargs,
+        )
         if boundary not in ("bound", "random"):
             raise ValueError(f"boundary must be 'bound' or 'random', got {boundary!r}")
         if velocity not in ("coello", "smpso"):
             raise ValueError(f"velocity must be 'coello' or 'smpso', got {velocity!r}")
         if mutation not in ("coello", "polynomial", "none"):
             raise ValueError(f"mutation must be 'coello', 'polynomial' or 'none', got {mutation!r}")
-        if pop_size < 1 or archive_size < 1 or n_div < 1 or mutation_rate <= 0:
-            raise ValueError("pop_size, archive_size, n_div and mutation_rate must be positive")
+        for name, value in (
+            ("pop_size", pop_size),
+            ("archive_size", archive_size),
+            ("n_div", n_div),
+            ("mutation_rate", mutation_rate),
+            ("max_iter", max_iter),
+        ):
+            if not value > 0:
+                raise ValueError(f"{name} must be positive, got {value!r}")
         self.pop_size = int(pop_size)
         self.archive_size = int(archive_size)
         self.n_div = int(n_div)
         self.w = float(w)
         self.mutation_rate = float(mutation_rate)
         self.boundary = boundary
+        self.boundary_velocity = float(boundary_velocity)
         self.max_iter = int(max_iter)
         self.grid_fitness_x = float(grid_fitness_x)
         self.velocity = velocity
@@ -475,11 +638,11 @@ class MOPSO(Algorithm):
         n, d = self.X.shape
         X, V = self.X, self.V
         leader = self.rep_X[select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)]
-        r1 = rng.random((n, d))
-        r2 = rng.random((n, d))
         if self.velocity == "coello":
+            r1, r2 = rng.random((n, d)), rng.random((n, d))  # per dimension, as in the paper
             V = self.w * V + r1 * (self.pbest_X - X) + r2 * (leader - X)
-        else:  # SMPSO: random acceleration coefficients and constriction factor per particle
+        else:  # SMPSO: per-particle r1, r2, c1, c2 ~ U[1.5, 2.5] and the constriction factor
+            r1, r2 = rng.random((n, 1)), rng.random((n, 1))
             c1 = rng.uniform(1.5, 2.5, size=(n, 1))
             c2 = rng.uniform(1.5, 2.5, size=(n, 1))
             phi = c1 + c2
@@ -518,14 +681,21 @@ class MOPSO(Algorithm):
         else:
             X = np.array([ind.X for ind in pop], dtype=float)
         F = np.array([ind.F for ind in pop], dtype=float)
-        if self._constrained:
-            CV = np.array([ind.CV[0] for ind in pop], dtype=float)
-        else:  # skip pymoo's lazy per-individual CV computation, it is zero by definition
+        if not self._constrained:  # skip pymoo's lazy per-individual CV: zero by definition
             CV = np.zeros(len(pop))
+        elif pop is self._proposed and _DEFAULT_CV and all(ind._CV is None for ind in pop):
+            # our own individuals share pymoo's default config and nobody set CV: compute
+            # pymoo's total violation on the stacked G, H instead of once per individual
+            n = len(pop)
+            G = np.array([ind.G for ind in pop], dtype=float).reshape(n, -1)
+            H = np.array([ind.H for ind in pop], dtype=float).reshape(n, -1)
+            CV = total_violation(G, H, _DEFAULT_CV["cv_ieq"]["eps"], _DEFAULT_CV["cv_eq"]["eps"])
+        else:
+            CV = np.array([ind.CV[0] for ind in pop], dtype=float)
         return X, F, CV
 
     def _propose(self, X: np.ndarray) -> Population:
-        self._proposed, self._proposed_X = Population.new("X", X), X
+        self._proposed, self._proposed_X = _new_population(X), X
         return self._proposed
 
     def _update_repository(
@@ -550,7 +720,7 @@ class MOPSO(Algorithm):
         out = low | high
         if self.boundary == "bound":
             X = np.clip(X, self.xl, self.xu)
-            V = np.where(out, -V, V)
+            V = np.where(out, self.boundary_velocity * V, V)
         else:
             fresh = self.xl + rng.random(X.shape) * (self.xu - self.xl)
             X = np.where(out, fresh, X)

@@ -49,6 +49,7 @@ def _nsga2(cfg: Mapping[str, Any]) -> Algorithm:
 
 REGISTRY: dict[str, AlgorithmFactory] = {
     "mopso": _mopso,
+    "mopso_tuned": _mopso,  # the same class with opt-in keys (conf/algorithm/mopso_tuned.yaml)
     "nsga2": _nsga2,
 }
 
