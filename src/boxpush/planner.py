@@ -31,9 +31,15 @@ class _FrontHistory(Callback):
 
     def notify(self, algorithm: Algorithm) -> None:
         opt = algorithm.opt
-        F = opt.get("F") if opt is not None and len(opt) else np.zeros((0, 2))
-        feas = opt.get("feas") if opt is not None and len(opt) else np.zeros(0, bool)
-        self.fronts.append((int(algorithm.evaluator.n_eval), np.asarray(F)[np.asarray(feas)]))
+        if opt is None or len(opt) == 0:
+            F = np.zeros((0, 2))
+        else:
+            # read the attributes directly: Population.get("feas") recomputes every
+            # individual's violation in Python and cost ~20 % of a MOPSO step
+            F = np.array([ind.F for ind in opt], dtype=float)
+            G = np.array([ind.G for ind in opt], dtype=float).reshape(len(F), -1)
+            F = F[np.all(G <= 0, axis=1)]  # StepProblem has inequality constraints only
+        self.fronts.append((int(algorithm.evaluator.n_eval), F))
 
 
 def step_seeds(seed: int, n: int) -> np.ndarray:
