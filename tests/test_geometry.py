@@ -177,3 +177,31 @@ def test_thin_wall_cannot_be_jumped_by_a_long_push():
 def test_corners_in_step_sweep_are_the_box_corners():
     pose = np.array([3.0, 1.0, 0.4])
     np.testing.assert_allclose(StepSweep(ARENA, pose, P).box_a0, box_corners(pose, P))
+
+
+def test_sweep_arc_kernel_equals_vector_reference_kernel():
+    # boxpush.clearance._arc_segment works on angles (fast), geometry's reference on
+    # cross products; random arcs of every orientation against random segments
+    from boxpush.clearance import _arc_segment, _EdgeSet, _segment_data
+
+    rng = np.random.default_rng(17)
+    n, a_count, s_count = 400, 6, 9
+    centre = rng.uniform(-1, 1, (n, 2))
+    rho = rng.uniform(0.05, 2.5, (n, a_count))
+    th0 = rng.uniform(-np.pi, np.pi, (n, a_count))
+    alpha = rng.uniform(-np.pi / 2, np.pi / 2, n)
+    a = rng.uniform(-3, 3, (s_count, 2))
+    b = a + rng.normal(0, 1.5, (s_count, 2))
+    sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
+    sweep = np.abs(alpha)[:, None]
+    got = _arc_segment(rho, th0, sign, sweep, sweep - 2 * np.pi,
+                       _segment_data(centre[:, 0], centre[:, 1], _EdgeSet(a, b)))
+    a0 = np.stack([np.cos(th0), np.sin(th0)], axis=-1)  # (n, A, 2)
+    a1 = rotate(a0, alpha[:, None])
+    ref = arc_segment_interior_distance(centre[:, None, None], rho[:, :, None],
+                                        a0[:, :, None], a1[:, :, None],
+                                        sign[:, :, None], a[None, None], b[None, None])
+    ref = np.moveaxis(ref, -1, 0)  # (S, n, A)
+    assert np.isfinite(ref).mean() > 0.05 and (ref == 0).mean() > 0.01
+    np.testing.assert_allclose(got, ref, atol=1e-9)
+

@@ -61,11 +61,9 @@ def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.nd
 
 
 class _EdgeSet:
-    """Obstacle edges a -> a + e of some obstacles, as coordinate columns (M, 1)."""
+    """Edges a -> a + e (obstacle edges, or the box's), as coordinate columns (M, 1)."""
 
-    def __init__(self, polys: list[np.ndarray]) -> None:
-        a = np.vstack(polys) if polys else np.zeros((0, 2))
-        b = np.vstack([np.roll(o, -1, axis=0) for o in polys]) if polys else np.zeros((0, 2))
+    def __init__(self, a: np.ndarray, b: np.ndarray) -> None:
         # (M, 1) columns: the edge axis leads every array built from them
         self.ax, self.ay = a[:, 0:1].copy(), a[:, 1:2].copy()
         self.ex, self.ey = b[:, 0:1] - a[:, 0:1], b[:, 1:2] - a[:, 1:2]
@@ -73,6 +71,12 @@ class _EdgeSet:
         self.inv_len2 = 1.0 / np.where(len2 > 0, len2, 1.0)
         self.inv_len = np.sqrt(self.inv_len2)
         self.size = len(a)
+
+    @classmethod
+    def of_polygons(cls, polys: list[np.ndarray]) -> _EdgeSet:
+        if not polys:
+            return cls(np.zeros((0, 2)), np.zeros((0, 2)))
+        return cls(np.vstack(polys), np.vstack([np.roll(o, -1, axis=0) for o in polys]))
 
 
 def _inside(theta: np.ndarray, theta0: np.ndarray, sign: np.ndarray, sweep: np.ndarray,
@@ -99,13 +103,21 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
     """
     h, tau, thf, orient = seg["h"], seg["tau"], seg["th_foot"], seg["orient"]
     far = h >= rho
-    gap = np.where(far & seg["on_seg"] & _inside(thf, th0, sign, sweep, sweep_wrap), h - rho,
-                   np.inf)
-    ang = orient * np.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
+    # position of the foot along the arc's turn, in [0, 2 pi): on the arc iff <= sweep
+    xf = sign * (thf - th0)
+    xf = np.where(xf < 0, xf + 2 * np.pi, xf)
+    gap = np.where(far & seg["on_seg"] & (xf <= sweep), h - rho, np.inf)
+    # the crossing points sit at +-ang from the foot: positions in [-pi, 3 pi), on the arc
+    # iff in [0, sweep] or [2 pi, 2 pi + sweep]
+    ang = (sign * orient) * np.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
     half = np.sqrt(np.maximum(rho * rho - h * h, 0.0)) * seg["inv_len"]
+    x_hi, x_lo = xf + ang, xf - ang
     t_hi, t_lo = tau + half, tau - half
-    hit = (((t_hi >= 0) & (t_hi <= 1) & _inside(thf + ang, th0, sign, sweep, sweep_wrap))
-           | ((t_lo >= 0) & (t_lo <= 1) & _inside(thf - ang, th0, sign, sweep, sweep_wrap)))
+    top = sweep + 2 * np.pi
+    hit = (((t_hi >= 0) & (t_hi <= 1)
+            & (((x_hi >= 0) & (x_hi <= sweep)) | ((x_hi >= 2 * np.pi) & (x_hi <= top))))
+           | ((t_lo >= 0) & (t_lo <= 1)
+              & (((x_lo >= 0) & (x_lo <= sweep)) | ((x_lo >= 2 * np.pi) & (x_lo <= top)))))
     return np.where(~far & hit, 0.0, gap)
 
 
@@ -143,13 +155,13 @@ class StepSweep:
         self.p0 = to_world(self.pose, self.body)  # (6, 2)
         c0 = self.p0[:4]
         self.box_a0, self.box_b0 = c0, np.roll(c0, -1, axis=0)
-        self.box_edges = _EdgeSet([c0])
+        self.box_edges = _EdgeSet.of_polygons([c0])
         self.start_clearance = float(pose_clearance(arena, self.pose, params))
         sweep_ids, final_ids = self._cull()
         self.sweep_set = self._edges(sweep_ids)
         self.final_set = self._edges(final_ids)
-        self._sweep = _EdgeSet([arena.obstacles[i] for i in sweep_ids])
-        self._final = _EdgeSet([arena.obstacles[i] for i in final_ids])
+        self._sweep = _EdgeSet.of_polygons([arena.obstacles[i] for i in sweep_ids])
+        self._final = _EdgeSet.of_polygons([arena.obstacles[i] for i in final_ids])
 
     def _cull(self) -> tuple[list[int], list[int]]:
         p = self.params
