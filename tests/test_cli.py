@@ -90,6 +90,12 @@ BAD = [
     (["seed=0,1"], "error: seed=0,1: a sweep needs -m"),
     (["-m", "arena=map1", "algorithm=nsga2", "seed=0,x"], "error: seed=x: must be"),
     (["algorithm=nsga2", "algorithm.w=0.3"], "error: algorithm.w=0.3: unknown key"),
+    (["budget.evaluations=550"], "error: budget.evaluations=550: must be a multiple of "
+                                 "algorithm.pop_size=100"),
+    (["model.min_clearance_m=0"], "error: model.min_clearance_m=0.0: must be > 0"),
+    (["model.f_rot_max_n=-5"], "error: model.f_rot_max_n=-5.0: must be > 0"),
+    (["-m", "seed=0..99999999"], "error: seed=0..99999999: range too large"),
+    (["seed=1..3"], "error: seed=1..3: a sweep needs -m (python -m experiments run -m seed=1..3)"),
 ]
 
 

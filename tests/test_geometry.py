@@ -120,19 +120,20 @@ def test_arc_segment_distance_against_dense_arc_samples():
     assert np.all(exact >= dense - step / 2 - 1e-9)
 
 
-def dense_swept_clearance(pose, X, n_turn=300, n_push=150):
+def dense_swept_clearance(pose, X, n_turn=300, n_push=150, arena=ARENA, params=P):
     """Least exact pose clearance over densely sampled poses of each move: (n,) and slack."""
     pose = np.asarray(pose)
-    pivot, mid, end = step_poses(pose, X, P)
+    pivot, mid, end = step_poses(pose, X, params)
     t = np.linspace(0, 1, n_turn)
     centre = pivot[:, None] + rotate(pose[:2] - pivot[:, None], X[:, :1] * t)
     turn = np.concatenate([centre, (pose[2] + X[:, :1] * t)[..., None]], axis=-1)
     s = np.linspace(0, 1, n_push)
     push = mid[:, None] + (end - mid)[:, None] * s[None, :, None]
     poses = np.concatenate([turn, push], axis=1)
-    clear = pose_clearance(ARENA, poses, P).min(1)
-    body, radii = body_points(P)
-    reach = np.linalg.norm(to_world(pose, body) - pivot[:, None], axis=-1).max(1) + P.robot_radius_m
+    clear = pose_clearance(arena, poses, params).min(1)
+    body, radii = body_points(params)
+    reach = (np.linalg.norm(to_world(pose, body) - pivot[:, None], axis=-1).max(1)
+             + params.robot_radius_m)
     slack = np.maximum(reach * np.abs(X[:, 0]) / (n_turn - 1), X[:, 4] / (n_push - 1)) / 2
     return clear, slack
 
@@ -205,3 +206,36 @@ def test_sweep_arc_kernel_equals_vector_reference_kernel():
     assert np.isfinite(ref).mean() > 0.05 and (ref == 0).mean() > 0.01
     np.testing.assert_allclose(got, ref, atol=1e-9)
 
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_swept_clearance_on_random_arenas_and_constants(seed):
+    # random convex obstacles (triangles and thin slivers) and other box/robot sizes
+    rng = np.random.default_rng(100 + seed)
+    params = ModelParams(box_length_m=rng.uniform(0.6, 1.6), box_width_m=rng.uniform(0.5, 1.0),
+                         contact_offset_m=0.2, robot_radius_m=rng.uniform(0.05, 0.25),
+                         d1_min_m=0.03, alpha_max_rad=np.pi / 2, d_max_m=2.5)
+    obstacles = []
+    for _ in range(6):
+        c = rng.uniform([2, 2], [10, 6])
+        ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
+        r = rng.uniform(0.1, 1.0) * np.array([1.0, rng.uniform(0.05, 1.0), 1.0])
+        obstacles.append((c + np.column_stack([r * np.cos(ang), r * np.sin(ang)])).tolist())
+    arena = arena_from_mapping({"bounds": [0, 0, 12, 8], "start": [0.5, 0.5, 0],
+                                "goal": [11.5, 7.5], "obstacles": obstacles}, name="random")
+    checked = collide = 0
+    for _ in range(30):
+        pose = np.array([*rng.uniform([1, 1], [11, 7]), rng.uniform(-np.pi, np.pi)])
+        if float(pose_clearance(arena, pose, params)) <= 0.02:
+            continue
+        X = np.array(params.xl) + rng.random((30, 5)) * (np.array(params.xu) - params.xl)
+        pivot, mid, end = step_poses(pose, X, params)
+        swept, _ = StepSweep(arena, pose, params).evaluate(pivot, X[:, 0], mid, end)
+        dense, slack = dense_swept_clearance(pose, X, n_turn=200, n_push=100, arena=arena,
+                                             params=params)
+        ours = np.maximum(swept, 0.0)
+        assert np.all(ours <= dense + 1e-9)
+        assert np.all(ours >= dense - slack - 1e-9)
+        checked += len(X)
+        collide += int(np.sum(dense == 0))
+    assert checked >= 300 and collide > 20

@@ -127,3 +127,41 @@ def test_hypervolume_2d_hand_worked():
     # staircase under ref (4, 4): 1*(4-3)... widths 1,1,1 heights 1,2,3 -> 6
     assert hypervolume_2d(F, np.array([4.0, 4.0])) == pytest.approx(6.0)
     assert hypervolume_2d(F, np.array([0.5, 0.5])) == 0.0
+
+
+def test_oscillating_run_is_stuck_not_max_steps(monkeypatch):
+    # a run whose steps alternate gain and loss never beats its best distance: the
+    # patience counter must not be reset by a step that only wins back a loss
+    import boxpush.planner as planner_mod
+
+    arena = load_arena("map1")
+    real = planner_mod.StepProblem
+
+    class Wobble(real):
+        calls = 0
+
+        def components(self, X):
+            c = super().components(X)
+            X = np.atleast_2d(X)
+            if len(X) == 1 and X[0, 4] != 0.0:  # the chosen solution, not the null move
+                Wobble.calls += 1
+                c["distance_to_goal"] = c["distance_to_goal"] * 0 + (
+                    10.0 if Wobble.calls % 2 else 10.5)
+            return c
+
+    monkeypatch.setattr(planner_mod, "StepProblem", Wobble)
+    traj = plan(arena, NSGA2(pop_size=20), seed=0, evaluations=200, max_steps=30,
+                stall_patience=3)
+    assert traj.status == "stuck" and len(traj.steps) <= 5, (traj.status, len(traj.steps))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["map1", "map2"])
+def test_calibration_every_seed_reaches_in_10_to_13_steps_at_default_budget(name):
+    # issue 2's calibration claim, at the default budget (10,000 evaluations, population 100)
+    arena = load_arena(name)
+    for seed in range(10):
+        traj = plan(arena, NSGA2(pop_size=100), seed=seed, evaluations=10_000,
+                    keep_history=False)
+        assert traj.status == "reached", (seed, traj.message)
+        assert 10 <= len(traj.steps) <= 13, (seed, len(traj.steps))

@@ -107,10 +107,16 @@ def arc_segment_interior_distance(centre: np.ndarray, rho: np.ndarray, a0: np.nd
 
 
 def convex_polygon_is_ccw_convex(poly: np.ndarray) -> bool:
-    """True if the (k, 2) vertices form a strictly convex counter-clockwise polygon."""
+    """True if the (k, 2) vertices form a strictly convex counter-clockwise polygon.
+
+    Every turn must be a left turn *and* the turns must add up to one full revolution:
+    a pentagram turns left at every vertex too, but twice round.
+    """
     e = np.roll(poly, -1, axis=0) - poly
-    turns = cross(e, np.roll(e, -1, axis=0))
-    return bool(len(poly) >= 3 and np.all(turns > 0))
+    nxt = np.roll(e, -1, axis=0)
+    turns = cross(e, nxt)
+    total = float(np.sum(np.arctan2(turns, dot(e, nxt))))
+    return bool(len(poly) >= 3 and np.all(turns > 0) and abs(total - 2 * np.pi) < 1e-6)
 
 
 def polygon_area(poly: np.ndarray) -> float:

@@ -41,10 +41,12 @@ class ModelParams:
     d_max_m: float = 2.0
 
     def __post_init__(self) -> None:
+        # min_clearance_m > 0: a move that only touches an obstacle must stay infeasible
         positive = ("box_length_m", "box_width_m", "mass_kg", "contact_offset_m",
-                    "robot_radius_m", "epsilon_m", "alpha_max_rad", "d1_min_m",
-                    "f_rot_min_n", "f_trans_min_n", "d_max_m")
-        non_negative = ("k_time", "k_energy", "k_penalty", "min_clearance_m", "d_min_m")
+                    "robot_radius_m", "epsilon_m", "min_clearance_m", "alpha_max_rad",
+                    "d1_min_m", "f_rot_min_n", "f_rot_max_n", "f_trans_min_n",
+                    "f_trans_max_n", "d_max_m")
+        non_negative = ("k_time", "k_energy", "k_penalty", "d_min_m")
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):

@@ -58,7 +58,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     returns one. Each step gets ``evaluations`` problem evaluations and its own seed drawn
     from ``seed``. The run ends ``reached`` when the centre is within ``model.epsilon_m``
     of the goal, ``stuck`` when ``stall_patience`` steps in a row bring the distance to goal
-    (by the chosen metric) down by less than ``progress_tol_m`` or no feasible move exists,
+    (by the chosen metric) below the least distance reached so far by less than
+    ``progress_tol_m``, or the optimiser finds no collision-free move,
     and ``max_steps`` otherwise. ``on_step`` is called with every finished StepRecord.
     """
     model = model or ModelParams()
@@ -82,7 +83,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     pose = arena.start_pose
     steps: list[StepRecord] = []
     status, message, stalled = "max_steps", f"max_steps={max_steps} reached", 0
-    s_now = float(dist(pose[:2]))
+    best = float(dist(pose[:2]))  # least distance to goal so far
     for k in range(max_steps):
         if float(goal_metric(pose[:2])) <= model.epsilon_m:
             status, message = "reached", "within epsilon of the goal"
@@ -113,16 +114,21 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         if on_step is not None:
             on_step(record)
         pose = record.next_pose
+        if float(goal_metric(pose[:2])) <= model.epsilon_m:
+            status, message = "reached", "within epsilon of the goal"
+            break
+        # progress is measured against the best distance so far, so a run that
+        # oscillates (gain, loss, gain, ...) without getting closer also stalls
         s_next = record.components["distance_to_goal"]
-        stalled = stalled + 1 if s_now - s_next < progress_tol_m else 0
-        s_now = s_next
+        if best - s_next < progress_tol_m:
+            stalled += 1
+        else:
+            stalled = 0
+        best = min(best, s_next)
         if stalled >= stall_patience:
             status = "stuck"
             message = (f"{stall_patience} steps in a row gained less than {progress_tol_m} m "
                        f"towards the goal ({dist.name} distance)")
             break
-    else:
-        if float(goal_metric(pose[:2])) <= model.epsilon_m:
-            status, message = "reached", "within epsilon of the goal"
     return Trajectory(arena_name=arena.name, seed=seed, steps=steps, status=status,
                       final_pose=np.asarray(pose, dtype=float), message=message)

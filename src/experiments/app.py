@@ -92,6 +92,11 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     if evaluations < alg["pop_size"]:
         raise ConfigError(f"budget.evaluations={evaluations!r}: must be >= algorithm.pop_size="
                           f"{alg['pop_size']} (at least one full population per step)")
+    if evaluations % alg["pop_size"]:
+        # both algorithms run whole generations, so any other budget would be overrun
+        raise ConfigError(f"budget.evaluations={evaluations!r}: must be a multiple of "
+                          f"algorithm.pop_size={alg['pop_size']} (each step runs whole "
+                          "generations)")
     planner = config["planner"]
     _positive_int(planner["max_steps"], "planner.max_steps")
     _positive_int(planner["stall_patience"], "planner.stall_patience")

@@ -22,15 +22,14 @@ class ReportCallback(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        try:
-            from .report import ReportError, write_report
-        except ImportError as exc:  # report.py not there yet
-            log.warning("no report written: experiments.report unavailable (%s)", exc)
-            return
+        from .report import ReportError, write_report
+
         try:
             result = write_report(sweep_dir)
-        except ReportError as exc:
-            line = str(exc).splitlines()[0] if str(exc) else "report failed"
+        except Exception as exc:  # noqa: BLE001 - the runs are complete; never fail the sweep
+            line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            if not isinstance(exc, ReportError):
+                log.exception("report of %s failed", sweep_dir)
             log.error("report of %s not written: %s", sweep_dir, line)
             print(f"error: report of {sweep_dir}: {line} (redo: python -m experiments report "
                   f"{sweep_dir})", file=sys.stderr)

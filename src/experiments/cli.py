@@ -41,6 +41,9 @@ def _is_override(arg: str) -> bool:
     return "=" in arg and not arg.startswith("-")
 
 
+MAX_RANGE = 10_000  # values in one A..B range; a sweep is composed job by job
+
+
 def rewrite_ranges(argv: Sequence[str]) -> list[str]:
     """Rewrite ``key=A..B`` into ``key=range(A,B+1)``; malformed ranges raise UsageError.
 
@@ -55,6 +58,8 @@ def rewrite_ranges(argv: Sequence[str]) -> list[str]:
         key, _, value = arg.partition("=")
         m = RANGE.match(arg)
         if m and int(m.group(2)) <= int(m.group(3)):
+            if int(m.group(3)) - int(m.group(2)) + 1 > MAX_RANGE:
+                raise UsageError(f"{arg}: range too large (at most {MAX_RANGE} values)")
             out.append(f"{m.group(1)}=range({m.group(2)},{int(m.group(3)) + 1})")
             continue
         path_like = ("/" in value or "\\" in value or value == ".." or "${" in value
@@ -252,7 +257,14 @@ def cmd_run(argv: Sequence[str]) -> int:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
     if not any(getattr(args, name, None) for name in _SKIP_VALIDATION):
-        prevalidate(args.overrides, bool(args.multirun), args.config_name or "config")
+        try:
+            prevalidate(args.overrides, bool(args.multirun), args.config_name or "config")
+        except UsageError as exc:  # speak of what the user typed, not Hydra's range(...)
+            msg = str(exc)
+            for typed, rewritten in zip(argv, args_list, strict=False):
+                if typed != rewritten:
+                    msg = msg.replace(rewritten, typed)
+            raise UsageError(msg) from None
     from .app import main
 
     sys.argv = ["python -m experiments run", *args_list]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import logging
 import math
 import os
 import re
@@ -15,8 +14,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
-
-logger = logging.getLogger(__name__)
 
 # Display names; anything else is shown upper-cased. NSGA-II comes first, as in the paper.
 METHOD_NAMES: dict[str, str] = {"nsga2": "NSGA-II", "mopso": "MOPSO"}
@@ -306,8 +303,6 @@ def load_sweep(sweep_dir: str | os.PathLike[str]) -> tuple[list[Run], list[str]]
                     runs.append(Run(name="", arena=a, algorithm=g, seed=s, status="missing",
                                     problem=f"no run directory (expected {a}_{g}_seed{s})"))
     runs.sort(key=_run_key)
-    for w in warn:
-        logger.warning(w)
     return runs, warn
 
 
@@ -700,7 +695,10 @@ def _settings_table(values: dict[str, list[str]], what: str) -> str:
         return f"(no {what} in the summaries)"
     rows = [(k, ", ".join(v) if len(v) <= 12 else ", ".join(v[:12]) + f", … ({len(v)} values)",
              "" if len(v) == 1 else "**differs between runs**") for k, v in values.items()]
-    return _md(pd.DataFrame(rows, columns=["Key", "Value(s)", ""]))
+    table = pd.DataFrame(rows, columns=["Key", "Value(s)", "Note"])
+    if not table["Note"].any():  # an all-blank column is noise
+        table = table.drop(columns="Note")
+    return _md(table)
 
 
 def _ints(values: Iterable[int]) -> str:
@@ -721,9 +719,13 @@ def report_markdown(root: Path, runs: list[Run], t3_md: str, steps_md: str,
         vals = sorted({str(s.get(k)) for s in summaries}, key=_natural)
         top.append(f"{k}: {', '.join(vals) or 'none'}")
     config = _values(summaries, "config")
+    try:  # relative to the working directory when inside it, so committed reports stay portable
+        shown = root.resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        shown = root
     p = [
         f"# Sweep report: {root.name}", "",
-        f"Sweep directory: `{root}`", "",
+        f"Sweep directory: `{shown}`", "",
         f"Run directories: {len([r for r in runs if r.name])}; finished runs: {len(finished)} "
         f"(reached the goal: {sum(r.reached for r in runs)}); incomplete: "
         f"{count['incomplete']}; missing: {count['missing']}; duplicate: {count['duplicate']}.",
@@ -823,7 +825,6 @@ def write_report(sweep_dir: str | os.PathLike[str]) -> ReportResult:
         else:
             _write_text(path, content.rstrip("\n") + "\n")
         result.files.append(path)
-    n_warn = len(warn)
     figures: dict[str, list[str]] = {}
     for arena in sorted({a for a, _ in combos}, key=_natural):
         safe = _safe_name(arena)
@@ -834,8 +835,6 @@ def write_report(sweep_dir: str | os.PathLike[str]) -> ReportResult:
             if ok:
                 figures.setdefault(arena, []).append(path.name)
                 result.files.append(path)
-    for w in warn[n_warn:]:
-        logger.warning(w)
     report = root / "report.md"
     _write_text(report, report_markdown(root, runs, t3_md, steps_md, figures, warn))
     result.files.append(report)

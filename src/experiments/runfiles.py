@@ -8,7 +8,8 @@ Units (all SI, angles in radians) of ``steps.csv``, one row per step, step count
   ``d1`` [m] pivot to R1's contact, ``f_rot`` [N], ``f_trans`` [N], ``d`` [m] translation.
 - time ``t1`` (rotation), ``t2`` (translation), ``t3`` (remaining-distance estimate) and
   ``f1`` [s]; energy ``e1`` (rotation), ``e2`` (translation), ``e3`` (remaining distance),
-  ``e4`` (obstacle penalty) and ``f2`` [J]; ``clearance`` [m] of the swept footprint;
+  ``e4`` (obstacle penalty) and ``f2`` [J]; ``clearance`` [m] of the footprint at the
+  next pose (what E4 uses; the swept motion is held to model.min_clearance_m);
   ``distance_to_goal`` [m] after the step (planner.distance metric).
 - ``front_size``: members of the step's final front; ``hypervolume`` [s*J] of that front
   w.r.t. the null move's objectives.
