@@ -1,0 +1,3 @@
+- arena=map1
+- algorithm=mopso
+- seed=1

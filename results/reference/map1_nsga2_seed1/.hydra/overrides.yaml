@@ -1,0 +1,3 @@
+- arena=map1
+- algorithm=nsga2
+- seed=1

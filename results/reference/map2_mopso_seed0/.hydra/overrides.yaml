@@ -1,0 +1,3 @@
+- arena=map2
+- algorithm=mopso
+- seed=0

@@ -1,0 +1,3 @@
+- arena=map2
+- algorithm=nsga2
+- seed=3
