@@ -165,3 +165,24 @@ def test_calibration_every_seed_reaches_in_10_to_13_steps_at_default_budget(name
                     keep_history=False)
         assert traj.status == "reached", (seed, traj.message)
         assert 10 <= len(traj.steps) <= 13, (seed, len(traj.steps))
+
+
+def test_front_history_reads_mopso_arrays_like_its_population():
+    from types import SimpleNamespace
+
+    from pymoo.optimize import minimize
+
+    from boxpush import StepProblem
+    from boxpush.mopso import MOPSO
+    from boxpush.planner import _FrontHistory
+
+    arena = load_arena("map1")
+    res = minimize(StepProblem(arena, np.array([5.2, 4.6, 0.69])), MOPSO(pop_size=30),
+                   ("n_eval", 600), seed=1)
+    alg = res.algorithm
+    fast, slow = _FrontHistory(), _FrontHistory()
+    fast.notify(alg)  # uses rep_F / rep_CV
+    slow.notify(SimpleNamespace(opt=alg.opt, evaluator=alg.evaluator))  # the population
+    (n1, f1), (n2, f2) = fast.fronts[0], slow.fronts[0]
+    assert n1 == n2 == 600 and len(f1) > 1
+    np.testing.assert_array_equal(f1, f2)

@@ -30,6 +30,11 @@ class _FrontHistory(Callback):
         self.fronts: list[tuple[int, np.ndarray]] = []
 
     def notify(self, algorithm: Algorithm) -> None:
+        rep_F, rep_CV = getattr(algorithm, "rep_F", None), getattr(algorithm, "rep_CV", None)
+        if rep_F is not None and rep_CV is not None:
+            # an algorithm that keeps its front as arrays (boxpush.mopso.MOPSO's repository)
+            self.fronts.append((int(algorithm.evaluator.n_eval), rep_F[rep_CV <= 0].copy()))
+            return
         opt = algorithm.opt
         if opt is None or len(opt) == 0:
             F = np.zeros((0, 2))
