@@ -12,13 +12,14 @@ a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at comp
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
+
+from boxpush import ModelParams
 
 # conf/ lives at the repository root (src/experiments/config.py -> parents[2]).
 CONF_DIR: Path = Path(__file__).resolve().parents[2] / "conf"
@@ -29,28 +30,12 @@ class BudgetConfig:
     evaluations: int = 10_000  # problem evaluations per step, the same for every algorithm
 
 
-@dataclass
-class ModelConfig:
-    """Mirror of boxpush.ModelParams (SI units); its __post_init__ checks the ranges."""
-
-    box_length_m: float = 1.2
-    box_width_m: float = 0.8
-    mass_kg: float = 40.0
-    contact_offset_m: float = 0.25
-    robot_radius_m: float = 0.15
-    k_time: float = 20.0
-    k_energy: float = 400.0
-    k_penalty: float = 500.0
-    epsilon_m: float = 0.3
-    min_clearance_m: float = 0.05
-    alpha_max_rad: float = math.pi / 3
-    d1_min_m: float = 0.05
-    f_rot_min_n: float = 5.0
-    f_rot_max_n: float = 100.0
-    f_trans_min_n: float = 5.0
-    f_trans_max_n: float = 100.0
-    d_min_m: float = 0.0
-    d_max_m: float = 2.0
+# Mirror of boxpush.ModelParams (SI units), derived from it so the two cannot drift apart;
+# ModelParams' __post_init__ checks the ranges. (ModelParams itself is frozen, which would
+# make the config node read-only.)
+ModelConfig = make_dataclass(
+    "ModelConfig", [(f.name, float, field(default=f.default)) for f in fields(ModelParams)])
+ModelConfig.__doc__ = "Mirror of boxpush.ModelParams: every model constant, SI units."
 
 
 @dataclass
