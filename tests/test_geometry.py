@@ -138,6 +138,13 @@ def dense_swept_clearance(pose, X, n_turn=300, n_push=150, arena=ARENA, params=P
     return clear, slack
 
 
+def check_culled(culled, full, params):
+    """Culling pairs may only raise values that are at or above min_clearance_m."""
+    low = full < params.min_clearance_m
+    np.testing.assert_array_equal(culled[low], full[low])
+    assert np.all(culled[~low] >= params.min_clearance_m)
+
+
 def test_swept_clearance_brackets_dense_sampling_of_the_motion():
     rng = np.random.default_rng(11)
     checked = collide = 0
@@ -148,7 +155,10 @@ def test_swept_clearance_brackets_dense_sampling_of_the_motion():
         lo, hi = np.array(P.xl), np.array(P.xu)
         X = lo + rng.random((40, 5)) * (hi - lo)
         pivot, mid, end = step_poses(pose, X, P)
-        swept, final = sweep.evaluate(pivot, X[:, 0], mid, end)
+        swept, final = sweep.evaluate(pivot, X[:, 0], mid, end, cull=False)
+        culled, final_c = sweep.evaluate(pivot, X[:, 0], mid, end)
+        check_culled(culled, swept, P)
+        np.testing.assert_array_equal(final_c, final)
         dense, slack = dense_swept_clearance(pose, X)
         ours = np.maximum(swept, 0.0)  # dense sampling reports overlaps as 0
         # exact value can only be below every sample and above them minus the slack
@@ -195,8 +205,11 @@ def test_sweep_arc_kernel_equals_vector_reference_kernel():
     b = a + rng.normal(0, 1.5, (s_count, 2))
     sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
     sweep = np.abs(alpha)[:, None]
-    got = _arc_segment(rho, th0, sign, sweep, sweep - 2 * np.pi,
-                       _segment_data(centre[:, 0], centre[:, 1], _EdgeSet(a, b)))
+    es = _EdgeSet(a, b)  # columns (S, 1): broadcast against centres (1, n, 1)
+    seg = _segment_data(centre[None, :, 0:1], centre[None, :, 1:2], *(
+        v[:, :, None] for v in (es.ax, es.ay, es.ex, es.ey, es.inv_len2, es.inv_len)))
+    got = _arc_segment(rho[None], th0[None], sign[None], sweep[None],
+                       sweep[None] - 2 * np.pi, seg)  # (S, n, A)
     a0 = np.stack([np.cos(th0), np.sin(th0)], axis=-1)  # (n, A, 2)
     a1 = rotate(a0, alpha[:, None])
     ref = arc_segment_interior_distance(centre[:, None, None], rho[:, :, None],
@@ -230,7 +243,9 @@ def test_swept_clearance_on_random_arenas_and_constants(seed):
             continue
         X = np.array(params.xl) + rng.random((30, 5)) * (np.array(params.xu) - params.xl)
         pivot, mid, end = step_poses(pose, X, params)
-        swept, _ = StepSweep(arena, pose, params).evaluate(pivot, X[:, 0], mid, end)
+        sweep = StepSweep(arena, pose, params)
+        swept, _ = sweep.evaluate(pivot, X[:, 0], mid, end, cull=False)
+        check_culled(sweep.evaluate(pivot, X[:, 0], mid, end)[0], swept, params)
         dense, slack = dense_swept_clearance(pose, X, n_turn=200, n_push=100, arena=arena,
                                              params=params)
         ours = np.maximum(swept, 0.0)

@@ -94,12 +94,13 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
                  sweep_wrap: np.ndarray, seg: dict[str, np.ndarray]) -> np.ndarray:
     """Interior arc-segment distance (see geometry.arc_segment_interior_distance).
 
-    Arcs share one centre per candidate: rho, th0 (1, n, A); sign, sweep (1, n, 1). The
-    segment data ``seg`` is relative to that centre, (S, n, 1): param tau of the foot of the
-    perpendicular, its distance h, its angle th_foot, orient = +-1 (is the segment's
-    direction counter-clockwise of the foot direction), and inv_len (S, 1, 1).
-    Returns (S, n, A): 0 where they cross, h - rho where the closest approach is interior
-    to both, inf otherwise. Segments lead so that reducing over them runs on whole slabs.
+    Arcs of radius rho starting at angle th0, turning by sign * sweep about a centre; the
+    segment data ``seg`` (see _segment_data) is relative to that centre: param tau of the
+    foot of the perpendicular, its distance h, its angle th_foot, orient = +-1 (is the
+    segment's direction counter-clockwise of the foot direction), and inv_len. All arrays
+    broadcast together, e.g. arcs (P, K) against one segment each (P, 1), or one arc each
+    (P, 1) against four segments (P, 4). Returns 0 where they cross, h - rho where the
+    closest approach is interior to both, inf otherwise.
     """
     h, tau, thf, orient = seg["h"], seg["tau"], seg["th_foot"], seg["orient"]
     far = h >= rho
@@ -121,20 +122,24 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
     return np.where(~far & hit, 0.0, gap)
 
 
-def _segment_data(cx: np.ndarray, cy: np.ndarray, es: _EdgeSet) -> dict[str, np.ndarray]:
-    """Foot of the perpendicular from centres (1, n) onto segments (S, 1) -> (S, n, 1)."""
-    tau = ((cx - es.ax) * es.ex + (cy - es.ay) * es.ey) * es.inv_len2  # (S, n)
-    fx = es.ax + tau * es.ex - cx
-    fy = es.ay + tau * es.ey - cy
+def _segment_data(cx: np.ndarray, cy: np.ndarray, ax: np.ndarray, ay: np.ndarray,
+                  ex: np.ndarray, ey: np.ndarray, inv_len2: np.ndarray,
+                  inv_len: np.ndarray) -> dict[str, np.ndarray]:
+    """Foot of the perpendicular from centres (cx, cy) onto segments a -> a + e.
+
+    All arguments broadcast together; every returned array has the broadcast shape.
+    """
+    tau = ((cx - ax) * ex + (cy - ay) * ey) * inv_len2
+    fx = ax + tau * ex - cx
+    fy = ay + tau * ey - cy
     h = np.sqrt(fx * fx + fy * fy)
     # centre on the segment's line: the foot direction is the left normal of the segment
     on_line = h <= 1e-12
-    fx = np.where(on_line, -es.ey, fx)
-    fy = np.where(on_line, es.ex, fy)
-    orient = np.where(fx * es.ey - fy * es.ex >= 0, 1.0, -1.0)
-    return {"tau": tau[..., None], "h": h[..., None], "th_foot": np.arctan2(fy, fx)[..., None],
-            "orient": orient[..., None], "on_seg": ((tau >= 0) & (tau <= 1))[..., None],
-            "inv_len": es.inv_len[..., None]}
+    fx = np.where(on_line, -ey, fx)
+    fy = np.where(on_line, ex, fy)
+    orient = np.where(fx * ey - fy * ex >= 0, 1.0, -1.0)
+    return {"tau": tau, "h": h, "th_foot": np.arctan2(fy, fx), "orient": orient,
+            "on_seg": (tau >= 0) & (tau <= 1), "inv_len": inv_len}
 
 
 class StepSweep:
@@ -162,6 +167,8 @@ class StepSweep:
         self.final_set = self._edges(final_ids)
         self._sweep = _EdgeSet.of_polygons([arena.obstacles[i] for i in sweep_ids])
         self._final = _EdgeSet.of_polygons([arena.obstacles[i] for i in final_ids])
+        # every footprint point lies within this distance of the box centre
+        self._body_reach = float(np.max(np.hypot(*self.body.T) + self.radii))
 
     def _cull(self) -> tuple[list[int], list[int]]:
         p = self.params
@@ -187,13 +194,12 @@ class StepSweep:
         return np.vstack(polys), np.vstack([np.roll(o, -1, axis=0) for o in polys])
 
     def _pose_terms(self, x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray,
-                    c: np.ndarray, s: np.ndarray, es: _EdgeSet,
-                    vertices: bool = True) -> np.ndarray:
+                    c: np.ndarray, s: np.ndarray, es: _EdgeSet) -> np.ndarray:
         """Least distance at poses without the overlap test: points x, y (n, K) -> (n,).
 
-        Footprint points against obstacle edges, and obstacle vertices against the box
-        rectangle (measured in the box frame: centre cx, cy (1, n), heading cos c, sin s),
-        unless ``vertices`` is False (the caller covers them another way).
+        Footprint points against the walls and obstacle edges, and obstacle vertices
+        against the box rectangle (in the box frame: centre cx, cy (n,), heading cos c,
+        sin s).
         """
         xmin, ymin, xmax, ymax = self.arena.bounds
         r = self.radii
@@ -206,8 +212,6 @@ class StepSweep:
             dx, dy = wx - t * ex, wy - t * ey
             dp = np.sqrt((dx * dx + dy * dy).min(0)) - r
             d = np.minimum(d, dp.min(-1))
-            if not vertices:
-                return d
             vx, vy = es.ax - cx, es.ay - cy  # obstacle vertices relative to the centre (M, n)
             gu = np.maximum(np.abs(vx * c + vy * s) - self.params.box_length_m / 2, 0.0)
             gv = np.maximum(np.abs(vy * c - vx * s) - self.params.box_width_m / 2, 0.0)
@@ -215,16 +219,20 @@ class StepSweep:
         return d
 
     def evaluate(self, pivot: np.ndarray, alpha: np.ndarray, mid: np.ndarray,
-                 end: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                 end: np.ndarray, cull: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Swept clearance (n,) of each move and the clearance (n,) of its final pose.
 
         pivot (n, 2), alpha (n,), mid = pose after the turn (n, 3), end = final pose (n, 3).
-        The swept value is exact wherever it is below min_clearance_m (obstacles left out
-        are farther than that), so the constraint it feeds is exact.
+        The swept terms are computed for (obstacle edge, move) pairs that a cheap bound
+        cannot place farther than min_clearance_m apart (all pairs with ``cull=False``), so
+        the swept value is exact wherever it is below min_clearance_m and above it
+        otherwise: the constraint it feeds is exact. The final-pose clearance is always
+        exact.
         """
         p, r = self.params, self.radii
         hl, hw = p.box_length_m / 2, p.box_width_m / 2
         bu, bv = self.body[:, 0], self.body[:, 1]
+        xmin, ymin, xmax, ymax = self.arena.bounds
         c, s = np.cos(mid[:, 2]), np.sin(mid[:, 2])  # (n,)
         cx, cy = mid[:, 0], mid[:, 1]
         tx, ty = end[:, 0] - cx, end[:, 1] - cy  # translation
@@ -232,11 +240,9 @@ class StepSweep:
         my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
         final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
                                  self._final)
-        # after the turn; obstacle vertices against the box are covered by the translation's
-        # interval test below, which includes this pose
-        swept = np.minimum(final, self._pose_terms(mx, my, cx, cy, c, s, self._sweep,
-                                                   vertices=False))
-        swept = np.minimum(swept, self.start_clearance)
+        mid_walls = (np.minimum(np.minimum(mx - xmin, xmax - mx), np.minimum(my - ymin, ymax - my))
+                     - r).min(-1)
+        swept = np.minimum(np.minimum(final, mid_walls), self.start_clearance)
 
         # turn: footprint point k runs on an arc about the pivot from angle th0[k]
         px, py = pivot[:, 0], pivot[:, 1]
@@ -246,7 +252,6 @@ class StepSweep:
         sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
         sweep = np.abs(alpha)[:, None]
         wrap = sweep - 2 * np.pi
-        xmin, ymin, xmax, ymax = self.arena.bounds
         pxk, pyk = px[:, None], py[:, None]
         for theta, extreme in ((np.pi, xmin - (pxk - rho)), (0.0, (pxk + rho) - xmax),
                                (-np.pi / 2, ymin - (pyk - rho)), (np.pi / 2, (pyk + rho) - ymax)):
@@ -254,46 +259,83 @@ class StepSweep:
             swept = np.minimum(swept, np.where(hit, -extreme - r, np.inf).min(-1))
 
         es = self._sweep
-        if es.size:
-            # obstacle vertices seen from the pivot (M, n)
-            wx, wy = es.ax - px, es.ay - py
-            dv = np.sqrt(wx * wx + wy * wy)
-            thv = np.arctan2(wy, wx)
-            on_arc = _inside(thv[..., None], th0, sign, sweep, wrap)  # (M, n, K)
-            d_pa = np.where(on_arc, np.abs(dv[..., None] - rho), np.inf)
-            d_as = _arc_segment(rho, th0, sign, sweep, wrap, _segment_data(px, py, es))
-            swept = np.minimum(swept, (np.minimum(d_pa, d_as).min(0) - r).min(-1))
-            # obstacle vertices turn by -alpha about the pivot relative to the box:
-            # arcs (1, n, M) against the four box edges (4, n, 1)
-            d_vb = _arc_segment(dv.T[None], thv.T[None], -sign, sweep, wrap,
-                                _segment_data(px, py, self.box_edges))
-            swept = np.minimum(swept, d_vb.min(0).min(-1))
+        if not es.size:
+            return swept, final
+        n = len(alpha)
+        d = np.sqrt(tx * tx + ty * ty)
+        best = np.full((es.size, n), np.inf)  # least swept term per (edge, move)
+        if cull:
+            # the turn keeps the footprint within max(rho + r) of the pivot, the translation
+            # within body_reach + d of the centre after the turn
+            thr = p.min_clearance_m + 1e-9
+            near_turn = self._edge_distance(px, py) - (rho + r).max(-1) <= thr
+            near_push = self._edge_distance(cx, cy) - (self._body_reach + d) <= thr
+        else:
+            near_turn = near_push = np.ones((es.size, n), dtype=bool)
 
-            # translation: obstacle vertices against the box rectangle; in its frame they
-            # move straight back by d, so the least distance is a gap between intervals
-            d = np.sqrt(tx * tx + ty * ty)
-            vx, vy = es.ax - cx, es.ay - cy  # (M, n)
-            u = vx * c + vy * s
-            gu = np.maximum(np.maximum(u - d - hl, -hl - u), 0.0)
-            gv = np.maximum(np.abs(vy * c - vx * s) - hw, 0.0)
-            swept = np.minimum(swept, np.sqrt((gu * gu + gv * gv).min(0)))
-            # footprint points' straight paths crossing obstacle edges (M, n, K)
-            ax, ay = es.ax[..., None], es.ay[..., None]
-            ex, ey = es.ex[..., None], es.ey[..., None]
-            tk, tyk = tx[:, None], ty[:, None]
-            qx, qy = ax - mx, ay - my
+        si, ni = np.nonzero(near_turn)
+        if len(si):
+            ax, ay, ex, ey = es.ax[si], es.ay[si], es.ex[si], es.ey[si]  # (P, 1)
+            il2, il = es.inv_len2[si], es.inv_len[si]
+            rho_p, th_p = rho[ni], th0[ni]  # (P, K)
+            sg, sw, wr = sign[ni], sweep[ni], wrap[ni]  # (P, 1)
+            pxp, pyp = px[ni, None], py[ni, None]  # (P, 1)
+            # footprint after the turn against the edge (the arcs' end points)
+            wx, wy = mx[ni] - ax, my[ni] - ay
+            t = np.clip((wx * ex + wy * ey) * il2, 0.0, 1.0)
+            ddx, ddy = wx - t * ex, wy - t * ey
+            d_mid = np.sqrt(ddx * ddx + ddy * ddy)
+            # the edge's start vertex seen from the pivot, against the footprint's arcs
+            vx, vy = ax - pxp, ay - pyp
+            dv = np.sqrt(vx * vx + vy * vy)
+            thv = np.arctan2(vy, vx)
+            d_pa = np.where(_inside(thv, th_p, sg, sw, wr), np.abs(dv - rho_p), np.inf)
+            seg = _segment_data(pxp, pyp, ax, ay, ex, ey, il2, il)
+            d_as = _arc_segment(rho_p, th_p, sg, sw, wr, seg)
+            vals = (np.minimum(d_mid, np.minimum(d_pa, d_as)) - r).min(-1)
+            # the vertex turns by -alpha about the pivot relative to the box: its arc
+            # against the four box edges at the start pose (P, 4)
+            be = self.box_edges
+            bseg = _segment_data(pxp, pyp, be.ax[:, 0], be.ay[:, 0], be.ex[:, 0], be.ey[:, 0],
+                                 be.inv_len2[:, 0], be.inv_len[:, 0])
+            d_vb = _arc_segment(dv, thv, -sg, sw, wr, bseg)
+            best[si, ni] = np.minimum(vals, d_vb.min(-1))
+
+        sj, nj = np.nonzero(near_push)
+        if len(sj):
+            ax, ay, ex, ey = es.ax[sj], es.ay[sj], es.ex[sj], es.ey[sj]  # (Q, 1)
+            cq, sq = c[nj, None], s[nj, None]
+            dq = d[nj, None]
+            # the edge's start vertex against the box rectangle: in the box's frame it moves
+            # straight back by d, so the least distance is a gap between intervals
+            vx, vy = ax - cx[nj, None], ay - cy[nj, None]
+            u = vx * cq + vy * sq
+            gu = np.maximum(np.maximum(u - dq - hl, -hl - u), 0.0)
+            gv = np.maximum(np.abs(vy * cq - vx * sq) - hw, 0.0)
+            vals = np.sqrt(gu * gu + gv * gv)[:, 0]
+            # footprint points' straight paths crossing the edge (Q, K)
+            tk, tyk = tx[nj, None], ty[nj, None]
+            qx, qy = ax - mx[nj], ay - my[nj]
             with np.errstate(divide="ignore", invalid="ignore"):
                 inv = 1.0 / (tk * ey - tyk * ex)
                 t = (qx * ey - qy * ex) * inv
                 w = (qx * tyk - qy * tk) * inv
-            crossed = ((t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)).any(0)  # (n, K)
+            crossed = (t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)
             # a crossing is a contact: the point's disc radius deep (0 for a box corner)
-            swept = np.minimum(swept, np.where(crossed, -r, np.inf).min(-1))
-            # obstacle vertices against the robots' paths
-            wx, wy = qx[..., 4:], qy[..., 4:]  # robot centre after the turn -> vertex
+            vals = np.minimum(vals, np.where(crossed, -r, np.inf).min(-1))
+            # the vertex against the robots' paths
+            wx, wy = qx[:, 4:], qy[:, 4:]  # robot centre after the turn -> vertex (Q, 2)
             tt = np.clip((wx * tk + wy * tyk) / np.maximum(tk * tk + tyk * tyk, 1e-300),
                          0.0, 1.0)
             ddx, ddy = wx - tt * tk, wy - tt * tyk
-            d_rv = np.sqrt((ddx * ddx + ddy * ddy).min(0)) - r[4:]
-            swept = np.minimum(swept, d_rv.min(-1))
-        return swept, final
+            vals = np.minimum(vals, (np.sqrt(ddx * ddx + ddy * ddy) - r[4:]).min(-1))
+            best[sj, nj] = np.minimum(best[sj, nj], vals)
+        return np.minimum(swept, best.min(0)), final
+
+    def _edge_distance(self, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
+        """Distance from points (n,) to each sweep-set edge -> (M, n)."""
+        es = self._sweep
+        wx, wy = qx - es.ax, qy - es.ay
+        t = np.clip((wx * es.ex + wy * es.ey) * es.inv_len2, 0.0, 1.0)
+        dx, dy = wx - t * es.ex, wy - t * es.ey
+        return np.sqrt(dx * dx + dy * dy)
