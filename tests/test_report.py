@@ -442,3 +442,15 @@ def test_duplicate_run_is_flagged_and_not_counted_twice(sweep):
     assert t3[("near", "mopso")]["runs"] == "3"
     dup = [r for r in read_csv(sweep / "runs.csv") if r["run_dir"] == "zz_copy"]
     assert dup and dup[0]["status"] == "duplicate"
+
+
+def test_sweep_without_fronts_files_warns_once_and_keeps_tables(sweep):
+    # what a clone of results/reference looks like: fronts.csv stays out of git
+    for f in sweep.glob("*/fronts.csv"):
+        f.unlink()
+    result = write_report(sweep)
+    fronts = [w for w in result.warnings if "fronts.csv" in w]
+    assert len(fronts) == 1 and "missing in all" in fronts[0]
+    assert (sweep / "table3.md").is_file() and (sweep / "steps.md").is_file()
+    assert not list(sweep.glob("fig_fronts_*.png"))
+    assert list(sweep.glob("fig_trajectories_*.png"))

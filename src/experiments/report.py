@@ -232,17 +232,17 @@ def _load_run(d: Path, warn: list[str]) -> Run:
         else:
             run = Run(name=d.name, arena=summary["arena"], algorithm=summary["algorithm"],
                       seed=summary["seed"], status=summary["status"], summary=summary)
-            for attr, fname, required in (("steps", "steps.csv", STEPS_REQUIRED),
-                                          ("fronts", "fronts.csv", FRONTS_REQUIRED)):
+            for attr, fname, required, used_by in (
+                    ("steps", "steps.csv", STEPS_REQUIRED, "the step table and trajectories"),
+                    ("fronts", "fronts.csv", FRONTS_REQUIRED, "the front figures")):
                 path = d / fname
                 if not path.is_file():
-                    warn.append(f"{path}: missing in a complete run (left out of the step "
-                                "table and figures)")
+                    warn.append(f"{path}: missing in a complete run (left out of {used_by})")
                     continue
                 try:
                     setattr(run, attr, _read_csv(path, required))
                 except _Damaged as exc:
-                    warn.append(f"{path}: {exc} (left out of the step table and figures)")
+                    warn.append(f"{path}: {exc} (left out of {used_by})")
             if run.steps is not None:
                 _check_totals(run, d, warn)
             leftovers = sorted(p.name for p in d.glob("*.tmp"))
@@ -279,6 +279,15 @@ def load_sweep(sweep_dir: str | os.PathLike[str]) -> tuple[list[Run], list[str]]
                           "or recording.rrd)")
     warn: list[str] = []
     runs = [_load_run(d, warn) for d in dirs]
+    # fronts.csv absent from every complete run (a committed reference keeps fronts out of
+    # git): one warning, not one per run
+    no_fronts = [w for w in warn if w.endswith("fronts.csv: missing in a complete run "
+                                               "(left out of the front figures)")]
+    complete = sum(r.summary is not None for r in runs)
+    if complete > 1 and len(no_fronts) == complete:
+        warn = [w for w in warn if w not in no_fronts]
+        warn.append(f"fronts.csv is missing in all {complete} complete runs (as in a committed "
+                    "reference, where fronts stay out of git): no front figures")
     seen: dict[tuple[Any, Any, Any], Run] = {}
     for r in sorted(runs, key=lambda r: (not r.finished, r.name)):  # complete runs win
         key = (r.arena, r.algorithm, r.seed)
