@@ -454,3 +454,15 @@ def test_sweep_without_fronts_files_warns_once_and_keeps_tables(sweep):
     assert (sweep / "table3.md").is_file() and (sweep / "steps.md").is_file()
     assert not list(sweep.glob("fig_fronts_*.png"))
     assert list(sweep.glob("fig_trajectories_*.png"))
+
+
+def test_settings_only_some_runs_have_are_shown_as_varying(sweep):
+    # an algorithm's own option must not be listed as common to all runs
+    for f in sorted(sweep.glob("*/summary.json"))[:1]:
+        d = json.loads(f.read_text())
+        d["config"]["algorithm"]["only_here"] = 1
+        f.write_text(json.dumps(d))
+    write_report(sweep)
+    line = next(ln for ln in (sweep / "report.md").read_text().splitlines()
+                if "algorithm.only_here" in ln)
+    assert "(not set)" in line and "differs between runs" in line

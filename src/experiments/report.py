@@ -690,12 +690,15 @@ def plot_fronts(runs: list[Run], arena: str, path: Path) -> bool:
 def _values(summaries: list[dict[str, Any]], key: str) -> dict[str, list[str]]:
     """Flattened sub-dict ``key`` of the summaries -> sorted distinct JSON-encoded values."""
     seen: dict[str, set[str]] = {}
-    for s in summaries:
-        sub = s.get(key)
-        for k, v in (_flat("", sub) if isinstance(sub, dict) else {}).items():
+    flats = [_flat("", s.get(key)) if isinstance(s.get(key), dict) else {} for s in summaries]
+    for flat in flats:
+        for k, v in flat.items():
             # strings as they are, anything else as JSON (numbers keep their repr)
             seen.setdefault(k, set()).add(v if isinstance(v, str)
                                           else json.dumps(v, sort_keys=True))
+    for flat in flats:  # a key only some runs have (an algorithm's own option) varies
+        for k in seen.keys() - flat.keys():
+            seen[k].add("(not set)")
     return {k: sorted(seen[k], key=_natural) for k in sorted(seen)}
 
 
