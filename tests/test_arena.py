@@ -35,7 +35,7 @@ def test_user_arena_file_and_clockwise_polygons(tmp_path):
     # a pentagram turns left at every vertex but goes round twice: not convex
     ({"obstacles": [[[5 + np.cos(a), 4 + np.sin(a)] for a in np.arange(5) * 4 * np.pi / 5]]},
      r"obstacles\[0\]: not a strictly convex"),
-    ({"start": [5, 3.5, 0]}, r"start=\[5\.0, 3\.5\] is inside an obstacle"),
+    ({"start": [5, 3.5, 0]}, r"start=\[5\.0, 3\.5, 0\.0\] is inside an obstacle"),
     ({"goal": [12, 6]}, r"goal=\[12\.0, 6\.0\] is outside the walls"),
     ({"bounds": [0, 0, -1, 8]}, r"bounds=.*positive size"),
     ({"bounds": [0, 0, 10]}, r"bounds=.*list of 4"),

@@ -85,7 +85,7 @@ BAD = [
     (["budget.evaluations=-10"], "error: budget.evaluations=-10: must be a positive integer"),
     (["-m", "seed=5..2"], "error: seed=5..2: malformed range"),
     (["-m", "seed=0..x"], "error: seed=0..x: malformed range"),
-    (["arena.start=[7.0,4.0,0.0]"], "error: arena.start=[7.0, 4.0] is inside an obstacle"),
+    (["arena.start=[7.0,4.0,0.0]"], "error: arena.start=[7.0, 4.0, 0.0] is inside an obstacle"),
     (["arena.goal=[12.0,7.0]"], "error: arena.goal=[12.0, 7.0] is inside an obstacle"),
     (["seed=0,1"], "error: seed=0,1: a sweep needs -m"),
     (["-m", "arena=map1", "algorithm=nsga2", "seed=0,x"], "error: seed=x: must be"),

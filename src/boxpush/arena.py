@@ -123,12 +123,13 @@ def arena_from_mapping(data: Mapping[str, Any], source: str = "<mapping>",
         obstacles.append(poly)
     arena = Arena(name=str(name or data.get("name") or Path(source).stem), bounds=bounds,
                   obstacles=tuple(obstacles), start=start, goal=goal, source=source)
-    for key, xy in (("start", start[:2]), ("goal", goal)):
+    for key, value in (("start", start), ("goal", goal)):
+        xy = value[:2]
         c = float(arena.point_clearance(np.array(xy)))
         if c <= 0:
             where = "outside the walls" if not (xmin < xy[0] < xmax and ymin < xy[1] < ymax) \
                 else "inside an obstacle"
-            raise _fail(source, f"{key}={list(xy)!r} is {where}")
+            raise _fail(source, f"{key}={list(value)!r} is {where}")
     return arena
 
 
