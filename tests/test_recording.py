@@ -174,9 +174,12 @@ def test_force_arrows_follow_the_contract(run, chunks):
 def test_nothing_is_pushed_at_the_final_pose(run, chunks):
     _, traj, _ = run
     final = len(traj.steps) + 1
-    for entity in ("/world/forces", "/optim/front", "/optim/chosen"):
+    for entity in ("/world/forces", "/world/pivot"):
         last = rows(chunks, entity)[-1]
         assert last["step"] == final and "Clear:is_recursive" in last, entity
+    # the last step's front stays on view at the end, where the viewer opens
+    for entity in ("/optim/front", "/optim/chosen"):
+        assert all("Clear:is_recursive" not in r for r in rows(chunks, entity)), entity
 
 
 def test_progress_hypervolume_per_iteration_on_a_cumulative_evaluations_timeline(run, chunks):

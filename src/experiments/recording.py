@@ -24,7 +24,7 @@ FORCE_SCALE_M_PER_N = 0.01
 
 # rerun's 2-D view draws +y downwards (image convention, rerun issue #1387); this transform,
 # logged on the parents of the arena and the front, shows +y upwards. Logged positions
-# stay in true coordinates (what the viewer shows on hover).
+# stay in true coordinates (the viewer's hover readout shows the mirrored y).
 _Y_UP = rr.Transform3D(scale=[1.0, -1.0, 1.0])
 
 _GREY = (120, 120, 120)
@@ -39,9 +39,10 @@ _FRONT = (60, 110, 220)
 _CHOSEN = (230, 30, 30)
 _PROGRESS = (250, 160, 60)
 
-# Everything the step view draws; cleared at the final pose (no step happens there).
-_PER_STEP = ("world/forces", "world/pivot", "optim/front", "optim/chosen", "optim/reference",
-             "optim/axes/ticks")
+# What the arena view draws for a step; cleared at the final pose (nothing is pushed there).
+# The front view keeps the last step's front, so a recording opened at its end (where the
+# viewer starts) shows a front rather than an empty frame.
+_PER_STEP = ("world/forces", "world/pivot")
 
 
 def _closed(poly: np.ndarray) -> np.ndarray:
