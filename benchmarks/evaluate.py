@@ -66,7 +66,7 @@ def main() -> None:
     print("|---|---|---|---|")
     for label, pose in poses.items():
         problem = StepProblem(arena, pose)
-        n_obs = len(problem.sweep.sweep_set[0])
+        n_obs = problem.sweep.sweep_edges.size
         b100 = throughput(problem, 100, 200_000, rng)
         b10k = throughput(problem, 10_000, 200_000, rng)
         print(f"| {label} | {n_obs} | {b100:,.0f} | {b10k:,.0f} |")

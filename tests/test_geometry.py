@@ -7,12 +7,7 @@ from shapely.geometry import LineString, Point, Polygon, box
 
 from boxpush import ModelParams, arena_from_mapping, pose_clearance
 from boxpush.clearance import StepSweep
-from boxpush.geometry import (
-    arc_segment_interior_distance,
-    point_segment_distance,
-    rotate,
-    segments_cross,
-)
+from boxpush.geometry import cross, dot, point_segment_distance, rotate
 from boxpush.kinematics import body_points, box_corners, step_poses, to_world
 
 P = ModelParams()
@@ -26,6 +21,52 @@ ARENA = arena_from_mapping({
         [[8.5, 5.0], [10.5, 5.5], [8.6, 5.2]],  # needle triangle
         [[2.0, 5.0], [3.5, 4.5], [4.0, 6.0], [3.0, 7.0], [1.8, 6.5]],
     ]}, name="thin")
+
+
+# Reference arc kernels in plain vector form (cross products, no angles): checked here
+# against dense sampling, then used to check the fast angle-based kernel of the sweep.
+
+
+def in_arc(v: np.ndarray, a0: np.ndarray, a1: np.ndarray, sign: np.ndarray) -> np.ndarray:
+    """True where direction v lies on the arc swept from unit a0 to a1 (sign of the turn).
+
+    Valid for sweeps of at most pi/2 in magnitude (the model bounds |alpha| by pi/2), which
+    is why the extra half-plane test dot(v, a0 + a1) > 0 is exact and rules out -a0.
+    """
+    return ((sign * cross(a0, v) >= 0) & (sign * cross(v, a1) >= 0)
+            & (dot(v, a0 + a1) > 0))
+
+
+def arc_segment_interior_distance(centre: np.ndarray, rho: np.ndarray, a0: np.ndarray,
+                                  a1: np.ndarray, sign: np.ndarray, a: np.ndarray,
+                                  b: np.ndarray) -> np.ndarray:
+    """Distance between an arc and a segment, from interior points of both.
+
+    The arc is centred at ``centre`` with radius ``rho`` from unit direction a0 to a1; the
+    segment is [a, b]. Returns 0 where they cross, the perpendicular gap h - rho where the
+    closest approach is interior to both, and inf otherwise (then an endpoint of one of
+    them is nearest, which the caller covers with point distances). Shapes broadcast:
+    points (..., 2), scalars (...).
+    """
+    e = b - a
+    len2 = dot(e, e)
+    w = centre - a
+    tau = dot(w, e) / len2
+    foot = a + tau[..., None] * e
+    v = foot - centre
+    h2 = dot(v, v)
+    h = np.sqrt(h2)
+    rho2 = rho * rho
+    far = h2 >= rho2
+    on_seg = (tau >= 0) & (tau <= 1)
+    gap = np.where(far & on_seg & in_arc(v, a0, a1, sign), h - rho, np.inf)
+    delta = np.sqrt(np.maximum(rho2 - h2, 0.0) / len2)
+    hit = np.zeros(np.broadcast_shapes(gap.shape, delta.shape), dtype=bool)
+    for sgn in (1.0, -1.0):
+        t = tau + sgn * delta
+        q = a + t[..., None] * e
+        hit |= (t >= 0) & (t <= 1) & in_arc(q - centre, a0, a1, sign)
+    return np.where(~far & hit, 0.0, gap)
 
 
 def shapely_footprint(pose, params=P):
@@ -82,16 +123,12 @@ def test_corner_contact_counts_as_touching():
     assert float(pose_clearance(ARENA, pose, P)) == pytest.approx(1e-6, abs=1e-9)
 
 
-def test_point_segment_and_crossing_kernels_match_shapely():
+def test_point_segment_kernel_matches_shapely():
     rng = np.random.default_rng(3)
-    p, a, b, c = (rng.uniform(0, 4, (3000, 2)) for _ in range(4))
+    p, a, b = (rng.uniform(0, 4, (3000, 2)) for _ in range(3))
     d = point_segment_distance(p, a, b)
     ref = np.array([Point(*p[i]).distance(LineString([a[i], b[i]])) for i in range(3000)])
     np.testing.assert_allclose(d, ref, atol=1e-12)
-    x = segments_cross(a, b, c, p)
-    refx = np.array([LineString([a[i], b[i]]).intersects(LineString([c[i], p[i]]))
-                     for i in range(3000)])
-    assert np.array_equal(x, refx)
 
 
 def test_arc_segment_distance_against_dense_arc_samples():

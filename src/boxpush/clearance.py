@@ -92,7 +92,7 @@ def _inside(theta: np.ndarray, theta0: np.ndarray, sign: np.ndarray, sweep: np.n
 
 def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.ndarray,
                  sweep_wrap: np.ndarray, seg: dict[str, np.ndarray]) -> np.ndarray:
-    """Interior arc-segment distance (see geometry.arc_segment_interior_distance).
+    """Interior arc-segment distance, from the angles of the arc and of the segment's foot.
 
     Arcs of radius rho starting at angle th0, turning by sign * sweep about a centre; the
     segment data ``seg`` (see _segment_data) is relative to that centre: param tau of the
@@ -163,10 +163,8 @@ class StepSweep:
         self.box_edges = _EdgeSet.of_polygons([c0])
         self.start_clearance = float(pose_clearance(arena, self.pose, params))
         sweep_ids, final_ids = self._cull()
-        self.sweep_set = self._edges(sweep_ids)
-        self.final_set = self._edges(final_ids)
-        self._sweep = _EdgeSet.of_polygons([arena.obstacles[i] for i in sweep_ids])
-        self._final = _EdgeSet.of_polygons([arena.obstacles[i] for i in final_ids])
+        self.sweep_edges = _EdgeSet.of_polygons([arena.obstacles[i] for i in sweep_ids])
+        self.final_edges = _EdgeSet.of_polygons([arena.obstacles[i] for i in final_ids])
         # every footprint point lies within this distance of the box centre
         self._body_reach = float(np.max(np.hypot(*self.body.T) + self.radii))
 
@@ -186,12 +184,6 @@ class StepSweep:
         sweep = [i for i, d in enumerate(dist) if d - reach <= p.min_clearance_m + 1e-9]
         final = [i for i, d in enumerate(dist) if d - reach <= upper + 1e-9]
         return sweep, final
-
-    def _edges(self, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
-        if not ids:
-            return np.zeros((0, 2)), np.zeros((0, 2))
-        polys = [self.arena.obstacles[i] for i in ids]
-        return np.vstack(polys), np.vstack([np.roll(o, -1, axis=0) for o in polys])
 
     def _pose_terms(self, x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray,
                     c: np.ndarray, s: np.ndarray, es: _EdgeSet) -> np.ndarray:
@@ -239,7 +231,7 @@ class StepSweep:
         mx = cx[:, None] + c[:, None] * bu - s[:, None] * bv  # footprint after the turn (n, K)
         my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
         final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
-                                 self._final)
+                                 self.final_edges)
         mid_walls = (np.minimum(np.minimum(mx - xmin, xmax - mx), np.minimum(my - ymin, ymax - my))
                      - r).min(-1)
         swept = np.minimum(np.minimum(final, mid_walls), self.start_clearance)
@@ -258,7 +250,7 @@ class StepSweep:
             hit = _inside(theta, th0, sign, sweep, wrap)
             swept = np.minimum(swept, np.where(hit, -extreme - r, np.inf).min(-1))
 
-        es = self._sweep
+        es = self.sweep_edges
         if not es.size:
             return swept, final
         n = len(alpha)
@@ -334,7 +326,7 @@ class StepSweep:
 
     def _edge_distance(self, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
         """Distance from points (n,) to each sweep-set edge -> (M, n)."""
-        es = self._sweep
+        es = self.sweep_edges
         wx, wy = qx - es.ax, qy - es.ay
         t = np.clip((wx * es.ex + wy * es.ey) * es.inv_len2, 0.0, 1.0)
         dx, dy = wx - t * es.ex, wy - t * es.ey
