@@ -11,7 +11,12 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .geometry import convex_polygon_is_ccw_convex, point_in_convex, point_segment_distance
+from .geometry import (
+    convex_polygon_is_ccw_convex,
+    point_in_convex,
+    point_segment_distance,
+    wall_distance,
+)
 
 
 class ArenaError(ValueError):
@@ -57,9 +62,7 @@ class Arena:
     def point_clearance(self, p: np.ndarray) -> np.ndarray:
         """Signed distance of points (..., 2) to the nearest wall or obstacle (< 0 inside one)."""
         p = np.asarray(p, dtype=float)
-        xmin, ymin, xmax, ymax = self.bounds
-        d = np.minimum.reduce([p[..., 0] - xmin, xmax - p[..., 0], p[..., 1] - ymin,
-                               ymax - p[..., 1]])
+        d = wall_distance(p[..., 0], p[..., 1], self.bounds)
         for o in self.obstacles:
             do = point_segment_distance(p[..., None, :], o, np.roll(o, -1, axis=0)).min(-1)
             d = np.minimum(d, np.where(point_in_convex(p, o), -do, do))

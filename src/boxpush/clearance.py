@@ -23,18 +23,13 @@ from .geometry import (
     convex_overlap,
     point_in_convex,
     point_segment_distance,
+    point_segment_sq,
+    wall_distance,
 )
 from .kinematics import body_points, to_world
 from .params import ModelParams
 
 _WALL_DIRS = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
-
-
-def _walls(p: np.ndarray, bounds: tuple[float, float, float, float]) -> np.ndarray:
-    """Signed distance of points (..., 2) to the nearest wall (negative outside)."""
-    xmin, ymin, xmax, ymax = bounds
-    return np.minimum(np.minimum(p[..., 0] - xmin, xmax - p[..., 0]),
-                      np.minimum(p[..., 1] - ymin, ymax - p[..., 1]))
 
 
 def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.ndarray:
@@ -48,7 +43,7 @@ def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.nd
     body, radii = body_points(params)
     pts = to_world(pose, body)  # (..., 6, 2)
     corners = pts[..., :4, :]
-    d = (_walls(pts, arena.bounds) - radii).min(-1)
+    d = (wall_distance(pts[..., 0], pts[..., 1], arena.bounds) - radii).min(-1)
     touching = d <= 0
     for poly in arena.obstacles:
         a, b = poly, np.roll(poly, -1, axis=0)
@@ -178,7 +173,7 @@ class StepSweep:
                  + 2 * p.contact_offset_m + p.d_max_m)
         dist = np.array([float(point_segment_distance(rear, o, np.roll(o, -1, 0)).min())
                          for o in self.arena.obstacles])
-        wall = float(_walls(rear, self.arena.bounds))
+        wall = float(wall_distance(rear[0], rear[1], self.arena.bounds))
         # upper bound on any reachable pose's clearance (a footprint point lies within reach)
         upper = min([wall + reach] + list(dist + reach))
         sweep = [i for i, d in enumerate(dist) if d - reach <= p.min_clearance_m + 1e-9]
@@ -193,16 +188,12 @@ class StepSweep:
         against the box rectangle (in the box frame: centre cx, cy (n,), heading cos c,
         sin s).
         """
-        xmin, ymin, xmax, ymax = self.arena.bounds
         r = self.radii
-        d = (np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))
-             - r).min(-1)
+        d = (wall_distance(x, y, self.arena.bounds) - r).min(-1)
         if es.size:
             ax, ay, ex, ey = es.ax[..., None], es.ay[..., None], es.ex[..., None], es.ey[..., None]
-            wx, wy = x - ax, y - ay  # (M, n, K)
-            t = np.clip((wx * ex + wy * ey) * es.inv_len2[..., None], 0.0, 1.0)
-            dx, dy = wx - t * ex, wy - t * ey
-            dp = np.sqrt((dx * dx + dy * dy).min(0)) - r
+            sq = point_segment_sq(x - ax, y - ay, ex, ey, es.inv_len2[..., None])  # (M, n, K)
+            dp = np.sqrt(sq.min(0)) - r
             d = np.minimum(d, dp.min(-1))
             vx, vy = es.ax - cx, es.ay - cy  # obstacle vertices relative to the centre (M, n)
             gu = np.maximum(np.abs(vx * c + vy * s) - self.params.box_length_m / 2, 0.0)
@@ -232,8 +223,7 @@ class StepSweep:
         my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
         final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
                                  self.final_edges)
-        mid_walls = (np.minimum(np.minimum(mx - xmin, xmax - mx), np.minimum(my - ymin, ymax - my))
-                     - r).min(-1)
+        mid_walls = (wall_distance(mx, my, self.arena.bounds) - r).min(-1)
         swept = np.minimum(np.minimum(final, mid_walls), self.start_clearance)
 
         # turn: footprint point k runs on an arc about the pivot from angle th0[k]
@@ -273,10 +263,7 @@ class StepSweep:
             sg, sw, wr = sign[ni], sweep[ni], wrap[ni]  # (P, 1)
             pxp, pyp = px[ni, None], py[ni, None]  # (P, 1)
             # footprint after the turn against the edge (the arcs' end points)
-            wx, wy = mx[ni] - ax, my[ni] - ay
-            t = np.clip((wx * ex + wy * ey) * il2, 0.0, 1.0)
-            ddx, ddy = wx - t * ex, wy - t * ey
-            d_mid = np.sqrt(ddx * ddx + ddy * ddy)
+            d_mid = np.sqrt(point_segment_sq(mx[ni] - ax, my[ni] - ay, ex, ey, il2))
             # the edge's start vertex seen from the pivot, against the footprint's arcs
             vx, vy = ax - pxp, ay - pyp
             dv = np.sqrt(vx * vx + vy * vy)
@@ -316,18 +303,14 @@ class StepSweep:
             # a crossing is a contact: the point's disc radius deep (0 for a box corner)
             vals = np.minimum(vals, np.where(crossed, -r, np.inf).min(-1))
             # the vertex against the robots' paths
-            wx, wy = qx[:, 4:], qy[:, 4:]  # robot centre after the turn -> vertex (Q, 2)
-            tt = np.clip((wx * tk + wy * tyk) / np.maximum(tk * tk + tyk * tyk, 1e-300),
-                         0.0, 1.0)
-            ddx, ddy = wx - tt * tk, wy - tt * tyk
-            vals = np.minimum(vals, (np.sqrt(ddx * ddx + ddy * ddy) - r[4:]).min(-1))
+            # (robot centre after the turn -> vertex) against the robot's path (Q, 2)
+            sq = point_segment_sq(qx[:, 4:], qy[:, 4:], tk, tyk,
+                                  1.0 / np.maximum(tk * tk + tyk * tyk, 1e-300))
+            vals = np.minimum(vals, (np.sqrt(sq) - r[4:]).min(-1))
             best[sj, nj] = np.minimum(best[sj, nj], vals)
         return np.minimum(swept, best.min(0)), final
 
     def _edge_distance(self, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
         """Distance from points (n,) to each sweep-set edge -> (M, n)."""
         es = self.sweep_edges
-        wx, wy = qx - es.ax, qy - es.ay
-        t = np.clip((wx * es.ex + wy * es.ey) * es.inv_len2, 0.0, 1.0)
-        dx, dy = wx - t * es.ex, wy - t * es.ey
-        return np.sqrt(dx * dx + dy * dy)
+        return np.sqrt(point_segment_sq(qx - es.ax, qy - es.ay, es.ex, es.ey, es.inv_len2))

@@ -34,6 +34,27 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.sqrt(dx * dx + dy * dy)
 
 
+def wall_distance(x: np.ndarray, y: np.ndarray,
+                  bounds: tuple[float, float, float, float]) -> np.ndarray:
+    """Signed distance of points (x, y) to the nearest side of the rectangle ``bounds``
+    (xmin, ymin, xmax, ymax), negative outside; x, y broadcast."""
+    xmin, ymin, xmax, ymax = bounds
+    return np.minimum(np.minimum(x - xmin, xmax - x), np.minimum(y - ymin, ymax - y))
+
+
+def point_segment_sq(wx: np.ndarray, wy: np.ndarray, ex: np.ndarray, ey: np.ndarray,
+                     inv_len2: np.ndarray) -> np.ndarray:
+    """Squared distance from points to segments, coordinates given separately.
+
+    (wx, wy) is the point relative to the segment's start, (ex, ey) the segment and
+    inv_len2 = 1 / |e|^2; all broadcast. The sweep kernels use this form so every operation
+    runs on contiguous arrays.
+    """
+    t = np.clip((wx * ex + wy * ey) * inv_len2, 0.0, 1.0)
+    dx, dy = wx - t * ex, wy - t * ey
+    return dx * dx + dy * dy
+
+
 def convex_polygon_is_ccw_convex(poly: np.ndarray) -> bool:
     """True if the (k, 2) vertices form a strictly convex counter-clockwise polygon.
 
