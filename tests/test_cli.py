@@ -93,6 +93,8 @@ BAD = [
     (["budget.evaluations=550"], "error: budget.evaluations=550: must be a multiple of "
                                  "algorithm.pop_size=100"),
     (["model.min_clearance_m=0"], "error: model.min_clearance_m=0.0: must be > 0"),
+    (["arena.start=[0.7,5.0,0.0]"], "error: arena.start=[0.7, 5.0, 0.0]: the box and robots "
+                                    "need clearance >= model.min_clearance_m=0.05 m there"),
     (["model.f_rot_max_n=-5"], "error: model.f_rot_max_n=-5.0: must be > 0"),
     (["-m", "seed=0..99999999"], "error: seed=0..99999999: range too large"),
     (["seed=1..3"], "error: seed=1..3: a sweep needs -m (python -m experiments run -m seed=1..3)"),

@@ -47,6 +47,16 @@ class _FrontHistory(Callback):
         self.fronts.append((int(algorithm.evaluator.n_eval), F))
 
 
+def check_start_clearance(arena: Arena, model: ModelParams) -> None:
+    """Raise ArenaError unless the footprint at the start has min_clearance_m of room."""
+    clear = float(pose_clearance(arena, arena.start_pose, model))
+    if not clear >= model.min_clearance_m:
+        raise ArenaError(
+            f"arena {arena.source}: start={list(arena.start)!r}: the box and robots need "
+            f"clearance >= model.min_clearance_m={model.min_clearance_m} m there, have "
+            f"{clear:.3f} m")
+
+
 def step_seeds(seed: int, n: int) -> np.ndarray:
     """Independent per-step optimiser seeds derived from the run seed."""
     return np.random.default_rng(seed).integers(0, 2**31 - 1, size=n)
@@ -72,12 +82,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         raise ValueError(f"budget.evaluations={evaluations!r}: must be a positive integer")
     if max_steps < 1:
         raise ValueError(f"planner.max_steps={max_steps!r}: must be a positive integer")
-    start_clear = float(pose_clearance(arena, arena.start_pose, model))
-    if start_clear < model.min_clearance_m:
-        raise ArenaError(
-            f"arena {arena.source}: start={list(arena.start)!r}: the box and robots need "
-            f"clearance >= model.min_clearance_m={model.min_clearance_m} m there, have "
-            f"{start_clear:.3f} m")
+    check_start_clearance(arena, model)
     dist: EuclideanDistance | GeodesicDistance = make_distance(distance, arena, model,
                                                                geodesic_cell_m)
     goal_metric = EuclideanDistance(arena)
@@ -89,10 +94,9 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     steps: list[StepRecord] = []
     status, message, stalled = "max_steps", f"max_steps={max_steps} reached", 0
     best = float(dist(pose[:2]))  # least distance to goal so far
-    for k in range(max_steps):
-        if float(goal_metric(pose[:2])) <= model.epsilon_m:
-            status, message = "reached", "within epsilon of the goal"
-            break
+    # the goal is checked on the start pose and after every step, before the stall test
+    at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
+    for k in range(0 if at_goal else max_steps):
         problem = StepProblem(arena, pose, model, distance=dist)
         history = _FrontHistory() if keep_history else Callback()
         res = minimize(problem, factory(), ("n_eval", evaluations), seed=int(seeds[k]),
@@ -119,8 +123,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         if on_step is not None:
             on_step(record)
         pose = record.next_pose
-        if float(goal_metric(pose[:2])) <= model.epsilon_m:
-            status, message = "reached", "within epsilon of the goal"
+        at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
+        if at_goal:
             break
         # progress is measured against the best distance so far, so a run that
         # oscillates (gain, loss, gain, ...) without getting closer also stalls
@@ -135,5 +139,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
             message = (f"{stall_patience} steps in a row gained less than {progress_tol_m} m "
                        f"towards the goal ({dist.name} distance)")
             break
+    if at_goal:
+        status, message = "reached", "within epsilon of the goal"
     return Trajectory(arena_name=arena.name, seed=seed, steps=steps, status=status,
                       final_pose=np.asarray(pose, dtype=float), message=message)

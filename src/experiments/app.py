@@ -18,8 +18,8 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ArenaError, ModelParams, ParameterError, arena_from_mapping, plan
-from boxpush.clearance import pose_clearance
 from boxpush.distance import DISTANCES
+from boxpush.planner import check_start_clearance
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .algorithms import algorithm_factory
@@ -122,13 +122,9 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     source = f"conf/arena/{name}.yaml"
     try:
         arena = arena_from_mapping(arena_cfg, source=source, name=name)
+        check_start_clearance(arena, model)
     except ArenaError as exc:
         raise ConfigError(_arena_message(str(exc))) from None
-    clear = float(pose_clearance(arena, arena.start_pose, model))
-    if not clear >= model.min_clearance_m:
-        raise ConfigError(
-            f"arena.start={list(arena.start)!r}: the box and robots there must have clearance "
-            f">= model.min_clearance_m={model.min_clearance_m} m, have {clear:.3f} m ({source})")
     try:
         factory = algorithm_factory(alg)
     except ValueError as exc:
