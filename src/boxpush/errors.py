@@ -1,0 +1,43 @@
+"""Typed errors for bad input: each carries its parts (key, value, rule, source) and one format."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def show_value(value: Any) -> str:
+    """How a value is echoed in a message: as typed for text, ``repr`` for everything else."""
+    if isinstance(value, Typed):
+        return str(value)
+    return repr(value)
+
+
+class Typed(str):
+    """A value exactly as the user typed it (echoed without quotes)."""
+
+
+class InputError(ValueError):
+    """A user-supplied value breaks a rule.
+
+    ``key`` is the config key (``planner.geodesic_cell_m``, ``arena.start``), ``value`` the
+    offending value (wrap it in ``Typed`` to echo text as typed), ``rule`` what is allowed or
+    why it fails, ``source`` the file the value came from, if any. ``str(err)`` is the one
+    line printed after ``error: ``; code never parses it, it reads the fields.
+    """
+
+    def __init__(self, key: str, value: Any, rule: str, source: str | None = None) -> None:
+        self.key = key
+        self.value = value
+        self.rule = rule
+        self.source = source
+        super().__init__(self.line())
+
+    def line(self) -> str:
+        text = f"{self.key}={show_value(self.value)}: {self.rule}" if self.key else self.rule
+        return f"{text} ({self.source})" if self.source else text
+
+    def __str__(self) -> str:
+        return self.line()
+
+    def __reduce__(self) -> tuple[Any, ...]:  # picklable across launcher processes
+        return (type(self), (self.key, self.value, self.rule, self.source))
