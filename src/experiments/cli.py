@@ -256,19 +256,33 @@ def cmd_run(argv: Sequence[str]) -> int:
     if len(modes) > 1:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
+    n_jobs, sweep_dir = 0, None
     if not any(getattr(args, name, None) for name in _SKIP_VALIDATION):
         try:
-            prevalidate(args.overrides, bool(args.multirun), args.config_name or "config")
+            n_jobs = prevalidate(args.overrides, bool(args.multirun),
+                                 args.config_name or "config")
         except UsageError as exc:  # speak of what the user typed, not Hydra's range(...)
             msg = str(exc)
             for typed, rewritten in zip(argv, args_list, strict=False):
                 if typed != rewritten:
                     msg = msg.replace(rewritten, typed)
             raise UsageError(msg) from None
+        if args.multirun:  # workers elsewhere must write where this process points
+            from .sweepdir import absolute_sweep_dir
+
+            args_list, sweep_dir = absolute_sweep_dir(args_list,
+                                                      config_name=args.config_name or "config")
     from .app import main
 
     sys.argv = ["python -m experiments run", *args_list]
     main()
+    if sweep_dir is not None:  # a launcher may lose jobs and still return: count the runs
+        from .sweepdir import check_sweep, resume_command
+
+        check = check_sweep(sweep_dir, n_jobs, command=resume_command(argv, sweep_dir))
+        if not check.ok:
+            print(f"error: {check.error()}", file=sys.stderr)
+            return 1
     return 0
 
 
