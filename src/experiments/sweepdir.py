@@ -55,7 +55,10 @@ def quote_value(path: str) -> str:
     """``path`` as a Hydra override value: as is if plain, else single-quoted and escaped."""
     if _PLAIN.match(path):
         return path
-    return "'" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
+    # Hydra's quoted strings: backslashes are literal except before a quote or the end
+    body = re.sub(r"(\\*)'", lambda m: m.group(1) * 2 + "\\'", path)
+    body = re.sub(r"(\\+)$", lambda m: m.group(1) * 2, body)
+    return "'" + body + "'"
 
 
 def _resolve(overrides: Sequence[str], config_name: str) -> str:
