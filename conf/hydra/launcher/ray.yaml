@@ -9,7 +9,10 @@
 _target_: hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher
 ray:
   init:                    # keyword arguments of ray.init()
-    address: null          # null: start a local Ray; auto or ray://HOST:10001: join a cluster
+    # local: always a new Ray on this machine (null would join the last `ray start` cluster
+    # recorded in /tmp/ray/ray_current_cluster, and hang if it is gone); auto, HOST:6379
+    # or ray://HOST:10001: join an existing cluster
+    address: local
     # The plugin always passes object_store_memory (75 MiB) unless the key is set, and Ray
     # refuses it when joining a cluster: null lets Ray size it (locally: 30 % of memory).
     object_store_memory: null
