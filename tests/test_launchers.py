@@ -10,6 +10,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from datetime import datetime
@@ -264,8 +265,10 @@ def test_ray_existing_cluster_started_elsewhere(tmp_path, joblib_sweep):
     here.mkdir()
     port = _free_port()
     ray = shutil.which("ray", path=os.path.dirname(sys.executable)) or "ray"
+    ray_tmp = tempfile.mkdtemp(prefix="bpray", dir="/tmp")  # short: Ray's socket paths
     head = subprocess.Popen([ray, "start", "--head", f"--port={port}", "--num-cpus=2",
-                             "--include-dashboard=false", "--disable-usage-stats", "--block"],
+                             "--include-dashboard=false", "--disable-usage-stats",
+                             f"--temp-dir={ray_tmp}", "--block"],
                             cwd=head_dir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         res = None
@@ -281,6 +284,7 @@ def test_ray_existing_cluster_started_elsewhere(tmp_path, joblib_sweep):
     finally:
         head.terminate()  # --block: ending `ray start` stops the cluster it started
         head.wait(timeout=60)
+        shutil.rmtree(ray_tmp, ignore_errors=True)
 
 
 @pytest.mark.cluster
