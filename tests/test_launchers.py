@@ -124,6 +124,33 @@ def test_resume_command_names_the_sweep_dir(tmp_path):
                    f"hydra.sweep.dir={tmp_path / 's'}")
 
 
+def test_missing_launcher_plugin_is_one_line(monkeypatch):
+    from boxpush.errors import InputError
+    from experiments import sweepdir
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "hydra_plugins.hydra_ray_launcher"
+                        else real(name, *a))
+    with pytest.raises(InputError) as info:
+        sweepdir.check_launcher("hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher",
+                                "ray")
+    assert (info.value.key, str(info.value.value)) == ("hydra/launcher", "ray")
+    assert str(info.value) == ('hydra/launcher=ray: needs hydra-ray-launcher, not installed '
+                               '(pip install -e ".[ray]")')
+    sweepdir.check_launcher("hydra_plugins.hydra_joblib_launcher.joblib_launcher."
+                            "JoblibLauncher", "joblib")  # not an extra: never checked here
+
+
+@pytest.mark.skipif(HAVE_RAY, reason="ray is installed here")
+def test_ray_preset_without_ray_exits_2_and_writes_nothing(tmp_path):
+    res = _sweep(tmp_path, "hydra/launcher=ray", "hydra.sweep.dir=sweep")
+    assert res.returncode == 2
+    assert res.stderr.strip() == ('error: hydra/launcher=ray: needs hydra-ray-launcher, not '
+                                  'installed (pip install -e ".[ray]")')
+    assert not list(tmp_path.iterdir())
+
+
 # ----------------------------------------------------------------------------- sweep check
 
 

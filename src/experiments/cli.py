@@ -268,10 +268,15 @@ def cmd_run(argv: Sequence[str]) -> int:
                     msg = msg.replace(rewritten, typed)
             raise UsageError(msg) from None
         if args.multirun:  # workers elsewhere must write where this process points
+            from boxpush.errors import InputError
+
             from .sweepdir import absolute_sweep_dir
 
-            args_list, sweep_dir = absolute_sweep_dir(args_list,
-                                                      config_name=args.config_name or "config")
+            try:
+                args_list, sweep_dir = absolute_sweep_dir(
+                    args_list, config_name=args.config_name or "config")
+            except InputError as exc:  # until main() prints every InputError itself
+                raise UsageError(exc.line()) from None
     from .app import main
 
     sys.argv = ["python -m experiments run", *args_list]

@@ -61,8 +61,39 @@ def quote_value(path: str) -> str:
     return "'" + body + "'"
 
 
+# launcher plugins that are optional extras: target prefix -> (module, package, extra)
+_EXTRAS = {
+    "hydra_plugins.hydra_ray_launcher.": ("hydra_plugins.hydra_ray_launcher",
+                                          "hydra-ray-launcher", "ray"),
+    "hydra_plugins.hydra_submitit_launcher.": ("hydra_plugins.hydra_submitit_launcher",
+                                               "hydra-submitit-launcher", "slurm"),
+    "hydra_plugins.boxpush_launcher.": ("hydra_plugins.hydra_submitit_launcher",
+                                        "hydra-submitit-launcher", "slurm"),
+}
+
+
+def check_launcher(target: str, choice: str) -> None:
+    """Raise InputError (key ``hydra/launcher``) if the chosen launcher's plugin is missing."""
+    import importlib.util
+
+    from boxpush.errors import InputError, Typed
+
+    for prefix, (module, package, extra) in _EXTRAS.items():
+        if target.startswith(prefix):
+            try:
+                found = importlib.util.find_spec(module) is not None
+            except ImportError:
+                found = False
+            if not found:
+                raise InputError("hydra/launcher", Typed(choice),
+                                 f"needs {package}, not installed (pip install -e \".[{extra}]\")")
+
+
 def _resolve(overrides: Sequence[str], config_name: str) -> str:
-    """``hydra.sweep.dir`` as Hydra composes it from the non-sweep overrides, resolved once."""
+    """``hydra.sweep.dir`` as Hydra composes it from the non-sweep overrides, resolved once.
+
+    The chosen launcher is checked too (check_launcher), before anything is written.
+    """
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
@@ -75,6 +106,8 @@ def _resolve(overrides: Sequence[str], config_name: str) -> str:
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             cfg = compose(config_name, overrides=fixed, return_hydra_config=True)
+            check_launcher(str(cfg.hydra.launcher.get("_target_", "")),
+                           str(cfg.hydra.runtime.choices.get("hydra/launcher")))
             return str(cfg.hydra.sweep.dir)  # ${now:...} is resolved here, in this process
     finally:
         GlobalHydra.instance().clear()
@@ -90,7 +123,7 @@ def absolute_sweep_dir(args: Sequence[str], *, cwd: str | os.PathLike[str] | Non
     user's value (or the config's default ``results/sweeps/${now:...}`` when not given) is
     composed and resolved once, made absolute against ``cwd`` (default: the working
     directory) and put in place of every ``hydra.sweep.dir=`` argument. Returns the new
-    argument list and the path.
+    argument list and the path. Raises InputError if the chosen launcher is not installed.
     """
     args = list(args)
     overrides = [a for a in args if _override_key(a) is not None]
