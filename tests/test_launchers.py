@@ -117,6 +117,13 @@ def test_awkward_paths_are_quoted_for_hydra(tmp_path, name):
     assert path == target and _value(args[0]) == str(target)
 
 
+def test_resume_sweeper_added_unless_one_is_chosen():
+    from experiments.sweepdir import with_resume_sweeper
+
+    assert with_resume_sweeper(["-m", "seed=1"]) == ["-m", "seed=1", "hydra/sweeper=resume"]
+    assert with_resume_sweeper(["-m", "hydra/sweeper=basic"]) == ["-m", "hydra/sweeper=basic"]
+
+
 def test_resume_command_names_the_sweep_dir(tmp_path):
     cmd = resume_command(["-m", "seed=0..9", "hydra.sweep.dir=rel", "hydra/launcher=slurm"],
                          tmp_path / "s")
@@ -214,7 +221,7 @@ def test_runs_written_elsewhere_fail_the_sweep(tmp_path):
 
 
 def test_capped_launcher_never_exceeds_its_cap():
-    from hydra_plugins.boxpush_launcher.capped_local import CappedLocalLauncher
+    from hydra_plugins.boxpush_plugins.capped_local import CappedLocalLauncher
 
     running, peak, lock = [0], [0], threading.Lock()
 
@@ -239,7 +246,7 @@ def test_capped_launcher_never_exceeds_its_cap():
 @pytest.mark.parametrize("bad", [0, -1, True, 1.5])
 def test_capped_launcher_rejects_a_bad_cap(bad):
     from boxpush.errors import InputError
-    from hydra_plugins.boxpush_launcher.capped_local import CappedLocalLauncher
+    from hydra_plugins.boxpush_plugins.capped_local import CappedLocalLauncher
 
     with pytest.raises(InputError) as info:
         CappedLocalLauncher(max_parallel=bad)
@@ -252,7 +259,7 @@ def test_local_submitit_matches_joblib(tmp_path, joblib_sweep):
     sweep = tmp_path / "sweep"
     _assert_same_runs(sweep, joblib_sweep)
     assert len([p for p in (sweep / ".submitit").iterdir() if p.name != "%j"]) == 2
-    assert "at most 2 of 2 jobs at once" in res.stdout + res.stderr
+    assert "submitit local: 2 jobs, at most 2 at once" in res.stdout + res.stderr
     assert f"dir: {sweep}\n" in (sweep / "multirun.yaml").read_text()  # absolute, literal
 
 
@@ -263,10 +270,21 @@ def test_local_submitit_resumes(tmp_path, joblib_sweep):
     sweep = tmp_path / "sweep"
     # a run that died before summary.json is redone, the complete one is skipped
     stamp = (sweep / RUNS[0] / rf.SUMMARY).stat().st_mtime_ns
+    jobs = {p.name for p in (sweep / ".submitit").iterdir()}
     (sweep / RUNS[1] / rf.SUMMARY).unlink()
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
     assert (sweep / RUNS[0] / rf.SUMMARY).stat().st_mtime_ns == stamp
+    _assert_same_runs(sweep, joblib_sweep)
+    # only the missing run was sent: one new submitit job, none for the complete run
+    assert len({p.name for p in (sweep / ".submitit").iterdir()} - jobs) == 1
+    assert "resume: 1 of 2 runs are complete" in res.stdout + res.stderr
+
+    # all complete: nothing is sent, the report is rewritten, exit 0
+    jobs = {p.name for p in (sweep / ".submitit").iterdir()}
+    res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
+    assert res.returncode == 0, res.stderr
+    assert {p.name for p in (sweep / ".submitit").iterdir()} == jobs
     _assert_same_runs(sweep, joblib_sweep)
 
 

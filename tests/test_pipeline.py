@@ -134,5 +134,8 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     assert res.returncode == 0, res.stderr
     assert (sweep / "map1_nsga2_seed0" / "summary.json").stat().st_mtime_ns == stamps[
         "map1_nsga2_seed0"]
-    assert "map1_nsga2_seed0: skipped, complete" in res.stdout + res.stderr
+    # the resume sweeper leaves the complete run out (hydra/sweeper=basic: skipped in the job)
+    assert "resume: 1 of 2 runs are complete" in res.stdout + res.stderr
+    assert "#0 : arena=map1 algorithm=nsga2 seed=1" in res.stdout + res.stderr
+    assert "seed=0 budget" not in res.stdout + res.stderr
     assert rf.read_summary(sweep / "map1_nsga2_seed1") is not None  # redone

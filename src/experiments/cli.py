@@ -270,11 +270,11 @@ def cmd_run(argv: Sequence[str]) -> int:
         if args.multirun:  # workers elsewhere must write where this process points
             from boxpush.errors import InputError
 
-            from .sweepdir import absolute_sweep_dir
+            from .sweepdir import absolute_sweep_dir, with_resume_sweeper
 
             try:
                 args_list, sweep_dir = absolute_sweep_dir(
-                    args_list, config_name=args.config_name or "config")
+                    with_resume_sweeper(args_list), config_name=args.config_name or "config")
             except InputError as exc:  # until main() prints every InputError itself
                 raise UsageError(exc.line()) from None
     from .app import main

@@ -67,8 +67,8 @@ _EXTRAS = {
                                           "hydra-ray-launcher", "ray"),
     "hydra_plugins.hydra_submitit_launcher.": ("hydra_plugins.hydra_submitit_launcher",
                                                "hydra-submitit-launcher", "slurm"),
-    "hydra_plugins.boxpush_launcher.": ("hydra_plugins.hydra_submitit_launcher",
-                                        "hydra-submitit-launcher", "slurm"),
+    "hydra_plugins.boxpush_plugins.capped_local.": ("hydra_plugins.hydra_submitit_launcher",
+                                                    "hydra-submitit-launcher", "slurm"),
 }
 
 
@@ -138,6 +138,14 @@ def absolute_sweep_dir(args: Sequence[str], *, cwd: str | os.PathLike[str] | Non
     else:
         args.append(new)
     return args, path
+
+
+def with_resume_sweeper(args: Sequence[str]) -> list[str]:
+    """Add ``hydra/sweeper=resume`` (send only the missing runs) unless a sweeper is chosen."""
+    args = list(args)
+    if not any((_override_key(a) or "").lstrip("~") == "hydra/sweeper" for a in args):
+        args.append("hydra/sweeper=resume")
+    return args
 
 
 def resume_command(argv: Sequence[str], sweep_dir: Path) -> str:

@@ -4,7 +4,7 @@
 #   python -m experiments run -m seed=0..9 hydra/launcher=local_submitit
 #   python -m experiments run -m seed=0..9 hydra/launcher=local_submitit hydra.launcher.max_parallel=4
 # The keys are submitit_local's (hydra-submitit-launcher) plus max_parallel.
-_target_: hydra_plugins.boxpush_launcher.capped_local.CappedLocalLauncher
+_target_: hydra_plugins.boxpush_plugins.capped_local.CappedLocalLauncher
 max_parallel: 2            # at most this many jobs at once (a slot frees when a job ends)
 submitit_folder: ${hydra.sweep.dir}/.submitit/%j   # pickled job, result, stdout/stderr
 timeout_min: 60            # [min] a job still running then is killed (re-run: it is redone)

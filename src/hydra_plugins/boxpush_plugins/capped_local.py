@@ -54,7 +54,7 @@ class CappedLocalLauncher(Launcher):
     def launch(self, job_overrides: Sequence[Sequence[str]],
                initial_job_idx: int) -> Sequence[JobReturn]:
         jobs = list(job_overrides)
-        log.info("submitit local: at most %d of %d jobs at once", self.max_parallel, len(jobs))
+        log.info("submitit local: %d jobs, at most %d at once", len(jobs), self.max_parallel)
 
         def one(i: int) -> JobReturn:
             return self.inner.launch([jobs[i]], initial_job_idx + i)[0]

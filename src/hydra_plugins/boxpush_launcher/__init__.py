@@ -1,1 +1,0 @@
-"""boxpush's Hydra launcher plugin (Hydra loads launchers only from the hydra_plugins package)."""

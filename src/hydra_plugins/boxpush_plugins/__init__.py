@@ -1,0 +1,1 @@
+"""boxpush's Hydra plugins (Hydra loads launchers and sweepers only from hydra_plugins)."""

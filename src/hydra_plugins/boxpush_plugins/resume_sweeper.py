@@ -1,0 +1,50 @@
+"""A Hydra sweeper: the basic sweeper, minus the jobs whose run directory is already complete."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.types import Override
+
+log = logging.getLogger(__name__)
+
+
+class ResumeSweeper(BasicSweeper):
+    """Hydra's basic sweeper (same keys, same job order) that sends only the missing runs.
+
+    Re-running a sweep into its folder after preempted, failed or lost jobs: a job whose
+    run directory already holds a complete run of the same resolved config (the test
+    ``experiments.app.run`` makes before planning: same config_hash, every file) is not
+    sent to the launcher at all, so a Slurm array or a Ray queue holds only the runs left.
+    The check composes each job's config in the launching process (as the basic sweeper
+    already does to validate it), only when the sweep folder already exists.
+    """
+
+    def split_arguments(self, overrides: list[Override],  # type: ignore[override]
+                        max_batch_size: int | None) -> list[list[list[str]]]:
+        jobs = BasicSweeper.split_arguments(overrides, None)[0]
+        assert self.config is not None
+        if Path(str(self.config.hydra.sweep.dir)).is_dir():
+            todo = [job for job in jobs if not self._complete(job)]
+            if len(todo) < len(jobs):
+                log.info("resume: %d of %d runs are complete in %s; sending %d",
+                         len(jobs) - len(todo), len(jobs), self.config.hydra.sweep.dir,
+                         len(todo))
+            jobs = todo
+        if not jobs:
+            return []
+        n = len(jobs) if max_batch_size in (None, -1) else max_batch_size
+        return [jobs[i:i + n] for i in range(0, len(jobs), n)]
+
+    def _complete(self, job: list[str]) -> bool:
+        from experiments.app import plain_config
+        from experiments.runfiles import complete_summary, config_hash
+
+        assert self.hydra_context is not None and self.config is not None
+        cfg: Any = self.hydra_context.config_loader.load_sweep_config(self.config, list(job))
+        out = Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
+        digest = config_hash(plain_config(cfg))
+        return complete_summary(out, digest, recording=bool(cfg.output.recording)) is not None
