@@ -38,6 +38,7 @@ planner:
   max_steps: 30            # steps before a run ends with status max_steps
   distance: euclidean      # distance to goal S: euclidean (paper's eq. 12) or geodesic
   geodesic_cell_m: 0.1     # [m] grid cell of the geodesic distance
+  geodesic_max_cells: 4000000  # a larger geodesic grid is refused before the run (~0.8 GB)
   progress_tol_m: 0.001    # [m] a step gaining less than this towards the goal stalls
   stall_patience: 3        # this many stalled steps in a row end the run as stuck
 
@@ -52,7 +53,9 @@ hydra:
     dir: results/runs/${now:%Y-%m-%d}_${now:%H-%M-%S}_${arena.name}_${algorithm.name}_seed${seed}
   sweep:
     dir: results/sweeps/${now:%Y-%m-%d}_${now:%H-%M-%S}
-    subdir: ${arena.name}_${algorithm.name}_seed${seed}
+    # <arena>_<algorithm>_seed<seed>, then _key=value for every other overridden key, e.g.
+    # map1_mopso_seed0_distance=geodesic (experiments/runnames.py), so no two jobs share one
+    subdir: ${run_name:${arena.name},${algorithm.name},${seed},${hydra.overrides.task}}
   sweeper:
     params:                # the default multirun: every arena x both algorithms
       arena: map1,map2

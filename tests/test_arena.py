@@ -1,5 +1,7 @@
 """Arenas load from YAML and bad ones fail with one clear line naming the file and problem."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -28,34 +30,54 @@ def test_user_arena_file_and_clockwise_polygons(tmp_path):
     assert 0.5 * np.sum(o[:, 0] * np.roll(o[:, 1], -1) - np.roll(o[:, 0], -1) * o[:, 1]) > 0
 
 
-@pytest.mark.parametrize("change,message", [
-    ({"obstacles": [[[4, 3], [6, 3], [6, 5], [5, 4], [4, 5]]]},
-     r"obstacles\[0\]: not a strictly convex"),
-    ({"obstacles": [[[8, 3], [11, 3], [9, 5]]]}, r"obstacles\[0\]: lies outside the walls"),
+@pytest.mark.parametrize("change, key, rule", [
+    ({"obstacles": [[[4, 3], [6, 3], [6, 5], [5, 4], [4, 5]]]}, "arena.obstacles[0]",
+     r"not a strictly convex"),
+    ({"obstacles": [[[8, 3], [11, 3], [9, 5]]]}, "arena.obstacles[0]", r"lies outside the walls"),
     # a pentagram turns left at every vertex but goes round twice: not convex
     ({"obstacles": [[[5 + np.cos(a), 4 + np.sin(a)] for a in np.arange(5) * 4 * np.pi / 5]]},
-     r"obstacles\[0\]: not a strictly convex"),
-    ({"start": [5, 3.5, 0]}, r"start=\[5\.0, 3\.5, 0\.0\] is inside an obstacle"),
-    ({"goal": [12, 6]}, r"goal=\[12\.0, 6\.0\] is outside the walls"),
-    ({"bounds": [0, 0, -1, 8]}, r"bounds=.*positive size"),
-    ({"bounds": [0, 0, 10]}, r"bounds=.*list of 4"),
-    ({"colour": "red"}, r"unknown key 'colour'"),
-    ({"obstacles": [[[1, 2], [3, 4]]]}, r"obstacles\[0\]: must be a list of at least 3"),
+     "arena.obstacles[0]", r"not a strictly convex"),
+    ({"start": [5, 3.5, 0]}, "arena.start", r"inside an obstacle"),
+    ({"goal": [12, 6]}, "arena.goal", r"outside the walls"),
+    ({"bounds": [0, 0, -1, 8]}, "arena.bounds", r"positive size"),
+    ({"bounds": [0, 0, 10]}, "arena.bounds", r"list of 4"),
+    ({"colour": "red"}, "arena.colour", r"unknown key \(allowed: "),
+    ({"obstacles": [[[1, 2], [3, 4]]]}, "arena.obstacles[0]", r"must be a list of at least 3"),
+    ({"obstacles": [[[1, 2], [3, float("nan")], [2, 5]]]}, "arena.obstacles[0]",
+     r"vertex 1 \[3\.0, nan\] is not finite"),
+    ({"goal": [8, float("inf")]}, "arena.goal", r"not finite: inf"),
 ])
-def test_bad_arenas_raise_one_line_errors(change, message):
+def test_bad_arenas_raise_one_line_errors(change, key, rule):
     data = {**GOOD, **change}
-    with pytest.raises(ArenaError, match=r"^arena bad\.yaml: " + message) as info:
+    with pytest.raises(ArenaError) as info:
         arena_from_mapping(data, source="bad.yaml")
-    assert "\n" not in str(info.value)
+    err = info.value
+    assert (err.key, err.source) == (key, "bad.yaml")
+    assert re.search(rule, err.rule), err.rule
+    line = str(err)
+    assert "\n" not in line and line.startswith(f"{key}=") and line.endswith("(bad.yaml)")
+
+
+@pytest.mark.parametrize("text, rule", [
+    ("", r"the arena file is empty"),
+    ("- [0, 0, 10, 8]\n", r"holds a list, not a mapping"),
+    ("bounds: [0, 0, 10, 8]\nstart: [1, 1, 0]\n", r"^missing"),
+])
+def test_bad_arena_files_name_the_file(tmp_path, text, rule):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(ArenaError) as info:
+        load_arena(f)
+    assert info.value.source == str(f) and re.search(rule, info.value.rule), str(info.value)
 
 
 def test_unknown_arena_name_lists_available():
-    with pytest.raises(ArenaError, match=r"arena 'nowhere': unknown \(available: .*map1"):
+    with pytest.raises(ArenaError, match=r"^arena=nowhere: unknown \(available: .*map1"):
         load_arena("nowhere")
 
 
 def test_invalid_yaml_is_named(tmp_path):
     f = tmp_path / "broken.yaml"
     f.write_text("bounds: [0, 0, 10\n")
-    with pytest.raises(ArenaError, match=r"broken\.yaml: not valid YAML"):
+    with pytest.raises(ArenaError, match=r"^arena=broken: not valid YAML .*broken\.yaml\)$"):
         load_arena(f)

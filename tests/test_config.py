@@ -11,9 +11,10 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 import boxpush
+from boxpush.errors import InputError
 from boxpush.mopso import MOPSO
 from experiments.algorithms import REGISTRY, build_algorithm
-from experiments.app import ConfigError, plain_config, validate
+from experiments.app import plain_config, validate
 from experiments.config import CONF_DIR, MopsoConfig, NSGA2Config
 
 
@@ -104,10 +105,10 @@ def test_composition_rejects_wrong_keys_and_types(cfg_of, override):
 ])
 def test_validate_rejects_bad_values(cfg_of, overrides, key):
     cfg = cfg_of(*overrides)
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises(InputError) as info:
         validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
     msg = str(info.value)
-    assert "\n" not in msg and msg.startswith(key), msg
+    assert "\n" not in msg and msg.startswith(key) and info.value.key.startswith(key), msg
 
 
 def test_validate_accepts_the_defaults(cfg_of):

@@ -76,5 +76,6 @@ def test_bad_parameters_raise_clear_errors(key, value):
 
 def test_lower_bound_above_upper_bound_is_rejected():
     from boxpush import ParameterError
-    with pytest.raises(ParameterError, match=r"model\.f_trans_min_n=50.0 > model\.f_trans_max_n"):
+    with pytest.raises(ParameterError, match=r"^model\.f_trans_min_n=50.0: lower bound must "
+                       r"not exceed upper bound model\.f_trans_max_n=10\.0$"):
         ModelParams(f_trans_min_n=50.0, f_trans_max_n=10.0)

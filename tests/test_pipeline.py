@@ -14,8 +14,9 @@ import pytest
 from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
+from boxpush.errors import InputError
 from experiments import runfiles as rf
-from experiments.app import ConfigError, run
+from experiments.app import run
 from experiments.config import CONF_DIR
 
 TINY = ["budget.evaluations=300", "algorithm.pop_size=20", "planner.max_steps=3"]
@@ -96,8 +97,9 @@ def test_recording_is_written(tmp_path):
 
 
 def test_bad_config_writes_nothing(tmp_path):
-    with pytest.raises(ConfigError, match=r"^model\.mass_kg=-1\.0: must be > 0$"):
+    with pytest.raises(InputError, match=r"^model\.mass_kg=-1\.0: must be > 0$") as info:
         _run(tmp_path, "model.mass_kg=-1")
+    assert (info.value.key, info.value.value) == ("model.mass_kg", -1.0)
     assert not tmp_path.exists() or not list(tmp_path.iterdir())
 
 
@@ -110,8 +112,10 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     res = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode == 0, res.stderr
-    runs = sorted(p.name for p in sweep.iterdir() if p.is_dir())
-    assert runs == ["map1_nsga2_seed0", "map1_nsga2_seed1"]
+    runs = sorted(p.name for p in sweep.iterdir() if p.is_dir() and p.name[0] != ".")
+    # every overridden key but arena, algorithm and seed is part of the name
+    tail = "_pop_size=20_evaluations=300_max_steps=2"
+    assert runs == [f"map1_nsga2_seed0{tail}", f"map1_nsga2_seed1{tail}"]
     for r in runs:
         assert rf.read_summary(sweep / r)["status"] in ("reached", "max_steps", "stuck")
     if HAVE_REPORT:
@@ -123,16 +127,15 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
                "algorithm.pop_size=20", "planner.max_steps=2")
     run(cfg, output_dir=here, choices=dict(cfg.hydra.runtime.choices))
     for name in ("steps.csv", "fronts.csv"):
-        assert (here / name).read_bytes() == (sweep / "map1_nsga2_seed1" / name).read_bytes()
+        assert (here / name).read_bytes() == (sweep / runs[1] / name).read_bytes()
     assert rf.read_summary(here)["config_hash"] == rf.read_summary(
-        sweep / "map1_nsga2_seed1")["config_hash"]
+        sweep / runs[1])["config_hash"]
 
     stamps = {r: (sweep / r / "summary.json").stat().st_mtime_ns for r in runs}
-    (sweep / "map1_nsga2_seed1" / "summary.json").unlink()  # as if killed before the end
+    (sweep / runs[1] / "summary.json").unlink()  # as if killed before the end
     res = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True,
                          timeout=300)
     assert res.returncode == 0, res.stderr
-    assert (sweep / "map1_nsga2_seed0" / "summary.json").stat().st_mtime_ns == stamps[
-        "map1_nsga2_seed0"]
-    assert "map1_nsga2_seed0: skipped, complete" in res.stdout + res.stderr
-    assert rf.read_summary(sweep / "map1_nsga2_seed1") is not None  # redone
+    assert (sweep / runs[0] / "summary.json").stat().st_mtime_ns == stamps[runs[0]]
+    assert f"{runs[0]}: skipped, complete" in res.stdout + res.stderr
+    assert rf.read_summary(sweep / runs[1]) is not None  # redone

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .errors import InputError, Typed
 from .geometry import (
     convex_polygon_is_ccw_convex,
     point_in_convex,
@@ -19,8 +20,8 @@ from .geometry import (
 )
 
 
-class ArenaError(ValueError):
-    """An arena file or mapping is malformed (the message names the source and the problem)."""
+class ArenaError(InputError):
+    """An arena file or mapping is malformed (fields: key ``arena.<...>``, value, rule, source)."""
 
 
 @dataclass(frozen=True)
@@ -69,78 +70,146 @@ class Arena:
         return d
 
 
-def _fail(source: str, msg: str) -> ArenaError:
-    return ArenaError(f"arena {source}: {msg}")
+def _fail(source: str, key: str, value: Any, rule: str) -> ArenaError:
+    return ArenaError(f"arena.{key}" if key else "arena", value, rule, source)
+
+
+def _plain(value: Any) -> Any:
+    """A YAML/config value as plain lists and numbers, for echoing in a message."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)) or (hasattr(value, "__iter__")
+                                            and not isinstance(value, (str, bytes))):
+        try:
+            return [_plain(v) for v in value]
+        except TypeError:
+            return value
+    return value
 
 
 def _floats(value: Any, n: int, source: str, key: str) -> tuple[float, ...]:
     try:
         out = tuple(float(v) for v in value)
     except (TypeError, ValueError):
-        raise _fail(source, f"{key}={value!r}: must be a list of {n} numbers") from None
-    if len(out) != n or not all(np.isfinite(out)):
-        raise _fail(source, f"{key}={list(value)!r}: must be a list of {n} finite numbers")
+        raise _fail(source, key, _plain(value), f"must be a list of {n} numbers") from None
+    if len(out) != n:
+        raise _fail(source, key, _plain(value), f"must be a list of {n} numbers")
+    if not all(np.isfinite(out)):
+        raise _fail(source, key, _plain(value), f"must be {n} finite numbers (not finite: "
+                    f"{', '.join(repr(v) for v in out if not np.isfinite(v))})")
     return out
 
 
-def arena_from_mapping(data: Mapping[str, Any], source: str = "<mapping>",
-                       name: str | None = None) -> Arena:
+REQUIRED_KEYS = ("bounds", "start", "goal")
+ALLOWED_KEYS = ("bounds", "description", "goal", "name", "obstacles", "start")
+
+
+def arena_from_mapping(data: Mapping[str, Any] | None, source: str = "<mapping>",
+                       name: str | None = None, *, check_free: bool = True) -> Arena:
     """Build and validate an Arena from a mapping with keys name, bounds, obstacles, start, goal.
 
-    Geometry only; whether the box fits at the start is checked by ``validate_footprint``.
+    Geometry only; whether the box fits at the start is checked by
+    ``boxpush.feasibility.check_start_clearance``. ``check_free=False`` checks the form only
+    (keys, numbers, polygons), not that start and goal lie in free space. Raises ArenaError.
     """
+    label = Typed(name or Path(source).stem)
+    if data is None:
+        raise _fail(source, "", label, "the arena file is empty (an arena needs "
+                    f"{', '.join(REQUIRED_KEYS)}; see conf/arena/map1.yaml)")
     if not isinstance(data, Mapping):
-        raise _fail(source, f"must be a mapping, got {type(data).__name__}")
-    allowed = {"name", "bounds", "obstacles", "start", "goal", "description"}
-    unknown = sorted(set(data) - allowed)
+        raise _fail(source, "", label, f"the arena file holds a {type(data).__name__}, not a "
+                    f"mapping of {', '.join(ALLOWED_KEYS)}")
+    unknown = sorted(str(k) for k in data if k not in ALLOWED_KEYS)
     if unknown:
-        raise _fail(source, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(allowed))})")
-    for key in ("bounds", "start", "goal"):
-        if key not in data:
-            raise _fail(source, f"missing key {key!r}")
+        raise _fail(source, unknown[0], _plain(data[unknown[0]]),
+                    f"unknown key (allowed: {', '.join(ALLOWED_KEYS)})")
+    for key in REQUIRED_KEYS:
+        if data.get(key) is None:
+            raise _fail(source, key, None, "missing (an arena needs "
+                        f"{', '.join(REQUIRED_KEYS)})")
     bounds = _floats(data["bounds"], 4, source, "bounds")
     xmin, ymin, xmax, ymax = bounds
     if not (xmax > xmin and ymax > ymin):
-        raise _fail(source, f"bounds={list(bounds)!r}: need xmin < xmax and ymin < ymax "
-                            "(positive size)")
+        raise _fail(source, "bounds", list(bounds), "need xmin < xmax and ymin < ymax "
+                    "(positive size)")
     start = _floats(data["start"], 3, source, "start")
     goal = _floats(data["goal"], 2, source, "goal")
     obstacles = []
-    for i, raw in enumerate(data.get("obstacles") or []):
+    raw_obstacles = data.get("obstacles") or []
+    if not isinstance(raw_obstacles, (list, tuple)) and not hasattr(raw_obstacles, "__len__"):
+        raise _fail(source, "obstacles", _plain(raw_obstacles),
+                    "must be a list of polygons ([[x, y], ...])")
+    for i, raw in enumerate(raw_obstacles):
+        key = f"obstacles[{i}]"
         try:
-            poly = np.array(raw, dtype=float)
+            poly = np.array(_plain(raw), dtype=float)
         except (TypeError, ValueError):
-            raise _fail(source, f"obstacles[{i}]: must be a list of [x, y] vertices") from None
-        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3 or not np.all(np.isfinite(poly)):
-            raise _fail(source, f"obstacles[{i}]: must be a list of at least 3 [x, y] vertices")
+            raise _fail(source, key, _plain(raw), "must be a list of [x, y] vertices") from None
+        if poly.ndim != 2 or poly.shape[1] != 2 or len(poly) < 3:
+            raise _fail(source, key, _plain(raw), "must be a list of at least 3 [x, y] vertices")
+        if not np.all(np.isfinite(poly)):
+            bad = int(np.flatnonzero(~np.isfinite(poly).all(axis=1))[0])
+            raise _fail(source, key, _plain(raw), f"vertex {bad} {poly[bad].tolist()!r} is not "
+                        "finite")
         if not convex_polygon_is_ccw_convex(poly):
             if convex_polygon_is_ccw_convex(poly[::-1]):
                 poly = poly[::-1].copy()  # accept clockwise input, store counter-clockwise
             else:
-                raise _fail(source, f"obstacles[{i}]: not a strictly convex polygon "
-                                    "(vertices must go round the boundary, no repeated or "
-                                    "collinear points)")
+                raise _fail(source, key, poly.tolist(), "not a strictly convex polygon "
+                            "(vertices must go round the boundary, no repeated or collinear "
+                            "points)")
         if (poly[:, 0].min() < xmin or poly[:, 0].max() > xmax or poly[:, 1].min() < ymin
                 or poly[:, 1].max() > ymax):
-            raise _fail(source, f"obstacles[{i}]: lies outside the walls {list(bounds)!r}")
+            raise _fail(source, key, poly.tolist(), f"lies outside the walls {list(bounds)!r}")
         obstacles.append(poly)
     arena = Arena(name=str(name or data.get("name") or Path(source).stem), bounds=bounds,
                   obstacles=tuple(obstacles), start=start, goal=goal, source=source)
-    for key, value in (("start", start), ("goal", goal)):
+    for key, value in (("start", start), ("goal", goal)) if check_free else ():
         xy = value[:2]
         c = float(arena.point_clearance(np.array(xy)))
         if c <= 0:
             where = "outside the walls" if not (xmin < xy[0] < xmax and ymin < xy[1] < ymax) \
                 else "inside an obstacle"
-            raise _fail(source, f"{key}={list(value)!r} is {where}")
+            raise _fail(source, key, list(value), f"{where} (must be in free space inside the "
+                        "walls)")
     return arena
 
 
+ARENA_DIR_ENV = "BOXPUSH_ARENA_DIR"
+
+
+def env_config_roots() -> list[Path]:
+    """The config roots named by $BOXPUSH_ARENA_DIR (``os.pathsep``-separated), in order.
+
+    Each entry is a folder that holds ``arena/NAME.yaml`` (a Hydra config root, as
+    ``hydra.searchpath=[file://DIR]`` takes it) or is itself named ``arena``; its root is then
+    its parent. The command line and ``load_arena`` read the variable through this one
+    function, so an arena found by one is found by the other. Raises ArenaError otherwise.
+    """
+    out = []
+    for part in os.environ.get(ARENA_DIR_ENV, "").split(os.pathsep):
+        if not part:
+            continue
+        d = Path(part).expanduser().absolute()
+        if (d / "arena").is_dir():
+            out.append(d)
+        elif d.name == "arena" and d.is_dir():
+            out.append(d.parent)
+        else:
+            raise ArenaError(ARENA_DIR_ENV, Typed(part),
+                             "must be a folder named arena or one that holds an arena/ "
+                             "folder (arena files go in DIR/arena/NAME.yaml)")
+    return out
+
+
+def user_arena_dirs() -> list[Path]:
+    """The arena folders of $BOXPUSH_ARENA_DIR (see ``env_config_roots``)."""
+    return [root / "arena" for root in env_config_roots()]
+
+
 def arena_search_path() -> list[Path]:
-    """Folders searched for ``<name>.yaml``: $BOXPUSH_ARENA_DIR, ./conf/arena, the repo's."""
-    dirs = []
-    if os.environ.get("BOXPUSH_ARENA_DIR"):
-        dirs.append(Path(os.environ["BOXPUSH_ARENA_DIR"]))
+    """Folders searched for ``<name>.yaml``: $BOXPUSH_ARENA_DIR's, ./conf/arena, the repo's."""
+    dirs = user_arena_dirs()
     dirs.append(Path.cwd() / "conf" / "arena")
     dirs.append(Path(__file__).resolve().parents[2] / "conf" / "arena")
     return dirs
@@ -154,8 +223,21 @@ def available_arenas() -> list[str]:
     return sorted(names)
 
 
+def read_arena_file(path: Path) -> Any:
+    """The parsed YAML of an arena file; ArenaError naming the file if it cannot be read."""
+    try:
+        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ArenaError("arena", Typed(Path(path).stem), f"not valid YAML ({first})",
+                         str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ArenaError("arena", Typed(Path(path).stem), f"cannot be read ({exc})",
+                         str(path)) from None
+
+
 def load_arena(name_or_path: str | os.PathLike[str]) -> Arena:
-    """Load an arena by name (a YAML file in conf/arena/) or from a YAML file path."""
+    """Load an arena by name (a YAML file in the search path) or from a YAML file path."""
     path = Path(name_or_path)
     if not path.suffix:
         for d in arena_search_path():
@@ -163,13 +245,8 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> Arena:
                 path = d / f"{path.name}.yaml"
                 break
         else:
-            raise ArenaError(f"arena {str(name_or_path)!r}: unknown (available: "
+            raise ArenaError("arena", Typed(str(name_or_path)), "unknown (available: "
                              f"{', '.join(available_arenas()) or 'none'})")
     if not path.is_file():
-        raise ArenaError(f"arena {str(path)!r}: no such file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise ArenaError(f"arena {path}: not valid YAML ({first})") from None
-    return arena_from_mapping(data, source=str(path), name=path.stem)
+        raise ArenaError("arena", Typed(str(path)), "no such file")
+    return arena_from_mapping(read_arena_file(path), source=str(path), name=path.stem)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import logging
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -11,15 +13,21 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
 
-from .arena import Arena, ArenaError
-from .clearance import pose_clearance
+from .arena import Arena
 from .decision import choose, hypervolume_2d
 from .distance import EuclideanDistance, GeodesicDistance, make_distance
+from .feasibility import check_grid_size, check_start_clearance
 from .params import ModelParams
 from .problem import StepProblem
 from .trajectory import COMPONENT_NAMES, StepRecord, Trajectory
 
 AlgorithmFactory = Callable[[], Algorithm]
+
+log = logging.getLogger(__name__)
+
+__all__ = ["check_start_clearance", "plan", "step_seeds"]
+
+PROGRESS_EVERY_S = 10.0  # a step that runs longer than this logs its evaluations so far
 
 
 class _FrontHistory(Callback):
@@ -47,14 +55,23 @@ class _FrontHistory(Callback):
         self.fronts.append((int(algorithm.evaluator.n_eval), F))
 
 
-def check_start_clearance(arena: Arena, model: ModelParams) -> None:
-    """Raise ArenaError unless the footprint at the start has min_clearance_m of room."""
-    clear = float(pose_clearance(arena, arena.start_pose, model))
-    if not clear >= model.min_clearance_m:
-        raise ArenaError(
-            f"arena {arena.source}: start={list(arena.start)!r}: the box and robots need "
-            f"clearance >= model.min_clearance_m={model.min_clearance_m} m there, have "
-            f"{clear:.3f} m")
+class _StepProgress(Callback):
+    """Calls ``inner`` after every iteration and logs the evaluations of a long step."""
+
+    def __init__(self, inner: Callback, step: int, budget: int,
+                 every_s: float | None = None) -> None:
+        super().__init__()
+        self.inner, self.step, self.budget = inner, step, budget
+        self.every_s = PROGRESS_EVERY_S if every_s is None else every_s
+        self.t0 = self.last = time.monotonic()
+
+    def notify(self, algorithm: Algorithm) -> None:
+        self.inner.notify(algorithm)
+        now = time.monotonic()
+        if now - self.last >= self.every_s:
+            self.last = now
+            log.info("step %d: %d of %d evaluations after %.0f s", self.step,
+                     int(algorithm.evaluator.n_eval), self.budget, now - self.t0)
 
 
 def step_seeds(seed: int, n: int) -> np.ndarray:
@@ -65,6 +82,7 @@ def step_seeds(seed: int, n: int) -> np.ndarray:
 def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
          model: ModelParams | None = None, evaluations: int = 10_000, max_steps: int = 30,
          distance: str = "euclidean", geodesic_cell_m: float = 0.1,
+         geodesic_max_cells: int = 4_000_000,
          progress_tol_m: float = 1e-3, stall_patience: int = 3, keep_history: bool = True,
          on_step: Callable[[StepRecord], Any] | None = None) -> Trajectory:
     """Plan a whole run from ``arena.start`` to ``arena.goal``.
@@ -83,6 +101,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     if max_steps < 1:
         raise ValueError(f"planner.max_steps={max_steps!r}: must be a positive integer")
     check_start_clearance(arena, model)
+    if distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
+        check_grid_size(arena, geodesic_cell_m, geodesic_max_cells)
     dist: EuclideanDistance | GeodesicDistance = make_distance(distance, arena, model,
                                                                geodesic_cell_m)
     goal_metric = EuclideanDistance(arena)
@@ -99,10 +119,13 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     for k in range(0 if at_goal else max_steps):
         problem = StepProblem(arena, pose, model, distance=dist)
         history = _FrontHistory() if keep_history else Callback()
+        progress = _StepProgress(history, k + 1, evaluations)
         res = minimize(problem, factory(), ("n_eval", evaluations), seed=int(seeds[k]),
-                       callback=history, verbose=False, copy_algorithm=False)
+                       callback=progress, verbose=False, copy_algorithm=False)
         if res.F is None or res.X is None:
-            status, message = "stuck", f"step {k}: the optimiser found no collision-free move"
+            # steps are counted from 1 everywhere, as in steps.csv
+            status, message = ("stuck", f"step {k + 1}: the optimiser found no collision-free "
+                               "move")
             break
         front_F = np.atleast_2d(res.F)
         front_X = np.atleast_2d(res.X)

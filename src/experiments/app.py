@@ -3,138 +3,56 @@
 from __future__ import annotations
 
 import logging
-import math
-import re
 import sys
 import time
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf, open_dict
-from pymoo.core.algorithm import Algorithm
+from omegaconf import DictConfig
 
-from boxpush import Arena, ArenaError, ModelParams, ParameterError, arena_from_mapping, plan
-from boxpush.distance import DISTANCES
-from boxpush.planner import check_start_clearance
+from boxpush import plan
+from boxpush.errors import InputError
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
-from .algorithms import algorithm_factory
+from .arenafiles import find_arena_file
+from .progress import report_finished
 from .recording import write_recording
 from .runfiles import RECORDING, complete_summary, config_hash, summary_dict, write_run
+from .runnames import run_name
+from .validation import Checked, ConfigError, plain_config, validate
 
 log = logging.getLogger(__name__)
 
 CONF_DIR = _config.CONF_DIR
 
-
-class ConfigError(ValueError):
-    """A config value is outside what is allowed; the message is one line ``key=value: rule``."""
+__all__ = ["Checked", "ConfigError", "main", "plain_config", "run", "run_id", "validate"]
 
 
-@dataclass(frozen=True)
-class Checked:
-    """The validated pieces of a run config."""
-
-    arena: Arena
-    model: ModelParams
-    algorithm: Callable[[], Algorithm]  # a fresh optimiser per step
+def run_id(config: Mapping[str, Any], overrides: list[str] | None = None) -> str:
+    """The run's name (its sweep directory and recording id): see experiments.runnames."""
+    return run_name(config["arena"]["name"], config["algorithm"]["name"], config["seed"],
+                    overrides or [])
 
 
-def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
-    """The resolved job config as plain JSON-able data, without any hydra node."""
-    if isinstance(cfg, DictConfig):
-        if "hydra" in cfg:
-            cfg = cfg.copy()
-            with open_dict(cfg):
-                del cfg["hydra"]
-        data = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
-    else:
-        data = dict(cfg)
-    assert isinstance(data, dict)
-    data.pop("hydra", None)
-    return data
+def _progress(out: Path, summary: Mapping[str, Any], skipped: bool) -> None:
+    """Print the sweep's ``[k/N]`` line when this job is part of a planned sweep."""
+    if not HydraConfig.initialized():
+        return
+    from hydra.types import RunMode
 
-
-def _positive_int(value: Any, key: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ConfigError(f"{key}={value!r}: must be a positive integer")
-
-
-def _arena_message(msg: str) -> str:
-    """'arena <source>: start=...' (boxpush) -> 'arena.start=...: ... (<source>)'."""
-    m = re.match(r"^arena (\S+): ((?:bounds|start|goal|obstacles)\S*.*)$", msg)
-    if not m:
-        return msg
-    rest = m.group(2)
-    if rest.endswith((" is inside an obstacle", " is outside the walls")):
-        rest += ", must be in free space inside the walls"
-    return f"arena.{rest} ({m.group(1)})"
-
-
-def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None) -> Checked:
-    """Check every domain rule of a plain run config; raises ConfigError (one line).
-
-    ``choices`` are Hydra's config-group choices (``hydra.runtime.choices``): when given, the
-    arena and algorithm names must equal the files they come from, so that run directories
-    (named from them) of different arenas or algorithms never collide.
-    """
-    seed = config["seed"]
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ConfigError(f"seed={seed!r}: must be a non-negative integer")
-    evaluations = config["budget"]["evaluations"]
-    _positive_int(evaluations, "budget.evaluations")
-    alg = dict(config["algorithm"])
-    _positive_int(alg.get("pop_size"), "algorithm.pop_size")
-    if evaluations < alg["pop_size"]:
-        raise ConfigError(f"budget.evaluations={evaluations!r}: must be >= algorithm.pop_size="
-                          f"{alg['pop_size']} (at least one full population per step)")
-    if evaluations % alg["pop_size"]:
-        # both algorithms run whole generations, so any other budget would be overrun
-        raise ConfigError(f"budget.evaluations={evaluations!r}: must be a multiple of "
-                          f"algorithm.pop_size={alg['pop_size']} (each step runs whole "
-                          "generations)")
-    planner = config["planner"]
-    _positive_int(planner["max_steps"], "planner.max_steps")
-    _positive_int(planner["stall_patience"], "planner.stall_patience")
-    if planner["distance"] not in DISTANCES:
-        raise ConfigError(f"planner.distance={planner['distance']!r}: must be one of "
-                          f"{', '.join(DISTANCES)}")
-    for key, strict in (("geodesic_cell_m", True), ("progress_tol_m", False)):
-        v = planner[key]
-        if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
-            raise ConfigError(f"planner.{key}={v!r}: must be {'>' if strict else '>='} 0")
+    hc = HydraConfig.get()
+    if hc.mode != RunMode.MULTIRUN:
+        return
     try:
-        model = ModelParams.from_mapping(dict(config["model"]))
-    except ParameterError as exc:
-        raise ConfigError(str(exc)) from None
-    arena_cfg = dict(config["arena"])
-    name = arena_cfg.get("name")
-    if choices is not None:
-        for group, got in (("arena", name), ("algorithm", alg.get("name"))):
-            chosen = choices.get(group)
-            if chosen is not None and got != chosen:
-                raise ConfigError(f"{group}.name={got!r}: must equal the config file's name "
-                                  f"{chosen!r} (conf/{group}/{chosen}.yaml)")
-    source = f"conf/arena/{name}.yaml"
-    try:
-        arena = arena_from_mapping(arena_cfg, source=source, name=name)
-        check_start_clearance(arena, model)
-    except ArenaError as exc:
-        raise ConfigError(_arena_message(str(exc))) from None
-    try:
-        factory = algorithm_factory(alg)
-    except ValueError as exc:
-        raise ConfigError(str(exc)) from None
-    return Checked(arena=arena, model=model, algorithm=factory)
-
-
-def run_id(config: Mapping[str, Any]) -> str:
-    """``<arena>_<algorithm>_seed<seed>``: a run directory's name and the recording's id."""
-    return f"{config['arena']['name']}_{config['algorithm']['name']}_seed{config['seed']}"
+        line = report_finished(Path(str(hc.sweep.dir)), out.name, summary, skipped=skipped)
+    except OSError as exc:  # progress is a courtesy: never fail a finished run for it
+        log.warning("progress not counted in %s: %s", hc.sweep.dir, exc)
+        return
+    if line is not None:
+        print(line, flush=True)
 
 
 def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = None,
@@ -154,13 +72,20 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
         elif output_dir is None:
             raise ValueError("run(): output_dir is required outside a Hydra app")
     out = Path(output_dir)
-    checked = validate(config, choices)
-    rid = run_id(config)
+    task, arena_file = [], None
+    if HydraConfig.initialized():
+        hc = HydraConfig.get()
+        task = list(hc.overrides.task)
+        path = find_arena_file(str(config["arena"]["name"]), list(hc.searchpath or []))
+        arena_file = str(path) if path else None
+    checked = validate(config, choices, overrides=task, arena_file=arena_file)
+    rid = run_id(config, task)
     digest = config_hash(config)
     writer = write_recording if config["output"]["recording"] else None
     done = complete_summary(out, digest, recording=writer is not None)
     if done is not None:
         log.info("%s: skipped, complete (%s)", rid, out)
+        _progress(out, done, skipped=True)
         return done
 
     planner = config["planner"]
@@ -171,6 +96,7 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
                 evaluations=evaluations, max_steps=planner["max_steps"],
                 distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
+                geodesic_max_cells=planner["geodesic_max_cells"],
                 progress_tol_m=planner["progress_tol_m"],
                 stall_patience=planner["stall_patience"], keep_history=True)
     wall = time.perf_counter() - t0
@@ -190,6 +116,7 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     log.info("%s: %s after %d steps, energy %.1f J, time %.1f s, %.1f s wall%s", rid,
              traj.status, len(traj.steps), summary["total_energy_J"], summary["total_time_s"],
              wall, "" if writer else f" (no {RECORDING})")
+    _progress(out, summary, skipped=False)
     return summary
 
 
@@ -198,6 +125,6 @@ def main(cfg: DictConfig) -> None:
     """The Hydra task: one run per job. Bad input: one line on stderr, exit 2."""
     try:
         run(cfg)
-    except ConfigError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except InputError as exc:  # prevalidation catches these; a job started by hand may not
+        print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)

@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import re
+import shlex
 import sys
+import tempfile
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
+
+from boxpush.errors import InputError
+
+from .messages import error_line
 
 USAGE = """\
 usage: python -m experiments <command> [arguments]
@@ -25,10 +33,6 @@ A=B..C in a run argument means the integers B to C inclusive (Hydra's range(B,C+
 """
 
 RANGE = re.compile(r"^([\w.+~/@-]+)=(-?\d+)\.\.(-?\d+)$")
-
-_TYPE_WORDS = {"Integer": "an integer", "Float": "a number", "Boolean": "true or false",
-               "String": "a string"}
-
 
 class UsageError(ValueError):
     """Bad command-line input; the message is the one line to print after ``error: ``."""
@@ -74,102 +78,93 @@ def rewrite_ranges(argv: Sequence[str]) -> list[str]:
 # ----------------------------------------------------------------------------- validation
 
 
-def _allowed_keys(node: Any) -> str:
-    try:
-        return ", ".join(str(k) for k in node.keys())
-    except Exception:  # noqa: BLE001 - only for the message
-        return "?"
-
-
-def _value_of(key: str, overrides: Sequence[str]) -> str | None:
-    for ov in reversed(overrides):
-        k, sep, v = ov.lstrip("+~").partition("=")
-        if sep and k == key:
-            return v
-    return None
-
-
-def explain_hydra_error(exc: BaseException, overrides: Sequence[str]) -> str:
-    """One line ``key=value: what is allowed`` for a Hydra/OmegaConf composition error."""
-    from hydra.errors import MissingConfigException
-    from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
-
-    msg = str(exc)
-    first = msg.splitlines()[0] if msg else type(exc).__name__
-    m = re.match(r"Error parsing override '(.*)'$", first)
-    if m:
-        return (f"{m.group(1)}: not a valid override (use key=value, key=A..B or key=a,b "
-                "with -m; see python -m experiments run --help)")
-    if isinstance(exc, MissingConfigException):
-        m = re.search(r"Could not find '([^']+)/([^'/]+)'", msg)
-        if m:
-            group, name = m.groups()
-            options = re.findall(r"^\t(\S+)$", msg.split("Config search path")[0], re.M)
-            return (f"{group}={name}: unknown (available: "
-                    f"{', '.join(o for o in options) or 'none'})")
-        return first
-    cause = exc.__cause__ if isinstance(exc.__cause__, OmegaConfBaseException) else None
-    if cause is None and isinstance(exc, OmegaConfBaseException):
-        cause = exc
-    if cause is not None:
-        key = str(getattr(cause, "full_key", "") or "")
-        value = _value_of(key, overrides)
-        if value is None:
-            m = re.search(r"override (\S+?)=(\S*)", first)
-            value = m.group(2) if m else repr(getattr(cause, "value", None))
-        cause_first = str(cause).splitlines()[0] if str(cause) else type(cause).__name__
-        if isinstance(cause, ConfigKeyError) or "not in '" in cause_first:
-            parent = key.rpartition(".")[0] or "the config"
-            return (f"{key}={value}: unknown key (allowed under {parent}: "
-                    f"{_allowed_keys(getattr(cause, 'parent_node', None))})")
-        if isinstance(cause, ValidationError):
-            m = re.search(r"could not be converted to (\w+)", cause_first)
-            if m:
-                word = _TYPE_WORDS.get(m.group(1), m.group(1))
-                return f"{key}={value}: must be {word}"
-            if "is not a valid bool" in cause_first:
-                return f"{key}={value}: must be true or false"
-            if "is not a ListConfig" in cause_first:
-                return f"{key}={value}: must be a list, e.g. [1.0, 2.0]"
-            return f"{key}={value}: {cause_first}"
-        return f"{key}={value}: {cause_first}" if key else f"{first}: {cause_first}"
-    return first
-
-
 def _check_additions(overrides: Sequence[str]) -> None:
     """The schema is fixed: ``+key=`` and ``~key`` may only add or delete Hydra settings."""
     for ov in overrides:
-        if ov.startswith("~") and not ov[1:].startswith(("hydra.", "hydra/")):
+        bare = ov.lstrip("+~")
+        if bare.startswith(("hydra.", "hydra/")) or bare.partition("=")[0] == "experiment":
+            continue  # Hydra's own settings and the experiment overlays (conf/experiment/)
+        if ov.startswith("~"):
             key = ov[1:].partition("=")[0]
             raise UsageError(f"{ov}: cannot delete keys from the config (allowed: setting a "
                              f"value, {key}=VALUE)")
-        if ov.startswith("+") and not ov.lstrip("+").startswith(("hydra.", "hydra/")):
-            key = ov.lstrip("+").partition("=")[0]
+        if ov.startswith("+"):
+            key = bare.partition("=")[0]
             raise UsageError(f"{ov}: cannot add keys to the config (allowed: existing keys, "
                              f"e.g. {key}=VALUE if {key} exists; see run --cfg job)")
 
 
-def _compose(overrides: list[str], config_name: str) -> Any:
+@dataclass
+class Launch:
+    """What a validated run command will do."""
+
+    jobs: list[tuple[str, list[str]]]  # (run directory name, the job's overrides)
+    output_dir: Path  # the sweep directory (-m) or the run directory, absolute
+    searchpath: list[str]  # hydra.searchpath, including $BOXPUSH_ARENA_DIR's roots
+
+
+def _compose(overrides: list[str], config_name: str, typed: Sequence[str]) -> Any:
     from hydra import compose
 
     try:
         return compose(config_name, overrides=overrides, return_hydra_config=True)
     except Exception as exc:  # noqa: BLE001 - every composition error becomes one line
-        raise UsageError(explain_hydra_error(exc, overrides)) from None
+        raise UsageError(error_line(exc, typed)) from None
 
 
-def _check_composed(cfg: Any) -> None:
-    from .app import ConfigError, plain_config, validate
+def _validated(cfg: Any, job: Sequence[str]) -> tuple[str, str]:
+    """Validate one composed job; returns its (arena, algorithm) names."""
+    from .arenafiles import find_arena_file
+    from .validation import plain_config, validate
 
-    choices = dict(cfg.hydra.runtime.choices)
     try:
         config = plain_config(cfg)
-        validate(config, choices)
-    except ConfigError as exc:
-        raise UsageError(str(exc)) from None
-    except Exception as exc:  # noqa: BLE001 - e.g. a missing mandatory value
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise UsageError(first) from None
+        choices = dict(cfg.hydra.runtime.choices)
+        path = find_arena_file(str(choices.get("arena")), list(cfg.hydra.searchpath or []))
+        validate(config, choices, overrides=job, arena_file=str(path) if path else None)
+    except InputError as exc:
+        raise UsageError(exc.line()) from None
+    except Exception as exc:  # noqa: BLE001 - an OmegaConf error (e.g. a missing value)
+        raise UsageError(error_line(exc, job)) from None
+    return str(config["arena"]["name"]), str(config["algorithm"]["name"])
+
+
+def _precheck_arena_files(parsed: Sequence[Any], searchpath: Sequence[str]) -> None:
+    """Read every arena file named on the command line with boxpush's own checks.
+
+    Hydra would report a malformed file in its composition terms ("Missing mandatory
+    value: name"); this names the file and the key or value instead.
+    """
+    from boxpush.arena import arena_from_mapping, read_arena_file
+
+    from .arenafiles import find_arena_file
+
+    for o in parsed:
+        if o.key_or_group != "arena" or o.is_delete():
+            continue
+        names = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.value()]
+        for name in names:
+            path = find_arena_file(str(name), searchpath)
+            if path is None:
+                continue  # Hydra reports an unknown arena with the available ones
+            data = read_arena_file(path)
+            arena_from_mapping(data, source=str(path), name=str(name), check_free=False)
+            got = data.get("name")
+            if got != name:
+                raise InputError("arena.name", got, f"must equal the file's name {name!r}",
+                                 str(path))
+
+
+def _searchpath(parsed: Sequence[Any]) -> list[str]:
+    """The user's hydra.searchpath entries, then $BOXPUSH_ARENA_DIR's roots."""
+    from .arenafiles import env_searchpath
+
+    user: list[str] = []
+    for o in parsed:
+        if o.key_or_group == "hydra.searchpath" and not o.is_sweep_override():
+            value = o.value()
+            user = [str(v) for v in value] if isinstance(value, list) else [str(value)]
+    return user + [e for e in env_searchpath() if e not in user]
 
 
 def sweep_jobs(overrides: Sequence[str], params: Mapping[str, Any]) -> list[list[str]]:
@@ -183,53 +178,120 @@ def sweep_jobs(overrides: Sequence[str], params: Mapping[str, Any]) -> list[list
     return [list(job) for job in batches[0]]
 
 
-def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "config") -> int:
-    """Compose and validate every job a run command would start; returns the job count.
+def _seed_of(job: Sequence[str]) -> str | None:
+    for ov in job:
+        key, _, value = ov.partition("=")
+        if key == "seed":
+            if not re.fullmatch(r"\d+", value):
+                raise UsageError(f"seed={value}: must be a non-negative integer")
+            return value
+    return None
 
-    Raises UsageError with a one-line message on the first bad job. For a multirun, jobs
-    that differ only in ``seed`` are composed once (each seed value is still checked).
+
+def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "config",
+                typed: Sequence[str] | None = None) -> Launch:
+    """Compose and validate every job a run command would start.
+
+    Raises UsageError with a one-line message on the first bad job, or when two jobs would
+    share a run directory. For a multirun, jobs that differ only in ``seed`` are composed
+    once (each seed value is still checked). ``typed`` is ``overrides`` as the user typed
+    them (before range rewriting), used in messages.
     """
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     from .config import CONF_DIR
+    from .runnames import run_name
 
     overrides = list(overrides)
-    _check_additions(overrides)
+    typed = list(typed if typed is not None else overrides)
+    as_typed = dict(zip(overrides, typed, strict=True))
+    _check_additions(typed)
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
     except Exception as exc:  # noqa: BLE001
-        raise UsageError(explain_hydra_error(exc, overrides)) from None
+        raise UsageError(error_line(exc, typed)) from None
     sweeps = [o for o in parsed if o.is_sweep_override()]
+    for o in sweeps:
+        if str(o.key_or_group).startswith("hydra"):
+            line = as_typed.get(o.input_line, o.input_line)
+            raise UsageError(f"{line}: Hydra's settings cannot be swept (quote a value that "
+                             "has commas: hydra.sweep.dir='DIR')")
     if sweeps and not multirun:
-        o = sweeps[0]
-        raise UsageError(f"{o.input_line}: a sweep needs -m (python -m experiments run -m "
-                         f"{o.input_line})")
-    fixed = [o.input_line for o in parsed if not o.is_sweep_override()]
+        line = as_typed.get(sweeps[0].input_line, sweeps[0].input_line)
+        raise UsageError(f"{line}: a sweep needs -m (python -m experiments run -m {line})")
+    try:
+        searchpath = _searchpath(parsed)
+        _precheck_arena_files(parsed, searchpath)
+    except InputError as exc:
+        raise UsageError(exc.line()) from None
+    extra = [f"hydra.searchpath=[{','.join(searchpath)}]"] if searchpath else []
+    fixed = [o.input_line for o in parsed if not o.is_sweep_override()
+             and o.key_or_group != "hydra.searchpath"] + extra
     GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        base = _compose(fixed, config_name)
-        if not multirun:
-            _check_composed(base)
-            return 1
-        try:
-            jobs = sweep_jobs(overrides, dict(base.hydra.sweeper.params or {}))
-        except Exception as exc:  # noqa: BLE001
-            raise UsageError(explain_hydra_error(exc, overrides)) from None
-        seen: set[tuple[str, ...]] = set()
-        for job in jobs:
-            for ov in job:
-                key, _, value = ov.partition("=")
-                if key == "seed" and not re.fullmatch(r"\d+", value):
-                    raise UsageError(f"seed={value}: must be a non-negative integer")
-            rest = tuple(ov for ov in job if ov.partition("=")[0] != "seed")
-            if rest in seen:
-                continue
-            seen.add(rest)
-            _check_composed(_compose(job, config_name))
-    GlobalHydra.instance().clear()
-    return len(jobs)
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            base = _compose(fixed, config_name, typed)
+            key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+            output_dir = Path(str(base.hydra.sweep.dir if multirun else base.hydra.run.dir))
+            if not multirun:
+                arena, algorithm = _validated(base, typed)
+                return Launch(jobs=[(run_name(arena, algorithm, base.seed), overrides)],
+                              output_dir=_absolute(output_dir, key), searchpath=searchpath)
+            try:
+                jobs = sweep_jobs([o for o in overrides
+                                   if not o.startswith("hydra.searchpath=")] + extra,
+                                  dict(base.hydra.sweeper.params or {}))
+            except Exception as exc:  # noqa: BLE001
+                raise UsageError(error_line(exc, typed)) from None
+            names: dict[tuple[str, ...], tuple[str, str]] = {}
+            launch: list[tuple[str, list[str]]] = []
+            owner: dict[str, list[str]] = {}
+            for job in jobs:
+                seed = _seed_of(job)
+                rest = tuple(ov for ov in job if ov.partition("=")[0] != "seed")
+                if rest not in names:
+                    cfg = _compose(job, config_name, typed)
+                    names[rest] = _validated(cfg, [as_typed.get(o, o) for o in job])
+                    seed = seed if seed is not None else str(cfg.seed)
+                arena, algorithm = names[rest]
+                task = [ov for ov in job if not ov.startswith("hydra.")]
+                name = run_name(arena, algorithm, seed if seed is not None else 0, task)
+                if name in owner:
+                    raise UsageError(
+                        f"jobs [{' '.join(owner[name])}] and [{' '.join(task)}] would share the "
+                        f"run directory {name}: give them different values")
+                owner[name] = task
+                launch.append((name, task))
+    finally:
+        GlobalHydra.instance().clear()
+    return Launch(jobs=launch, output_dir=_absolute(output_dir, key), searchpath=searchpath)
+
+
+def _absolute(path: Path, key: str) -> Path:
+    """The output directory, absolute and resolved once here (workers may run elsewhere)."""
+    return path if path.is_absolute() else Path.cwd() / path
+
+
+def check_writable(path: Path, key: str) -> None:
+    """Create ``path`` (and parents) and write a probe file there, or raise UsageError."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{key}={path}: cannot be created ({exc.strerror or exc})") from None
+    try:
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        raise UsageError(f"{key}={path}: cannot be written ({exc.strerror or exc})") from None
+
+
+def quote_value(text: str) -> str:
+    """A Hydra override value that stays one plain string (paths with spaces, commas...)."""
+    if re.fullmatch(r"[\w./:@%+-]+", text):
+        return text
+    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
 
 # ----------------------------------------------------------------------------- commands
@@ -239,11 +301,62 @@ _SKIP_VALIDATION = ("help", "hydra_help", "version", "shell_completion", "experi
                     "config_dir", "config_path")
 
 
+def finish_command(typed_argv: Sequence[str], sweep_dir: Path) -> str:
+    """The command that finishes (or resumes) a sweep into ``sweep_dir``."""
+    kept = [a for a in typed_argv if not a.startswith(("hydra.sweep.dir=", "-m", "--multirun"))]
+    return shlex.join(["python", "-m", "experiments", "run", "-m", *kept,
+                       f"hydra.sweep.dir={sweep_dir}"])
+
+
+def _interrupted(launch: Launch, multirun: bool, command: str) -> int:
+    """Ctrl-C: one line, the report of the complete runs marked partial, exit 130."""
+    from .progress import complete_runs
+
+    out = launch.output_dir
+    if not multirun:
+        print(f"interrupted: the run was not finished, nothing complete in {out}; run it "
+              "again with the same command", file=sys.stderr)
+        return 130
+    done = complete_runs(out, [name for name, _ in launch.jobs])
+    report = ""
+    if done:
+        try:
+            from .report import write_report
+
+            write_report(out, partial=True)
+            report = f"; partial report {out / 'report.md'}"
+        except BaseException:  # noqa: BLE001 - the runs are safe; the report can be redone
+            report = f"; report not written (python -m experiments report {out})"
+    print(f"interrupted: {len(done)} of {len(launch.jobs)} runs complete in {out}{report}; "
+          f"finish the sweep with: {command}", file=sys.stderr)
+    return 130
+
+
+def _after_sweep(launch: Launch, command: str) -> int:
+    """The sweep's last line: the report to open, or which runs are missing."""
+    from .progress import complete_runs
+
+    out = launch.output_dir
+    names = [name for name, _ in launch.jobs]
+    done = complete_runs(out, names)
+    report = out / "report.md"
+    if len(done) < len(names):
+        missing = [n for n in names if n not in set(done)]
+        print(f"error: {len(missing)} of {len(names)} runs missing in {out} (first: "
+              f"{missing[0]}); finish the sweep with: {command}", file=sys.stderr)
+        return 1
+    print(f"report: {report}" if report.is_file() else
+          f"all {len(names)} runs complete in {out}; no report was written (make it: "
+          f"python -m experiments report {out})")
+    return 0
+
+
 def cmd_run(argv: Sequence[str]) -> int:
     """Validate, then hand the (range-rewritten) arguments to the Hydra app."""
     from hydra._internal.utils import get_args_parser
 
     args_list = rewrite_ranges(argv)
+    as_typed = dict(zip(args_list, argv, strict=True))
     try:
         parser = get_args_parser()
         parser.prog = "python -m experiments run"
@@ -256,20 +369,38 @@ def cmd_run(argv: Sequence[str]) -> int:
     if len(modes) > 1:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
-    if not any(getattr(args, name, None) for name in _SKIP_VALIDATION):
-        try:
-            prevalidate(args.overrides, bool(args.multirun), args.config_name or "config")
-        except UsageError as exc:  # speak of what the user typed, not Hydra's range(...)
-            msg = str(exc)
-            for typed, rewritten in zip(argv, args_list, strict=False):
-                if typed != rewritten:
-                    msg = msg.replace(rewritten, typed)
-            raise UsageError(msg) from None
     from .app import main
 
-    sys.argv = ["python -m experiments run", *args_list]
-    main()
-    return 0
+    if any(getattr(args, name, None) for name in _SKIP_VALIDATION):
+        sys.argv = ["python -m experiments run", *args_list]
+        main()
+        return 0
+    multirun = bool(args.multirun)
+    overrides = list(args.overrides)
+    typed = [as_typed.get(o, o) for o in overrides]
+    launch = prevalidate(overrides, multirun, args.config_name or "config", typed=typed)
+    key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
+    extra = [f"hydra.searchpath=[{','.join(launch.searchpath)}]"] if launch.searchpath else []
+    options = [a for a in args_list if not _is_override(a)]  # Hydra's flags and their values
+    kept = [o for o in overrides if not o.startswith((f"{key}=", "hydra.searchpath="))]
+    if args.cfg or args.info:  # prints the config or Hydra's info: nothing is run or written
+        sys.argv = ["python -m experiments run", *options, *kept, *extra]
+        main()
+        return 0
+    check_writable(launch.output_dir, key)
+    extra.append(f"{key}={quote_value(str(launch.output_dir))}")
+    command = finish_command(argv, launch.output_dir)
+    if multirun:
+        from .progress import write_sweep_plan
+
+        write_sweep_plan(launch.output_dir, command,
+                         [{"name": n, "overrides": o} for n, o in launch.jobs])
+    sys.argv = ["python -m experiments run", *options, *kept, *extra]
+    try:
+        main()
+    except KeyboardInterrupt:
+        return _interrupted(launch, multirun, command)
+    return _after_sweep(launch, command) if multirun else 0
 
 
 def cmd_report(argv: Sequence[str]) -> int:

@@ -21,6 +21,8 @@ from omegaconf import MISSING
 
 from boxpush import ModelParams
 
+from .runnames import register_resolver
+
 # conf/ lives at the repository root (src/experiments/config.py -> parents[2]).
 CONF_DIR: Path = Path(__file__).resolve().parents[2] / "conf"
 
@@ -43,6 +45,7 @@ class PlannerConfig:
     max_steps: int = 30  # steps before a run ends with status max_steps
     distance: str = "euclidean"  # distance to goal S: euclidean (paper) or geodesic
     geodesic_cell_m: float = 0.1  # grid cell of the geodesic distance [m]
+    geodesic_max_cells: int = 4_000_000  # larger geodesic grids are refused (~0.8 GB)
     progress_tol_m: float = 0.001  # a step gaining less than this towards the goal stalls [m]
     stall_patience: int = 3  # this many stalled steps in a row end the run as stuck
 
@@ -114,6 +117,7 @@ def register_configs() -> None:
     cs.store(name="base_config", node=Config)
     cs.store(name="mopso_schema", node=MopsoConfig)
     cs.store(name="nsga2_schema", node=NSGA2Config)
+    register_resolver()
 
 
 register_configs()

@@ -815,8 +815,10 @@ def _safe_name(arena: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]", "_", arena)
 
 
-def write_report(sweep_dir: str | os.PathLike[str]) -> ReportResult:
+def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False) -> ReportResult:
     """Write table3, steps, runs, the figures and report.md into the sweep directory.
+
+    ``partial``: the sweep was interrupted; report.md says so at the top.
 
     Damaged run files are named in the returned warnings (and logged), never fatal.
     Raises ReportError if the directory does not exist or holds no run directories.
@@ -848,6 +850,13 @@ def write_report(sweep_dir: str | os.PathLike[str]) -> ReportResult:
                 figures.setdefault(arena, []).append(path.name)
                 result.files.append(path)
     report = root / "report.md"
-    _write_text(report, report_markdown(root, runs, t3_md, steps_md, figures, warn))
+    text = report_markdown(root, runs, t3_md, steps_md, figures, warn)
+    if partial:
+        title, _, rest = text.partition("\n")
+        text = (f"{title}\n\n**PARTIAL: the sweep was interrupted; this report covers the "
+                f"{len(runs)} runs complete at that moment.** Finish the sweep by running the "
+                "same command again with the same hydra.sweep.dir (sweep.json has it).\n"
+                + rest)
+    _write_text(report, text)
     result.files.append(report)
     return result

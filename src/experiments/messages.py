@@ -1,0 +1,113 @@
+"""One line for every bad-input error, formatted in one place from the error's own fields."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from boxpush.errors import InputError
+
+_TYPE_WORDS: dict[Any, str] = {int: "an integer", float: "a number", bool: "true or false",
+                               str: "a string"}
+
+
+def typed_value(key: str, overrides: Sequence[str]) -> str | None:
+    """The value the user typed for ``key`` (the last override of it), if any."""
+    for ov in reversed(overrides):
+        k, sep, v = ov.lstrip("+~").partition("=")
+        if sep and k == key:
+            return v
+    return None
+
+
+def _field_type(object_type: Any, key: Any) -> Any:
+    if not (isinstance(object_type, type) and dataclasses.is_dataclass(object_type)):
+        return None
+    try:
+        return typing.get_type_hints(object_type).get(str(key))
+    except Exception:  # noqa: BLE001 - a schema we cannot introspect: no type word
+        return None
+
+
+def _type_word(tp: Any) -> str | None:
+    if tp in _TYPE_WORDS:
+        return _TYPE_WORDS[tp]
+    origin = typing.get_origin(tp)
+    if origin in (list, tuple, Sequence):
+        return "a list, e.g. [1.0, 2.0]"
+    if origin in (typing.Union, types.UnionType):
+        words = [_type_word(a) for a in typing.get_args(tp) if a is not type(None)]
+        if len(words) == 1 and words[0]:
+            return f"{words[0]} or null"
+    return None
+
+
+def _allowed(object_type: Any, parent: Any) -> str:
+    if isinstance(object_type, type) and dataclasses.is_dataclass(object_type):
+        return ", ".join(f.name for f in dataclasses.fields(object_type))
+    try:
+        return ", ".join(str(k) for k in parent.keys())
+    except Exception:  # noqa: BLE001 - only for the message
+        return "?"
+
+
+def omegaconf_line(cause: Any, overrides: Sequence[str]) -> str:
+    """``key=value: rule`` from an OmegaConf error's fields (full_key, key, object_type...)."""
+    from omegaconf.errors import (
+        ConfigAttributeError,
+        ConfigKeyError,
+        MissingMandatoryValue,
+        ValidationError,
+    )
+
+    key = str(cause.full_key or cause.key or "")
+    typed = typed_value(key, overrides)
+    value = typed if typed is not None else repr(cause.value)
+    if isinstance(cause, MissingMandatoryValue):
+        return f"{key}: missing (must be set)"
+    if isinstance(cause, (ConfigAttributeError, ConfigKeyError)):
+        parent = key.rpartition(".")[0] or "the config"
+        return (f"{key}={value}: unknown key (allowed under {parent}: "
+                f"{_allowed(cause.object_type, cause.parent_node)})")
+    if isinstance(cause, ValidationError):
+        word = _type_word(_field_type(cause.object_type, cause.key))
+        if word:
+            return f"{key}={value}: must be {word}"
+    return f"{key}={value}: {cause.msg}" if key else str(cause.msg)
+
+
+def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
+    """One line for a Hydra composition or override-parsing error."""
+    from hydra.errors import MissingConfigException, OverrideParseException
+    from omegaconf.errors import OmegaConfBaseException
+
+    if isinstance(exc, OverrideParseException):
+        return (f"{exc.override}: not a valid override (use key=value, key=A..B or key=a,b "
+                "with -m; see python -m experiments run --help)")
+    if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:
+        group, _, name = str(exc.missing_cfg_file).rpartition("/")
+        if group:
+            return (f"{group}={name}: unknown (available: "
+                    f"{', '.join(exc.options or []) or 'none'})")
+    for err in (exc, exc.__cause__, exc.__context__):
+        if isinstance(err, OmegaConfBaseException):
+            return omegaconf_line(err, overrides)
+        if isinstance(err, InputError):
+            return err.line()
+    text = str(exc)
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def error_line(exc: BaseException, overrides: Sequence[str] = (),
+               typed: Mapping[str, str] | None = None) -> str:
+    """The one line printed after ``error: `` for any bad-input error.
+
+    ``typed`` maps rewritten overrides (``seed=range(0,10)``) back to what was typed.
+    """
+    line = exc.line() if isinstance(exc, InputError) else hydra_line(exc, overrides)
+    for rewritten, original in (typed or {}).items():
+        line = line.replace(rewritten, original)
+    return line

@@ -1,0 +1,117 @@
+"""Every domain rule of a run config, in one place: a plain config in, checked objects out."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf, open_dict
+from pymoo.core.algorithm import Algorithm
+
+from boxpush import Arena, ModelParams, arena_from_mapping
+from boxpush.distance import DISTANCES
+from boxpush.errors import InputError
+from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
+
+from .algorithms import algorithm_factory
+
+
+class ConfigError(InputError):
+    """A config value is outside what is allowed (fields: key, value, rule, source)."""
+
+
+@dataclass(frozen=True)
+class Checked:
+    """The validated pieces of a run config."""
+
+    arena: Arena
+    model: ModelParams
+    algorithm: Callable[[], Algorithm]  # a fresh optimiser per step
+
+
+def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
+    """The resolved job config as plain JSON-able data, without any hydra node."""
+    if isinstance(cfg, DictConfig):
+        if "hydra" in cfg:
+            cfg = cfg.copy()
+            with open_dict(cfg):
+                del cfg["hydra"]
+        data = OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+    else:
+        data = dict(cfg)
+    assert isinstance(data, dict)
+    data.pop("hydra", None)
+    return data
+
+
+def _positive_int(value: Any, key: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ConfigError(key, value, "must be a positive integer")
+
+
+def arena_source(name: str, overrides: Sequence[str] = (), arena_file: str | None = None) -> str:
+    """Where an arena's values come from, for messages: its file, or the command line too."""
+    cli_keys = [ov.lstrip("+~").partition("=")[0] for ov in overrides]
+    source = str(arena_file) if arena_file else f"arena {name}"
+    if any(k.startswith("arena.") for k in cli_keys):
+        source += ", with command-line overrides"
+    return source
+
+
+def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None,
+             overrides: Sequence[str] = (), arena_file: str | None = None) -> Checked:
+    """Check every domain rule of a plain run config; raises an InputError (one line).
+
+    ``choices`` are Hydra's config-group choices (``hydra.runtime.choices``): when given, the
+    arena and algorithm names must equal the files they come from, so that run directories
+    (named from them) of different arenas or algorithms never collide. ``overrides`` (the
+    job's command-line overrides) and ``arena_file`` (where the arena came from) only shape
+    the messages.
+    """
+    seed = config["seed"]
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ConfigError("seed", seed, "must be a non-negative integer")
+    evaluations = config["budget"]["evaluations"]
+    _positive_int(evaluations, "budget.evaluations")
+    alg = dict(config["algorithm"])
+    _positive_int(alg.get("pop_size"), "algorithm.pop_size")
+    if evaluations < alg["pop_size"]:
+        raise ConfigError("budget.evaluations", evaluations,
+                          f"must be >= algorithm.pop_size={alg['pop_size']} (at least one full "
+                          "population per step)")
+    if evaluations % alg["pop_size"]:
+        # both algorithms run whole generations, so any other budget would be overrun
+        raise ConfigError("budget.evaluations", evaluations,
+                          f"must be a multiple of algorithm.pop_size={alg['pop_size']} (each "
+                          "step runs whole generations)")
+    planner = config["planner"]
+    _positive_int(planner["max_steps"], "planner.max_steps")
+    _positive_int(planner["stall_patience"], "planner.stall_patience")
+    _positive_int(planner["geodesic_max_cells"], "planner.geodesic_max_cells")
+    if planner["distance"] not in DISTANCES:
+        raise ConfigError("planner.distance", planner["distance"],
+                          f"must be one of {', '.join(DISTANCES)}")
+    for key, strict in (("geodesic_cell_m", True), ("progress_tol_m", False)):
+        v = planner[key]
+        if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
+            raise ConfigError(f"planner.{key}", v, f"must be {'>' if strict else '>='} 0")
+    model = ModelParams.from_mapping(dict(config["model"]))
+    arena_cfg = dict(config["arena"])
+    name = arena_cfg.get("name")
+    if choices is not None:
+        for group, got in (("arena", name), ("algorithm", alg.get("name"))):
+            chosen = choices.get(group)
+            if chosen is not None and got != chosen:
+                raise ConfigError(f"{group}.name", got,
+                                  f"must equal the config file's name {chosen!r} "
+                                  f"({group}/{chosen}.yaml)")
+    source = arena_source(str(name), overrides, arena_file)
+    arena = arena_from_mapping(arena_cfg, source=source, name=name)
+    check_start_clearance(arena, model)
+    if planner["distance"] == "geodesic":  # before anything that costs time on a huge arena
+        check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"])
+    check_goal_reachable(arena, model)
+    factory = algorithm_factory(alg)
+    return Checked(arena=arena, model=model, algorithm=factory)

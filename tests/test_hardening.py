@@ -1,0 +1,376 @@
+"""The command line as a user meets it: nothing lost, no traceback, a sweep you can watch."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from boxpush import ModelParams, load_arena
+from boxpush.errors import InputError
+from boxpush.feasibility import goal_unreachable_reason
+from experiments import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["budget.evaluations=200", "algorithm.pop_size=20", "planner.max_steps=2",
+        "output.recording=false"]
+
+
+def _env(**extra: str) -> dict[str, str]:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("HYDRA_FULL_ERROR", "BOXPUSH_ARENA_DIR")}
+    env.update(extra)
+    return env
+
+
+def _run(*args: str, cwd: Path, env: dict[str, str] | None = None,
+         warnings: str | None = None) -> subprocess.CompletedProcess[str]:
+    pre = [sys.executable] + (["-W", warnings] if warnings else [])
+    return subprocess.run([*pre, "-m", "experiments", "run", *args], cwd=cwd,
+                          env=env or _env(), capture_output=True, text=True, timeout=300)
+
+
+def _in_process(*args: str, capsys: pytest.CaptureFixture[str]) -> subprocess.CompletedProcess:
+    """``python -m experiments run ARGS`` in this process (bad input stops before any run)."""
+    code = cli.main(["run", *args])
+    cap = capsys.readouterr()
+    return subprocess.CompletedProcess(args, code, cap.out, cap.err)
+
+
+def _one_error_line(res: subprocess.CompletedProcess[str], start: str) -> str:
+    assert res.returncode == 2, (res.stdout[-2000:], res.stderr[-2000:])
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {start}"), res.stderr
+    assert "Traceback" not in res.stderr + res.stdout
+    return lines[0]
+
+
+def _run_dirs(sweep: Path) -> list[str]:
+    return sorted(p.name for p in sweep.iterdir() if p.is_dir() and not p.name.startswith("."))
+
+
+def _arena_file(root: Path, name: str, text: str) -> Path:
+    (root / "arena").mkdir(parents=True, exist_ok=True)
+    path = root / "arena" / f"{name}.yaml"
+    path.write_text(text)
+    return path
+
+
+# --------------------------------------------------------------------------- nothing is lost
+
+
+def test_swept_keys_get_their_own_run_directories(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = _run("-m", "planner.distance=euclidean,geodesic", "arena=map1", "algorithm=mopso",
+               "seed=0", *TINY, f"hydra.sweep.dir={sweep}", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-3000:]
+    # keys sorted by their full name, shortened to the last part
+    dirs = _run_dirs(sweep)
+    assert dirs == [f"map1_mopso_seed0_pop_size=20_evaluations=200_recording=False_distance={d}"
+                    "_max_steps=2" for d in ("euclidean", "geodesic")]
+    distances = {json.loads((sweep / d / "summary.json").read_text())["distance"] for d in dirs}
+    assert distances == {"euclidean", "geodesic"}
+    plan = json.loads((sweep / "sweep.json").read_text())
+    assert sorted(j["name"] for j in plan["jobs"]) == dirs
+    # progress lines: k from 1 to N, each once; the last line names the report
+    ks = re.findall(r"^\[(\d+)/2\] ", res.stdout, re.M)
+    assert sorted(ks) == ["1", "2"]
+    assert res.stdout.strip().splitlines()[-1] == f"report: {sweep / 'report.md'}"
+
+
+def test_the_default_sweep_keeps_todays_names(tmp_path):
+    launch = cli.prevalidate(["seed=range(0,2)"], True)
+    assert sorted(n for n, _ in launch.jobs) == sorted(
+        f"{a}_{g}_seed{s}" for a in ("map1", "map2") for g in ("mopso", "nsga2")
+        for s in (0, 1))
+
+
+def test_jobs_that_would_share_a_directory_are_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    res = _in_process("-m", "model.mass_kg=40,40", f"hydra.sweep.dir={out}", capsys=capsys)
+    line = _one_error_line(res, "jobs [")
+    assert line.count("model.mass_kg=40") == 2 and "would share the run directory" in line
+    assert not out.exists()
+
+
+def test_a_hydra_setting_cannot_be_swept(tmp_path, capsys):
+    out = tmp_path / "a,b"
+    res = _in_process("-m", f"hydra.sweep.dir={out}", capsys=capsys)
+    _one_error_line(res, f"hydra.sweep.dir={out}: Hydra's settings cannot be swept")
+
+
+def _start(args: list[str], cwd: Path) -> subprocess.Popen[str]:
+    # SIGINT as a terminal's Ctrl-C sends it to the whole process group; a child of a
+    # non-interactive shell would inherit "ignore SIGINT", so it is reset here
+    return subprocess.Popen([sys.executable, "-m", "experiments", "run", *args], cwd=cwd,
+                            env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+
+
+@pytest.mark.parametrize("launcher", ["basic", pytest.param("joblib", marks=pytest.mark.slow)])
+def test_ctrl_c_one_line_partial_report_exit_130_then_resume(tmp_path, launcher):
+    sweep = tmp_path / "sweep"
+    args = ["-m", "seed=0..7", "arena=map1", "algorithm=mopso", "budget.evaluations=1000",
+            "planner.max_steps=4", "output.recording=false", f"hydra/launcher={launcher}",
+            f"hydra.sweep.dir={sweep}"]
+    proc = _start(args, tmp_path)
+    t0 = time.time()
+    while time.time() - t0 < 200:
+        done = list(sweep.glob("*/summary.json")) if sweep.is_dir() else []
+        if len(done) >= 2 or proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=200)
+    if proc.returncode == 0:
+        pytest.skip("the sweep finished before the interrupt arrived")
+    assert proc.returncode == 130, err[-3000:]
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err + out, err[-3000:]
+    m = re.match(r"interrupted: (\d+) of 8 runs complete in (.+?); partial report .*; "
+                 r"finish the sweep with: (.*)$", lines[0])
+    assert m, lines[0]
+    complete = int(m.group(1))
+    assert complete == len(list(sweep.glob("*/summary.json"))) >= 2
+    assert not list(sweep.rglob("*.tmp"))
+    assert "PARTIAL" in (sweep / "report.md").read_text()
+    # the printed command finishes the sweep: only the missing runs are run
+    cmd = m.group(3).split()
+    assert cmd[:5] == ["python", "-m", "experiments", "run", "-m"]
+    res = subprocess.run([sys.executable, *cmd[1:]], cwd=tmp_path, env=_env(),
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert len(list(sweep.glob("*/summary.json"))) == 8
+    assert res.stdout.count("skipped (complete") == complete
+    assert "PARTIAL" not in (sweep / "report.md").read_text()
+
+
+# ----------------------------------------------------------------------- bad input: one line
+
+
+def test_geodesic_grid_that_cannot_fit_is_refused(tmp_path):
+    out = tmp_path / "out"
+    res = _run("planner.distance=geodesic", "planner.geodesic_cell_m=1e-5",
+               f"hydra.run.dir={out}", cwd=tmp_path)
+    line = _one_error_line(res, "planner.geodesic_cell_m=1e-05: the geodesic grid of arena map1")
+    assert "2.4e+12 cells" in line and "planner.geodesic_max_cells=4000000" in line
+    assert not out.exists()
+
+
+def test_huge_arena_geodesic_grid_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    res = _in_process("planner.distance=geodesic", "arena.bounds=[0,0,1e7,12]",
+                      f"hydra.run.dir={out}", capsys=capsys)
+    _one_error_line(res, "planner.geodesic_cell_m=0.1: the geodesic grid of arena map1 "
+                         "(1e+07 m x 12 m) would have 1.21e+10 cells")
+    assert not out.exists()
+
+
+ENCLOSED = """name: encl
+bounds: [0, 0, 20, 12]
+start: [2, 2, 0]
+goal: [15, 8]
+obstacles:
+  - [[13, 6], [17, 6], [17, 6.3], [13, 6.3]]
+  - [[13, 9.7], [17, 9.7], [17, 10], [13, 10]]
+  - [[13, 6.3], [13.3, 6.3], [13.3, 9.7], [13, 9.7]]
+  - [[16.7, 6.3], [17, 6.3], [17, 9.7], [16.7, 9.7]]
+"""
+NEAR_WALL = "name: wall\nbounds: [0, 0, 20, 12]\nstart: [2, 2, 0]\ngoal: [19.9, 6]\n"
+
+
+@pytest.mark.parametrize("distance", ["euclidean", "geodesic"])
+@pytest.mark.parametrize("name, text, why", [
+    ("encl", ENCLOSED, "connects to the start"),
+    ("wall", NEAR_WALL, "has room for the box"),
+])
+def test_unreachable_goal_is_refused_before_any_run(tmp_path, distance, name, text, why,
+                                                    capsys):
+    path = _arena_file(tmp_path / "conf", name, text)
+    out = tmp_path / "out"
+    res = _in_process(f"hydra.searchpath=[file://{tmp_path / 'conf'}]", f"arena={name}",
+                      f"planner.distance={distance}", f"hydra.run.dir={out}", capsys=capsys)
+    line = _one_error_line(res, "arena.goal=")
+    assert f"arena {name} cannot be solved from start=[2.0, 2.0, 0.0]" in line
+    assert why in line and line.endswith(f"({path})")
+    assert not out.exists()
+
+
+def test_the_reachability_check_is_never_wrong_on_reachable_goals():
+    # the paper's arenas and a gap exactly as wide as the disc plus a hair: all reachable
+    for name in ("map1", "map2"):
+        assert goal_unreachable_reason(load_arena(name), ModelParams()) is None
+    from boxpush import arena_from_mapping
+
+    r = 0.45  # half the box's width plus min_clearance_m
+    gap = 2 * r + 0.01
+    wall = {"bounds": [0, 0, 20, 12], "start": [2, 6, 0], "goal": [18, 6],
+            "obstacles": [[[10, 0], [10.5, 0], [10.5, 6 - gap / 2], [10, 6 - gap / 2]],
+                          [[10, 6 + gap / 2], [10.5, 6 + gap / 2], [10.5, 12], [10, 12]]]}
+    assert goal_unreachable_reason(arena_from_mapping(wall), ModelParams()) is None
+    closed = dict(wall, obstacles=[[[10, 0], [10.5, 0], [10.5, 12], [10, 12]]])
+    assert "connects" in goal_unreachable_reason(arena_from_mapping(closed), ModelParams())
+
+
+@pytest.mark.parametrize("make, why", [
+    (lambda t: Path("/proc/boxpush-test/x"), "cannot be created"),
+    (lambda t: (t / "file").write_text("x") and t / "file" / "sub", "cannot be created "
+                                                                    "(Not a directory)"),
+])
+def test_output_dir_that_cannot_be_made_is_named(tmp_path, make, why, capsys):
+    path = make(tmp_path)
+    res = _run("-m", "seed=0", f"hydra.sweep.dir={path}", cwd=tmp_path)
+    line = _one_error_line(res, f"hydra.sweep.dir={path}: ")
+    assert why in line
+    res = _in_process(f"hydra.run.dir={path}", capsys=capsys)
+    _one_error_line(res, f"hydra.run.dir={path}: ")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write into a read-only folder")
+def test_read_only_output_dir_is_named(tmp_path, capsys):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o555)
+    res = _in_process("-m", "seed=0", f"hydra.sweep.dir={ro / 'x'}", capsys=capsys)
+    _one_error_line(res, f"hydra.sweep.dir={ro / 'x'}: cannot be created (Permission denied)")
+
+
+@pytest.mark.parametrize("text, start, rule", [
+    ("name: bad\nbounds: [0, 0, 20, 12]\nstart: [2, 2, 0]\ngoal: [15, 6]\ncolour: red\n",
+     "arena.colour='red': ", "unknown key (allowed: bounds, description"),
+    ("- [0, 0, 20, 12]\n- [2, 2, 0]\n", "arena=bad: ", "holds a list, not a mapping"),
+    ("", "arena=bad: ", "the arena file is empty"),
+    ("# nothing but a comment\n", "arena=bad: ", "the arena file is empty"),
+    ("name: bad\nbounds: [0, 0, 20, 12]\nstart: [2, 2, 0]\ngoal: [15, 6]\nobstacles:\n"
+     "  - [[5, 5], [6, .nan], [5, 7]]\n", "arena.obstacles[0]=[[5, 5], [6, nan], [5, 7]]: ",
+     "vertex 1 [6.0, nan] is not finite"),
+    ("name: bad\nbounds: [0, 0, 20, .inf]\nstart: [2, 2, 0]\ngoal: [15, 6]\n",
+     "arena.bounds=[0, 0, 20, inf]: ", "not finite: inf"),
+    ("bounds: [0, 0, 20, 12]\nstart: [2, 2, 0]\ngoal: [15, 6]\n", "arena.name=None: ",
+     "must equal the file's name 'bad'"),
+    ("name: bad\nbounds: [0, 0, 20, 12\n", "arena=bad: ", "not valid YAML"),
+])
+def test_bad_arena_files_name_the_file_and_the_key(tmp_path, text, start, rule, capsys):
+    path = _arena_file(tmp_path / "conf", "bad", text)
+    out = tmp_path / "out"
+    args = (f"hydra.searchpath=[file://{tmp_path / 'conf'}]", "arena=bad", f"hydra.run.dir={out}")
+    # the real command once (the unknown-key case), the same code path in process otherwise
+    res = (_run(*args, cwd=tmp_path) if "colour" in text else _in_process(*args, capsys=capsys))
+    line = _one_error_line(res, start)
+    assert rule in line and line.endswith(f"({path})"), line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("algorithm", ["mopso", "nsga2"])
+def test_extreme_legal_values_print_no_numpy_warning(tmp_path, algorithm):
+    res = _run("model.d_max_m=1e6", "model.k_penalty=1e9", "model.f_trans_max_n=1e9",
+               f"algorithm={algorithm}", *TINY, f"hydra.run.dir={tmp_path / 'out'}",
+               cwd=tmp_path, warnings="error::RuntimeWarning")
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "Warning" not in res.stderr and "Traceback" not in res.stderr
+    assert (tmp_path / "out" / "summary.json").is_file()
+
+
+def test_values_that_would_overflow_are_refused(tmp_path, capsys):
+    res = _in_process("model.k_energy=1e300", f"hydra.run.dir={tmp_path / 'out'}", capsys=capsys)
+    _one_error_line(res, "model.k_energy=1e+300: must be at most 1e+09 in magnitude")
+
+
+def test_a_long_step_logs_its_progress(caplog):
+    import logging
+
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from boxpush import planner
+
+    arena = load_arena("map1")
+    with caplog.at_level(logging.INFO, logger="boxpush.planner"):
+        old = planner.PROGRESS_EVERY_S
+        planner.PROGRESS_EVERY_S = 0.0  # every iteration counts as long here
+        try:
+            planner.plan(arena, NSGA2(pop_size=20), 0, evaluations=60, max_steps=1)
+        finally:
+            planner.PROGRESS_EVERY_S = old
+    lines = [r.getMessage() for r in caplog.records if "evaluations after" in r.getMessage()]
+    assert lines and lines[0].startswith("step 1: ") and " of 60 evaluations" in lines[0]
+
+
+def test_stuck_message_counts_steps_from_one(monkeypatch):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from boxpush import planner
+
+    real = planner.minimize
+    calls = {"n": 0}
+
+    def fake(problem, algorithm, *args, **kwargs):
+        calls["n"] += 1
+        res = real(problem, algorithm, *args, **kwargs)
+        if calls["n"] == 2:  # the second step finds nothing
+            res.F = res.X = None
+        return res
+
+    monkeypatch.setattr(planner, "minimize", fake)
+    traj = planner.plan(load_arena("map1"), NSGA2(pop_size=20), 0, evaluations=40, max_steps=5)
+    assert traj.status == "stuck" and len(traj.steps) == 1
+    assert traj.message.startswith("step 2: the optimiser found no collision-free move")
+
+
+# ------------------------------------------------------------------- arena files from anywhere
+
+
+HALL = "name: hall3\nbounds: [0, 0, 20, 12]\nstart: [2, 2, 0]\ngoal: [6, 3]\n"
+
+
+@pytest.mark.parametrize("how", ["searchpath", "env_root", "env_arena_dir"])
+def test_arenas_from_anywhere(tmp_path, how):
+    conf = tmp_path / "mine"
+    _arena_file(conf, "hall3", HALL)
+    out = tmp_path / "out"
+    args, env = ["arena=hall3", *TINY, f"hydra.run.dir={out}"], _env()
+    if how == "searchpath":
+        args.append(f"hydra.searchpath=[file://{conf}]")
+    else:
+        env["BOXPUSH_ARENA_DIR"] = str(conf if how == "env_root" else conf / "arena")
+    res = _run(*args, cwd=tmp_path, env=env)
+    assert res.returncode == 0, res.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["arena"] == "hall3" and summary["arena_geometry"]["goal"] == [6.0, 3.0]
+    if how != "searchpath":  # boxpush.load_arena honours the variable the same way
+        code = ("import boxpush; a = boxpush.load_arena('hall3'); print(a.source)")
+        res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=60)
+        assert res.stdout.strip() == str(conf / "arena" / "hall3.yaml"), res.stderr
+
+
+def test_a_malformed_arena_dir_variable_is_one_line(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("BOXPUSH_ARENA_DIR", str(tmp_path))
+    res = _in_process("arena=hall3", f"hydra.run.dir={tmp_path / 'out'}", capsys=capsys)
+    _one_error_line(res, f"BOXPUSH_ARENA_DIR={tmp_path}: must be a folder named arena")
+
+
+# ---------------------------------------------------------------------- errors are values
+
+
+def test_errors_carry_their_parts():
+    err = InputError("planner.geodesic_cell_m", 1e-5, "must be larger", "here.yaml")
+    assert (err.key, err.value, err.rule, err.source) == ("planner.geodesic_cell_m", 1e-5,
+                                                          "must be larger", "here.yaml")
+    assert str(err) == "planner.geodesic_cell_m=1e-05: must be larger (here.yaml)"
+    import pickle
+
+    back = pickle.loads(pickle.dumps(err))
+    assert (back.key, back.value, back.rule, back.source) == (err.key, err.value, err.rule,
+                                                              err.source)
+    with pytest.raises(InputError) as info:
+        ModelParams(mass_kg=-1.0)
+    assert (info.value.key, info.value.value, info.value.rule) == ("model.mass_kg", -1.0,
+                                                                   "must be > 0")
