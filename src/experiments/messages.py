@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from typing import Any
 
 from boxpush.errors import InputError
@@ -101,13 +101,10 @@ def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
-def error_line(exc: BaseException, overrides: Sequence[str] = (),
-               typed: Mapping[str, str] | None = None) -> str:
+def error_line(exc: BaseException, overrides: Sequence[str] = ()) -> str:
     """The one line printed after ``error: `` for any bad-input error.
 
-    ``typed`` maps rewritten overrides (``seed=range(0,10)``) back to what was typed.
+    ``overrides`` are the job's overrides as the user typed them (values are echoed from
+    there, so ``seed=0..9`` reads as typed, not as Hydra's ``range(0,10)``).
     """
-    line = exc.line() if isinstance(exc, InputError) else hydra_line(exc, overrides)
-    for rewritten, original in (typed or {}).items():
-        line = line.replace(rewritten, original)
-    return line
+    return exc.line() if isinstance(exc, InputError) else hydra_line(exc, overrides)
