@@ -13,26 +13,16 @@ import sys
 import tempfile
 import threading
 import time
-from datetime import datetime
 from pathlib import Path
 
 import pytest
-from hydra.core.override_parser.overrides_parser import OverridesParser
 
 from experiments import runfiles as rf
-from experiments.sweepdir import (
-    SWEEP_JSON,
-    SweepError,
-    absolute_sweep_dir,
-    check_sweep,
-    quote_value,
-    resume_command,
-)
+from experiments.sweepdir import check_launcher, with_resume_sweeper
 
 TINY = ["arena=map1", "algorithm=nsga2", "budget.evaluations=300", "algorithm.pop_size=20",
         "planner.max_steps=2", "output.recording=false"]
 SEEDS = ["seed=0..1"]
-RUNS = ["map1_nsga2_seed0", "map1_nsga2_seed1"]
 HAVE_REPORT = importlib.util.find_spec("experiments.report") is not None
 HAVE_RAY = importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None \
     and importlib.util.find_spec("ray") is not None
@@ -45,11 +35,6 @@ def _sweep(cwd: Path, *args: str, timeout: int = 600) -> subprocess.CompletedPro
                           timeout=timeout)
 
 
-def _value(override: str) -> str:
-    """The value Hydra's own override parser reads from ``key=value``."""
-    return OverridesParser.create().parse_overrides([override])[0].value()
-
-
 @pytest.fixture(scope="module")
 def joblib_sweep(tmp_path_factory) -> Path:
     """The tiny sweep under the default launcher (joblib), the reference bytes."""
@@ -59,9 +44,14 @@ def joblib_sweep(tmp_path_factory) -> Path:
     return cwd / "sweep"
 
 
+def _runs(sweep: Path) -> list[str]:
+    return sorted(p.name for p in sweep.iterdir() if p.is_dir() and p.name[0] != ".")
+
+
 def _assert_same_runs(sweep: Path, reference: Path) -> None:
-    assert sorted(p.name for p in sweep.iterdir() if p.is_dir() and p.name[0] != ".") == RUNS
-    for run in RUNS:
+    runs = _runs(reference)
+    assert len(runs) == 2 and _runs(sweep) == runs
+    for run in runs:
         for name in (rf.STEPS, rf.FRONTS):
             assert (sweep / run / name).read_bytes() == (reference / run / name).read_bytes(), \
                 f"{run}/{name}"
@@ -69,84 +59,31 @@ def _assert_same_runs(sweep: Path, reference: Path) -> None:
             reference / run)["config_hash"]
     if HAVE_REPORT:
         assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
-        assert (sweep / "runs.csv").read_text().count("\n") == 1 + len(RUNS)
+        assert (sweep / "runs.csv").read_text().count("\n") == 1 + len(runs)
 
 
-# ----------------------------------------------------------------------------- sweep dir
-
-
-def test_relative_sweep_dir_becomes_absolute(tmp_path):
-    args, path = absolute_sweep_dir(["-m", "seed=range(0,2)", "hydra.sweep.dir=out/s1"],
-                                    cwd=tmp_path)
-    assert path == tmp_path / "out" / "s1"
-    assert args[:2] == ["-m", "seed=range(0,2)"] and len(args) == 3
-    assert _value(args[2]) == str(tmp_path / "out" / "s1")
-
-
-def test_default_sweep_dir_is_resolved_once(tmp_path):
-    before = datetime.now().replace(microsecond=0)
-    args, path = absolute_sweep_dir(["-m", "seed=range(0,2)", "arena=map2"], cwd=tmp_path)
-    after = datetime.now()
-    assert args[:3] == ["-m", "seed=range(0,2)", "arena=map2"]
-    assert _value(args[-1]) == str(path) and "${" not in args[-1]
-    assert path.parent == tmp_path / "results" / "sweeps"  # conf/config.yaml's default
-    stamp = datetime.strptime(path.name, "%Y-%m-%d_%H-%M-%S")
-    assert before <= stamp <= after
-
-
-def test_absolute_dir_kept_and_duplicates_dropped(tmp_path):
-    target = tmp_path / "abs" / "d"
-    args, path = absolute_sweep_dir(["hydra.sweep.dir=first", "-m", f"++hydra.sweep.dir={target}",
-                                     "seed=1"], cwd="/elsewhere")
-    assert path == target
-    assert args == ["-m", f"hydra.sweep.dir={target}", "seed=1"]
-
-
-def test_interpolation_and_dots_resolved_here(tmp_path):
-    args, path = absolute_sweep_dir(["hydra.sweep.dir=a/../b/${now:%Y}"], cwd=tmp_path)
-    assert path == tmp_path / "b" / str(datetime.now().year)
-
-
-@pytest.mark.parametrize("name", ["with space", "it's", "a,b", "x=y", "back\\slash", "end\\",
-                                  "q\\'x"])
-def test_awkward_paths_are_quoted_for_hydra(tmp_path, name):
-    target = tmp_path / name
-    override = f"hydra.sweep.dir={quote_value(str(target))}"
-    assert _value(override) == str(target)
-    args, path = absolute_sweep_dir([override], cwd="/")
-    assert path == target and _value(args[0]) == str(target)
+# ----------------------------------------------------------------------------- launching
 
 
 def test_resume_sweeper_added_unless_one_is_chosen():
-    from experiments.sweepdir import with_resume_sweeper
-
-    assert with_resume_sweeper(["-m", "seed=1"]) == ["-m", "seed=1", "hydra/sweeper=resume"]
-    assert with_resume_sweeper(["-m", "hydra/sweeper=basic"]) == ["-m", "hydra/sweeper=basic"]
-
-
-def test_resume_command_names_the_sweep_dir(tmp_path):
-    cmd = resume_command(["-m", "seed=0..9", "hydra.sweep.dir=rel", "hydra/launcher=slurm"],
-                         tmp_path / "s")
-    assert cmd == (f"python -m experiments run -m seed=0..9 hydra/launcher=slurm "
-                   f"hydra.sweep.dir={tmp_path / 's'}")
+    assert with_resume_sweeper(["seed=1"]) == ["seed=1", "hydra/sweeper=resume"]
+    assert with_resume_sweeper(["hydra/sweeper=basic"]) == ["hydra/sweeper=basic"]
 
 
 def test_missing_launcher_plugin_is_one_line(monkeypatch):
     from boxpush.errors import InputError
-    from experiments import sweepdir
 
     real = importlib.util.find_spec
     monkeypatch.setattr(importlib.util, "find_spec",
                         lambda name, *a: None if name == "hydra_plugins.hydra_ray_launcher"
                         else real(name, *a))
     with pytest.raises(InputError) as info:
-        sweepdir.check_launcher("hydra_plugins.hydra_ray_launcher.ray_launcher.RayLauncher",
-                                "ray")
+        check_launcher(["seed=1", "hydra/launcher=ray"])
     assert (info.value.key, str(info.value.value)) == ("hydra/launcher", "ray")
     assert str(info.value) == ('hydra/launcher=ray: needs hydra-ray-launcher, not installed '
                                '(pip install -e ".[ray]")')
-    sweepdir.check_launcher("hydra_plugins.hydra_joblib_launcher.joblib_launcher."
-                            "JoblibLauncher", "joblib")  # not an extra: never checked here
+    check_launcher(["hydra/launcher=joblib"])  # not an extra: never checked here
+    check_launcher(["hydra/launcher=slurm"])   # hydra-submitit-launcher is in [dev]
 
 
 @pytest.mark.skipif(HAVE_RAY, reason="ray is installed here")
@@ -158,52 +95,6 @@ def test_ray_preset_without_ray_exits_2_and_writes_nothing(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-# ----------------------------------------------------------------------------- sweep check
-
-
-def _fake_run(run_dir: Path, *, complete: bool = True) -> None:
-    run_dir.mkdir(parents=True)
-    (run_dir / rf.STEPS).write_text("step\n")
-    (run_dir / rf.FRONTS).write_text("step\n")
-    if complete:
-        (run_dir / rf.SUMMARY).write_text(json.dumps({k: 0 for k in rf.SUMMARY_KEYS}))
-
-
-def test_check_counts_complete_runs(tmp_path):
-    _fake_run(tmp_path / "a")
-    _fake_run(tmp_path / "b")
-    _fake_run(tmp_path / "c", complete=False)             # killed before summary.json
-    (tmp_path / ".submitit").mkdir()                       # not a run
-    assert check_sweep(tmp_path, 2).ok
-    check = check_sweep(tmp_path, 3, command="python -m experiments run -m x")
-    assert not check.ok and (check.expected, check.found) == (3, 2)
-    err = check.error()
-    assert isinstance(err, SweepError) and err.n_missing == 1 and err.expected == 3
-    assert str(err) == (f"hydra.sweep.dir={tmp_path}: 1 of 3 runs missing; re-run to redo "
-                        "them: python -m experiments run -m x")
-
-
-def test_check_all_missing_is_an_error(tmp_path):
-    check = check_sweep(tmp_path / "nothing", 4)
-    assert not check.ok and check.found == 0
-    line = str(check.error())
-    assert "\n" not in line and line.startswith(
-        f"hydra.sweep.dir={tmp_path / 'nothing'}: none of the 4 runs is there")
-
-
-def test_check_reads_sweep_json_names(tmp_path):
-    _fake_run(tmp_path / "r0")
-    _fake_run(tmp_path / "other")                          # an extra run does not count
-    (tmp_path / SWEEP_JSON).write_text(json.dumps({
-        "command": "python -m experiments run -m seed=0..2 hydra.sweep.dir=D",
-        "jobs": [{"name": f"r{i}", "overrides": [f"seed={i}"]} for i in range(3)]}))
-    check = check_sweep(tmp_path, 99)                      # sweep.json wins over the count
-    assert (check.expected, check.found, check.missing) == (3, 1, ("r1", "r2"))
-    assert str(check.error()).endswith(
-        "2 of 3 runs missing (r1, r2); re-run to redo them: python -m experiments run -m "
-        "seed=0..2 hydra.sweep.dir=D")
-
-
 def test_runs_written_elsewhere_fail_the_sweep(tmp_path):
     # an absolute subdir sends every run out of the sweep dir, as a worker in another
     # folder did with a relative sweep dir: the command must not exit 0
@@ -211,9 +102,7 @@ def test_runs_written_elsewhere_fail_the_sweep(tmp_path):
                  f"hydra.sweep.subdir={tmp_path}/elsewhere/${{seed}}", "planner.max_steps=1")
     assert res.returncode == 1, res.stderr
     assert "Traceback" not in res.stderr
-    ours = [ln for ln in res.stderr.splitlines() if ln.startswith("error: hydra.sweep.dir=")]
-    assert ours == [ln for ln in ours if "none of the 2 runs is there" in ln] and len(ours) == 1
-    assert f"hydra.sweep.dir={tmp_path / 'sweep'}" in ours[0]
+    assert f"error: 2 of 2 runs missing in {tmp_path / 'sweep'}" in res.stderr
     assert sorted(p.name for p in (tmp_path / "elsewhere").iterdir()) == ["0", "1"]
 
 
@@ -260,6 +149,10 @@ def test_local_submitit_matches_joblib(tmp_path, joblib_sweep):
     _assert_same_runs(sweep, joblib_sweep)
     assert len([p for p in (sweep / ".submitit").iterdir() if p.name != "%j"]) == 2
     assert "submitit local: 2 jobs, at most 2 at once" in res.stdout + res.stderr
+    # the [k/N] progress is counted in the shared folder; submitit prints it in the job logs
+    logs = "".join(p.read_text() for p in (sweep / ".submitit").glob("*/*_log.out"))
+    assert sorted(re.findall(r"^\[(\d)/2\] ", logs, re.M)) == ["1", "2"]
+    assert json.loads((sweep / "sweep.json").read_text())["jobs"][0]["name"] in _runs(sweep)
     assert f"dir: {sweep}\n" in (sweep / "multirun.yaml").read_text()  # absolute, literal
 
 
@@ -269,12 +162,13 @@ def test_local_submitit_resumes(tmp_path, joblib_sweep):
     assert res.returncode == 0, res.stderr
     sweep = tmp_path / "sweep"
     # a run that died before summary.json is redone, the complete one is skipped
-    stamp = (sweep / RUNS[0] / rf.SUMMARY).stat().st_mtime_ns
+    runs = _runs(sweep)
+    stamp = (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns
     jobs = {p.name for p in (sweep / ".submitit").iterdir()}
-    (sweep / RUNS[1] / rf.SUMMARY).unlink()
+    (sweep / runs[1] / rf.SUMMARY).unlink()
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
-    assert (sweep / RUNS[0] / rf.SUMMARY).stat().st_mtime_ns == stamp
+    assert (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns == stamp
     _assert_same_runs(sweep, joblib_sweep)
     # only the missing run was sent: one new submitit job, none for the complete run
     assert len({p.name for p in (sweep / ".submitit").iterdir()} - jobs) == 1

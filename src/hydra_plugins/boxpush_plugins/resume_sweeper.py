@@ -40,11 +40,23 @@ class ResumeSweeper(BasicSweeper):
         return [jobs[i:i + n] for i in range(0, len(jobs), n)]
 
     def _complete(self, job: list[str]) -> bool:
-        from experiments.app import plain_config
+        from experiments.progress import report_finished
         from experiments.runfiles import complete_summary, config_hash
+        from experiments.validation import plain_config
 
         assert self.hydra_context is not None and self.config is not None
         cfg: Any = self.hydra_context.config_loader.load_sweep_config(self.config, list(job))
-        out = Path(str(cfg.hydra.sweep.dir)) / str(cfg.hydra.sweep.subdir)
+        sweep_dir = Path(str(cfg.hydra.sweep.dir))
+        out = sweep_dir / str(cfg.hydra.sweep.subdir)
         digest = config_hash(plain_config(cfg))
-        return complete_summary(out, digest, recording=bool(cfg.output.recording)) is not None
+        done = complete_summary(out, digest, recording=bool(cfg.output.recording))
+        if done is None:
+            return False
+        try:  # counted in the [k/N] progress as a job that ran and skipped would count itself
+            line = report_finished(sweep_dir, out.name, done, skipped=True)
+        except OSError as exc:
+            log.warning("progress not counted in %s: %s", sweep_dir, exc)
+            line = None
+        if line is not None:
+            print(line, flush=True)
+        return True
