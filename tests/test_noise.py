@@ -89,3 +89,61 @@ def test_a_free_motion_is_executed_whole():
     ex = execute(truth, x)
     assert not ex.contact and np.array_equal(ex.decision, x)
     assert ex.swept_clearance > CONTACT_GAP_M
+
+
+class NoisyZDT1:
+    """ZDT1 whose every evaluation is multiplied by (1 + N(0, sigma)), per objective."""
+
+    @staticmethod
+    def make(sigma: float, seed: int):
+        from pymoo.core.problem import Problem
+        from pymoo.problems import get_problem
+
+        base = get_problem("zdt1", n_var=10)
+        rng = np.random.default_rng(seed)
+
+        class _P(Problem):
+            def __init__(self):
+                super().__init__(n_var=10, n_obj=2, xl=0.0, xu=1.0)
+                self.n_evals = 0
+
+            def _evaluate(self, X, out, *args, **kwargs):
+                self.n_evals += len(X)
+                F = base.evaluate(X)
+                out["F"] = F * (1.0 + sigma * rng.standard_normal(F.shape))
+
+        return _P(), base
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_resampling_stays_in_budget_and_shrinks_the_perceived_vs_true_gap(seed):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
+    from boxpush.resampling import resample_front
+
+    budget, reserve = 6000, 2000
+    gaps = {}
+    for scheme in ("none", "resample"):
+        problem, truth = NoisyZDT1.make(0.2, seed)
+        run_budget = budget - (reserve if scheme == "resample" else 0)
+        res = minimize(problem, NSGA2(pop_size=50), ("n_eval", run_budget), seed=seed,
+                       verbose=False)
+        X, F = res.X, res.F
+        if scheme == "resample":
+            rs = resample_front(problem, X, F, reserve)
+            assert rs.samples >= 1 and rs.evaluations <= reserve
+            F = rs.F
+        assert problem.n_evals <= budget  # the scheme is paid from the same budget
+        gaps[scheme] = float(np.mean(np.abs(F - truth.evaluate(X))))
+    assert gaps["resample"] < 0.75 * gaps["none"], gaps
+
+
+def test_resampling_with_too_small_a_reserve_changes_nothing():
+    from boxpush.resampling import resample_front
+
+    problem, _ = NoisyZDT1.make(0.2, 0)
+    X = np.full((5, 10), 0.5)
+    F = np.ones((5, 2))
+    rs = resample_front(problem, X, F, reserve=4)
+    assert rs.samples == 0 and np.array_equal(rs.F, F) and problem.n_evals == 0
