@@ -97,6 +97,18 @@ class GeodesicDistance:
         return ((1 - fx) * (1 - fy) * f[i, j] + fx * (1 - fy) * f[i + 1, j]
                 + (1 - fx) * fy * f[i, j + 1] + fx * fy * f[i + 1, j + 1])
 
+    def cost_map(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """(values (nx, ny) [m], (xmin, ymin, xmax, ymax)): S at the grid nodes, for drawing.
+
+        Node (i, j) is at x = xmin + i (xmax - xmin) / (nx - 1), likewise y (xmax, ymax are
+        the last nodes, which may lie up to one cell past the walls). Blocked nodes carry the
+        filled value S uses there (nearest reachable node plus the gap), not ``inf``.
+        """
+        nx, ny = self.shape
+        x0, y0 = (float(v) for v in self.origin)
+        extent = (x0, y0, x0 + self.cell * (nx - 1), y0 + self.cell * (ny - 1))
+        return self.field.copy(), extent
+
 
 def make_distance(kind: str, arena: Arena, params: ModelParams,
                   cell_m: float = 0.1) -> EuclideanDistance | GeodesicDistance:

@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ArenaError, ModelParams, ParameterError, arena_from_mapping, plan
-from boxpush.distance import DISTANCES
+from boxpush.distance import DISTANCES, make_distance
 from boxpush.planner import check_start_clearance
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
@@ -182,7 +182,11 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     recording = None
     if writer is not None:
         def recording(path: Path) -> None:
-            writer(path, checked.arena, traj, checked.model, recording_id=rid)
+            dist = make_distance(planner["distance"], checked.arena, checked.model,
+                                 planner["geodesic_cell_m"])
+            cost_map = dist.cost_map() if hasattr(dist, "cost_map") else None
+            writer(path, checked.arena, traj, checked.model, recording_id=rid,
+                   summary=summary, cost_map=cost_map)
     old = complete_summary(out, digest, recording=False)
     if old is None and (out / "summary.json").is_file():
         log.warning("%s: replacing the incomplete or different-config run in %s", rid, out)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -15,34 +17,61 @@ from boxpush.kinematics import body_points, box_corners, contact_points, step_po
 
 # Timelines. ``step`` = step.index + 1 shows the pose BEFORE step k at k, the final pose at
 # len(steps) + 1. ``evaluations`` counts problem evaluations since the start of the run
-# (cumulative over steps, so scrubbing it walks through the whole run in order).
+# (cumulative over steps, so scrubbing it walks through the whole run in order). Every
+# per-step entity is logged on both; the optimiser's per-iteration progress only on
+# ``evaluations``, which is therefore the timeline the viewer opens on.
 STEP_TIMELINE = "step"
 EVAL_TIMELINE = "evaluations"
 
-# Force arrows are drawn FORCE_SCALE_M_PER_N metres long per newton (100 N -> 1 m).
-FORCE_SCALE_M_PER_N = 0.01
-
-# rerun's 2-D view draws +y downwards (image convention, rerun issue #1387); this transform,
-# logged on the parents of the arena and the front, shows +y upwards. Logged positions
-# stay in true coordinates (the viewer's hover readout shows the mirrored y).
-_Y_UP = rr.Transform3D(scale=[1.0, -1.0, 1.0])
+# Force arrows: a force of max(f_rot_max_n, f_trans_max_n) (the largest force bound) is drawn
+# ARROW_FULL_SCALE x the arena's larger side long; longer forces (R2's turning force reaches
+# f_rot * d1 / d2, up to ~9x the bound) are capped at that length. Newtons are in the hover.
+ARROW_FULL_SCALE = 0.06
+# Turns smaller than this get no turning-force arrows (a 1.2 m box turned by 0.01 rad moves
+# its corners by under 1 cm: nothing to see).
+MIN_TURN_RAD = 0.01
+# Heat maps are drawn on at most this many nodes per axis (every k-th node).
+HEAT_MAX_NODES = 240
 
 _GREY = (120, 120, 120)
-_OBSTACLE = (150, 60, 40)
-_GOAL = (30, 160, 60)
-_BOX = (40, 90, 200)
+_OBSTACLE = (190, 80, 55)
+_GOAL = (30, 170, 70)
+_BOX = (70, 130, 240)
 _ROBOT = (240, 150, 20)
-_PUSH_TURN = (200, 40, 160)
-_PUSH_TRANS = (20, 170, 190)
-_PATH = (200, 170, 0)
+_PUSH_TURN = (220, 60, 200)
+_PUSH_TRANS = (20, 190, 210)
+_PATH = (230, 200, 30)
 _FRONT = (60, 110, 220)
 _CHOSEN = (230, 30, 30)
 _PROGRESS = (250, 160, 60)
+_STEP_COLOURS = ((80, 140, 255), (255, 170, 60))  # alternate per step in the progress plot
+
+# Height of the layers above the arena plane (z = 0), so the 3-D view draws them in order.
+_Z_HEAT, _Z_SCENE, _Z_PATH, _Z_BOX, _Z_FORCE = -0.02, 0.0, 0.01, 0.02, 0.03
 
 # What the arena view draws for a step; cleared at the final pose (nothing is pushed there).
 # The front view keeps the last step's front, so a recording opened at its end (where the
 # viewer starts) shows a front rather than an empty frame.
 _PER_STEP = ("world/forces", "world/pivot")
+
+LEGEND = """\
+**Arena** (top-down, metres, y up; grid 1 m): grey walls, red obstacles, green goal and
+its epsilon circle; blue box with its heading arrow, orange robot discs R1 (left) and R2;
+yellow path with step numbers; magenta turning forces, cyan pushes (arrow length
+proportional to force, capped; newtons on hover); magenta dot the pivot. Colours under
+the arena: cost-to-go to the goal [m] (dark = near), where given.
+
+**Pareto front** (scaled to the step's unit square): blue the step's final front, red
+the chosen solution, grey the null move (the hypervolume reference), orange the front at
+the cursor while the step runs. Hover a point for its f1 [s] and f2 [J].
+
+**Progress**: per step, the hypervolume of the current front over that of the step's
+final front (same reference point), so 1 = the final front; steps alternate blue and
+orange, triangles mark each step's start."""
+
+
+def _entity(prefix: str, path: str) -> str:
+    return f"{prefix.rstrip('/')}/{path}" if prefix.strip("/") else path
 
 
 def _closed(poly: np.ndarray) -> np.ndarray:
@@ -55,51 +84,178 @@ def _circle(centre: np.ndarray, radius: float, n: int = 64) -> np.ndarray:
     return np.column_stack([centre[0] + radius * np.cos(t), centre[1] + radius * np.sin(t)])
 
 
+def _z(xy: np.ndarray, z: float) -> np.ndarray:
+    """(..., 2) plane points -> (..., 3) at height z."""
+    xy = np.asarray(xy, dtype=float)
+    return np.concatenate([xy, np.full(xy.shape[:-1] + (1,), z)], axis=-1)
+
+
 def _set_times(rec: rr.RecordingStream, sequence: int, evaluations: int) -> None:
     rec.reset_time()
     rec.set_time(STEP_TIMELINE, sequence=int(sequence))
     rec.set_time(EVAL_TIMELINE, sequence=int(evaluations))
 
 
-def blueprint() -> rrb.Blueprint:
-    """Arena view on the left; the step's Pareto front above the hypervolume plot on the right."""
-    arena_view = rrb.Spatial2DView(origin="/", contents=["world/**"], name="arena (m)")
-    front_view = rrb.Spatial2DView(
-        origin="/", contents=["optim/axes/**", "optim/front", "optim/chosen", "optim/reference",
-                              "optim/progress/front"],
-        name="Pareto front: time f1 (s) vs energy f2 (J), scaled to the step's frame",
-        visual_bounds=rrb.VisualBounds2D(x_range=[-0.3, 1.15], y_range=[-1.15, 0.25]))
-    progress_view = rrb.TimeSeriesView(origin="optim/progress",
-                                       contents=["optim/progress/hypervolume"],
-                                       name="hypervolume (s·J)")
+# ----------------------------------------------------------------------------- blueprint
+
+
+def eye(bounds: tuple[float, float, float, float]) -> rrb.EyeControls3D:
+    """A camera straight above the arena's centre, +y up on screen, the whole arena in view.
+
+    Everything lies in (or a few cm above) the plane z = 0, which is perpendicular to the
+    view direction, so the perspective camera shows it undistorted, like a 2-D map.
+    """
+    xmin, ymin, xmax, ymax = bounds
+    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
+    height = 0.8 * max(xmax - xmin, 1.7 * (ymax - ymin))
+    return rrb.EyeControls3D(position=(cx, cy, height), look_target=(cx, cy, 0.0),
+                             eye_up=(0.0, 1.0, 0.0), kind=rrb.Eye3DKind.Orbital)
+
+
+def run_views(bounds: tuple[float, float, float, float], evaluations: int, *,
+              prefix: str = "", title: str = "") -> dict[str, rrb.View]:
+    """The four views of one run, on the entities under ``prefix`` (``""``: the root).
+
+    ``arena``: a top-down 3-D view (true coordinates, y up, a 1 m grid; the camera is fixed
+    by the blueprint); ``front``: the step's Pareto front; ``progress``: the normalised
+    hypervolume over the whole run on ``evaluations``; ``summary``: the totals and legend.
+    """
+    tag = f"{title}: " if title else ""
+    whole_run = rrb.VisibleTimeRange(EVAL_TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
+                                     end=rrb.TimeRangeBoundary.infinite())
+    world = _entity(prefix, "world")
+    optim = _entity(prefix, "optim")
+    return {
+        "arena": rrb.Spatial3DView(
+            origin=world, contents="$origin/**", name=f"{tag}arena (m), top-down",
+            eye_controls=eye(bounds),
+            line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, plane=rr.components.Plane3D.XY,
+                                     stroke_width=1.0, color=(90, 90, 90, 120)),
+            background=(20, 20, 24)),
+        "front": rrb.Spatial2DView(
+            origin=_entity(prefix, ""), name=f"{tag}Pareto front (per-step scale)",
+            contents=[f"{optim}/axes/**", f"{optim}/front", f"{optim}/chosen",
+                      f"{optim}/reference", f"{optim}/progress/front", f"{optim}/key/**"],
+            visual_bounds=rrb.VisualBounds2D(x_range=[-0.34, 1.7], y_range=[-1.08, 0.3])),
+        "progress": rrb.TimeSeriesView(
+            origin=f"{optim}/progress", contents=["$origin/hv/**", "$origin/step_start"],
+            name=f"{tag}hypervolume / final (per step)",
+            axis_y=rrb.ScalarAxis(range=(0.0, 1.1), zoom_lock=False),
+            axis_x=rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.absolute(0),
+                                                         end=rrb.TimeRangeBoundary.absolute(
+                                                             max(int(evaluations), 1)))),
+            plot_legend=rrb.PlotLegend(visible=False), time_ranges=whole_run),
+        "summary": rrb.TextDocumentView(origin=_entity(prefix, "run"), name=f"{tag}run"),
+    }
+
+
+def blueprint(bounds: tuple[float, float, float, float] = (0.0, 0.0, 20.0, 12.0),
+              evaluations: int = 0) -> rrb.Blueprint:
+    """Arena on the left; the front, the progress plot and the run's totals on the right."""
+    v = run_views(bounds, evaluations)
     return rrb.Blueprint(
-        rrb.Horizontal(arena_view, rrb.Vertical(front_view, progress_view, row_shares=[3, 2]),
+        rrb.Horizontal(v["arena"], rrb.Vertical(v["front"], v["progress"], v["summary"],
+                                                row_shares=[5, 3, 4]),
                        column_shares=[3, 2]),
-        rrb.TimePanel(timeline=STEP_TIMELINE),
-        collapse_panels=False,
+        time_panel(),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
     )
+
+
+def time_panel() -> rrb.TimePanel:
+    """On ``evaluations`` (the progress plot's axis), paused: a file is reviewed, not played."""
+    return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state="paused", state="expanded")
+
+
+# ----------------------------------------------------------------------------- scenery
 
 
 def log_arena(rec: rr.RecordingStream, arena: boxpush.Arena,
               model: boxpush.ModelParams | None = None) -> None:
-    """Log the walls, obstacles and goal (with its epsilon circle) once, as static data."""
+    """Log the walls, obstacles, goal (with its epsilon circle) and metre scale, static."""
     model = model or boxpush.ModelParams()
     xmin, ymin, xmax, ymax = arena.bounds
-    rec.log("world", _Y_UP, static=True)
+    rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     walls = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
-    rec.log("world/arena/walls", rr.LineStrips2D([_closed(walls)], colors=_GREY, radii=0.04,
-                                                 draw_order=1.0), static=True)
+    rec.log("world/arena/walls", rr.LineStrips3D([_z(_closed(walls), _Z_SCENE)], colors=_GREY,
+                                                 radii=0.05), static=True)
     if arena.obstacles:
-        rec.log("world/arena/obstacles", rr.LineStrips2D(
-            [_closed(o) for o in arena.obstacles], colors=_OBSTACLE, radii=0.05,
+        rec.log("world/arena/obstacles", rr.LineStrips3D(
+            [_z(_closed(o), _Z_SCENE) for o in arena.obstacles], colors=_OBSTACLE, radii=0.05,
             labels=[f"obstacle {i + 1}" for i in range(len(arena.obstacles))],
-            draw_order=2.0), static=True)
+            show_labels=False), static=True)
     goal = arena.goal_xy
-    rec.log("world/goal", rr.Points2D([goal], colors=_GOAL, radii=0.08, labels=["goal"],
-                                      draw_order=3.0), static=True)
-    rec.log("world/goal/epsilon", rr.LineStrips2D(
-        [_circle(goal, model.epsilon_m)], colors=_GOAL, radii=0.02,
-        labels=[f"epsilon = {model.epsilon_m:g} m"], draw_order=3.0), static=True)
+    rec.log("world/goal", rr.Points3D([_z(goal, _Z_SCENE)], colors=_GOAL, radii=0.1,
+                                      labels=[f"goal ({goal[0]:g}, {goal[1]:g})"],
+                                      show_labels=False), static=True)
+    rec.log("world/goal/epsilon", rr.LineStrips3D(
+        [_z(_circle(goal, model.epsilon_m), _Z_SCENE)], colors=_GOAL, radii=0.025,
+        labels=[f"goal reached within epsilon = {model.epsilon_m:g} m"], show_labels=False),
+        static=True)
+    # scale: a tick label every 5 m (or 10 m on large arenas) just outside the walls
+    step = 5.0 if max(xmax - xmin, ymax - ymin) <= 40 else 10.0
+    xs = np.arange(math.ceil(xmin / step) * step, xmax + 1e-9, step)
+    ys = np.arange(math.ceil(ymin / step) * step, ymax + 1e-9, step)
+    off = 0.03 * max(xmax - xmin, ymax - ymin)
+    ticks = [(x, ymin - off) for x in xs] + [(xmin - off, y) for y in ys]
+    rec.log("world/scale", rr.Points3D(
+        _z(np.array(ticks, dtype=float), _Z_SCENE), radii=0.02, colors=_GREY,
+        labels=[f"x={x:g}" for x in xs] + [f"y={y:g}" for y in ys], show_labels=True),
+        static=True)
+
+
+def log_cost_map(rec: rr.RecordingStream,
+                 cost_map: tuple[np.ndarray, tuple[float, float, float, float]],
+                 arena: boxpush.Arena | None = None) -> None:
+    """The cost-to-go [m] at grid nodes as a coloured mesh under the arena (static).
+
+    ``cost_map`` = (values (nx, ny), (xmin, ymin, xmax, ymax)), node (i, j) at
+    x = xmin + i (xmax - xmin) / (nx - 1), y = ymin + j (ymax - ymin) / (ny - 1); ``inf``
+    (or nan) marks blocked nodes, which are left uncoloured: a triangle is drawn only where
+    its three nodes are finite. With ``arena``, nodes inside an obstacle or outside the
+    walls are left uncoloured too (a cost map may fill them, as the geodesic one does).
+    Colours: matplotlib's viridis over [0, largest drawn value].
+    """
+    from matplotlib import colormaps
+
+    values, (xmin, ymin, xmax, ymax) = cost_map
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 2 or min(values.shape) < 2:
+        raise ValueError(f"cost_map values: must be a 2-D array of at least 2 x 2 nodes, "
+                         f"got shape {values.shape}")
+    nx, ny = values.shape
+    si = max(1, math.ceil(nx / HEAT_MAX_NODES))
+    sj = max(1, math.ceil(ny / HEAT_MAX_NODES))
+    ii = np.unique(np.r_[np.arange(0, nx, si), nx - 1])
+    jj = np.unique(np.r_[np.arange(0, ny, sj), ny - 1])
+    v = values[np.ix_(ii, jj)]
+    gx = xmin + ii * (xmax - xmin) / (nx - 1)
+    gy = ymin + jj * (ymax - ymin) / (ny - 1)
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    finite = np.isfinite(v)
+    if arena is not None:
+        finite &= arena.point_clearance(np.stack([X, Y], axis=-1)) > 0
+    top = float(v[finite].max()) if finite.any() else 1.0
+    colours = colormaps["viridis"](np.where(finite, v, 0.0) / (top if top > 0 else 1.0))
+    rgba = (colours * 255).round().astype(np.uint8).reshape(-1, 4)
+    rgba[:, 3] = 150
+    mx, my = v.shape
+    node = np.arange(mx * my).reshape(mx, my)
+    a, b = node[:-1, :-1].ravel(), node[1:, :-1].ravel()
+    c, d = node[1:, 1:].ravel(), node[:-1, 1:].ravel()
+    ok = finite.ravel()
+    tris = np.vstack([np.column_stack([a, b, c])[ok[a] & ok[b] & ok[c]],
+                      np.column_stack([a, c, d])[ok[a] & ok[c] & ok[d]]]).astype(np.uint32)
+    rec.log("world/cost_to_go", rr.Mesh3D(
+        vertex_positions=np.column_stack([X.ravel(), Y.ravel(), np.full(X.size, _Z_HEAT)]),
+        vertex_colors=rgba, triangle_indices=tris),
+        rr.AnyValues(cost_to_go_max_m=top, blocked_nodes=int((~np.isfinite(values)).sum()),
+                     nodes=int(values.size)), static=True)
+
+
+# ----------------------------------------------------------------------------- per step
 
 
 def _front_frame(step: boxpush.StepRecord) -> tuple[np.ndarray, np.ndarray]:
@@ -116,126 +272,248 @@ def _front_frame(step: boxpush.StepRecord) -> tuple[np.ndarray, np.ndarray]:
     return lo, span
 
 
-def _forces(step: boxpush.StepRecord, model: boxpush.ModelParams
-            ) -> tuple[np.ndarray, np.ndarray, list[str], list[tuple[int, int, int]]]:
-    """Force arrows (origins, vectors in m, labels, colours) per docs/contracts.md."""
+def arrow_length(force_n: np.ndarray | float, arena: boxpush.Arena,
+                 model: boxpush.ModelParams) -> np.ndarray:
+    """Drawn arrow length [m] of a force [N]: proportional to it, capped at full scale."""
+    xmin, ymin, xmax, ymax = arena.bounds
+    full = ARROW_FULL_SCALE * max(xmax - xmin, ymax - ymin)
+    ref = max(model.f_rot_max_n, model.f_trans_max_n)
+    return full * np.minimum(np.abs(np.asarray(force_n, dtype=float)) / ref, 1.0)
+
+
+def forces(step: boxpush.StepRecord, arena: boxpush.Arena, model: boxpush.ModelParams
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[tuple[int, int, int]]]:
+    """Force arrows per docs/contracts.md: (origins, unit directions, newtons, labels, colours).
+
+    Turning forces only for |alpha| >= MIN_TURN_RAD; pushes only for d > 0.
+    """
     alpha, d1, f_rot, f_trans, d = (float(v) for v in step.decision)
-    origins, vectors, labels, colors = [], [], [], []
-    if alpha != 0.0:  # no turn, no turning forces
+    origins, dirs, newtons, labels, colors = [], [], [], [], []
+    if abs(alpha) >= MIN_TURN_RAD:
         e, f = contact_points(step.pose, model)
         h = np.array([math.cos(step.pose[2]), math.sin(step.pose[2])])
         sign = 1.0 if alpha > 0 else -1.0  # alpha > 0: R1 pulls (-heading), R2 pushes
-        f_r2 = f_rot * d1 / (model.contact_span_m - d1)
+        f_r2 = f_rot * d1 / (2.0 * model.contact_offset_m - d1)
         for name, at, mag, direction in (("R1", e, f_rot, -sign), ("R2", f, f_r2, sign)):
             origins.append(at)
-            vectors.append(direction * mag * FORCE_SCALE_M_PER_N * h)
+            dirs.append(direction * h)
+            newtons.append(mag)
             labels.append(f"{name} turn {mag:.1f} N")
             colors.append(_PUSH_TURN)
-    if d != 0.0:  # both push along the new heading, at the contacts after the turn
+    if d > 0.0:  # both push along the new heading, at the contacts after the turn
         mid = step_poses(step.pose, step.decision[None, :], model)[1][0]
         e, f = contact_points(mid, model)
         h = np.array([math.cos(mid[2]), math.sin(mid[2])])
         for name, at in (("R1", e), ("R2", f)):
             origins.append(at)
-            vectors.append(f_trans * FORCE_SCALE_M_PER_N * h)
+            dirs.append(h)
+            newtons.append(f_trans)
             labels.append(f"{name} push {f_trans:.1f} N")
             colors.append(_PUSH_TRANS)
+    ref = max(model.f_rot_max_n, model.f_trans_max_n)
+    labels = [lab + (f" (arrow capped at {ref:g} N)" if n > ref else "")
+              for lab, n in zip(labels, newtons, strict=True)]
     return (np.asarray(origins, dtype=float).reshape(-1, 2),
-            np.asarray(vectors, dtype=float).reshape(-1, 2), labels, colors)
+            np.asarray(dirs, dtype=float).reshape(-1, 2),
+            np.asarray(newtons, dtype=float), labels, colors)
 
 
 def _log_footprint(rec: rr.RecordingStream, pose: np.ndarray, model: boxpush.ModelParams,
                    label: str) -> None:
-    rec.log("world/box", rr.LineStrips2D([_closed(box_corners(pose, model))], colors=_BOX,
-                                         radii=0.03, labels=[label], draw_order=5.0))
+    rec.log("world/box", rr.LineStrips3D([_z(_closed(box_corners(pose, model)), _Z_BOX)],
+                                         colors=_BOX, radii=0.035, labels=[label],
+                                         show_labels=False))
+    h = np.array([math.cos(pose[2]), math.sin(pose[2])])
+    rec.log("world/box/heading", rr.Arrows3D(
+        origins=[_z(pose[:2], _Z_BOX)], vectors=[_z(0.45 * model.box_length_m * h, 0.0)],
+        colors=_BOX, radii=0.03, labels=[f"heading {math.degrees(pose[2]):.1f} deg"],
+        show_labels=False))
     centres = to_world(pose, body_points(model)[0][4:6])
-    rec.log("world/robots", rr.Points2D(centres, radii=model.robot_radius_m, colors=_ROBOT,
-                                        labels=["R1", "R2"], draw_order=4.0))
+    rec.log("world/robots", rr.Points3D(_z(centres, _Z_BOX), radii=model.robot_radius_m,
+                                        colors=_ROBOT, labels=["R1", "R2"], show_labels=False))
 
 
-def _log_path(rec: rr.RecordingStream, path_so_far: np.ndarray) -> None:
+def _log_path(rec: rr.RecordingStream, path_so_far: np.ndarray, final: bool = False) -> None:
     pts = np.asarray(path_so_far, dtype=float).reshape(len(path_so_far), -1)[:, :2]
-    rec.log("world/path", rr.LineStrips2D([pts], colors=_PATH, radii=0.025, draw_order=3.5))
+    rec.log("world/path", rr.LineStrips3D([_z(pts, _Z_PATH)], colors=_PATH, radii=0.03))
+    # pose k (before step k) is marked k; the final pose is not numbered
+    marks = pts[:-1] if final else pts
+    rec.log("world/path/steps", rr.Points3D(
+        _z(marks, _Z_PATH).reshape(-1, 3), radii=0.06, colors=_PATH,
+        labels=[str(i + 1) for i in range(len(marks))], show_labels=True))
 
 
 def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.ModelParams,
-             path_so_far: np.ndarray, *, evaluations_offset: int = 0) -> None:
+             path_so_far: np.ndarray, *, arena: boxpush.Arena,
+             evaluations_offset: int = 0) -> None:
     """Log step k at step = k + 1: the box, robots and forces before the move, the path so
     far (centres up to and including ``step.pose``), and the step's front with the chosen
     solution. ``evaluations_offset`` = evaluations spent by the earlier steps.
     """
     _set_times(rec, step.index + 1, evaluations_offset)
-    _log_footprint(rec, step.pose, model, f"step {step.index + 1}")
+    x, y, th = (float(v) for v in step.pose)
+    _log_footprint(rec, step.pose, model,
+                   f"step {step.index + 1}: box at ({x:.2f}, {y:.2f}) m, {math.degrees(th):.1f} deg")
     _log_path(rec, path_so_far)
-    origins, vectors, labels, colors = _forces(step, model)
-    rec.log("world/forces", rr.Arrows2D(origins=origins, vectors=vectors, labels=labels,
-                                        colors=colors, radii=0.03, draw_order=6.0))
-    rec.log("world/pivot", rr.Points2D([step.pivot], radii=0.05, colors=_PUSH_TURN,
-                                       labels=["pivot"], draw_order=6.0))
+    origins, dirs, newtons, labels, colors = forces(step, arena, model)
+    vectors = dirs * arrow_length(newtons, arena, model)[:, None]
+    rec.log("world/forces", rr.Arrows3D(origins=_z(origins, _Z_FORCE).reshape(-1, 3),
+                                        vectors=_z(vectors, 0.0).reshape(-1, 3),
+                                        labels=labels, colors=colors, radii=0.035,
+                                        show_labels=False),
+            rr.AnyValues(force_N=newtons))
+    rec.log("world/pivot", rr.Points3D([_z(step.pivot, _Z_FORCE)], radii=0.06,
+                                       colors=_PUSH_TURN, show_labels=False,
+                                       labels=[f"pivot I ({step.pivot[0]:.2f}, "
+                                               f"{step.pivot[1]:.2f}) m"]))
 
     F = np.asarray(step.front_F, dtype=float).reshape(-1, 2)
     lo, span = _front_frame(step)
     hi = lo + span
     rec.log("optim/front", rr.Points2D((F - lo) / span, colors=_FRONT, radii=0.015),
-            rr.AnyValues(f1_s=F[:, 0], f2_J=F[:, 1]))
+            rr.AnyValues(f1_s=F[:, 0], f2_J=F[:, 1], hypervolume_sJ=step.hypervolume))
     c = F[step.chosen]
-    rec.log("optim/chosen", rr.Points2D([(c - lo) / span], colors=_CHOSEN, radii=0.035,
+    rec.log("optim/chosen", rr.Points2D([(c - lo) / span], colors=_CHOSEN, radii=0.03,
                                         labels=[f"chosen: {c[0]:.2f} s, {c[1]:.0f} J"],
-                                        draw_order=10.0))
+                                        show_labels=False, draw_order=10.0))
     ref = np.asarray(step.reference_point, dtype=float)
     rec.log("optim/reference", rr.Points2D(
-        [(ref - lo) / span], colors=_GREY, radii=0.02,
+        [(ref - lo) / span], colors=_GREY, radii=0.025, show_labels=False,
         labels=[f"null move (HV ref): {ref[0]:.2f} s, {ref[1]:.0f} J"]))
     rec.log("optim/axes/ticks", rr.Points2D(
-        [[0.0, -0.07], [1.0, -0.07], [-0.02, 0.0], [-0.02, 1.0], [0.5, -0.15], [-0.15, 0.5]],
+        [[0.0, -0.07], [1.0, -0.07], [-0.16, 0.0], [-0.16, 1.0], [0.5, -0.16], [-0.16, 0.5]],
         radii=0.002, colors=_GREY, show_labels=True,
         labels=[f"{lo[0]:.2f} s", f"{hi[0]:.2f} s", f"{lo[1]:.0f} J", f"{hi[1]:.0f} J",
                 "time f1 (s)", "energy f2 (J)"]))
+
+
+def normalised_progress(step: boxpush.StepRecord) -> tuple[np.ndarray, np.ndarray]:
+    """(n_eval, HV(front so far) / HV(final front)) per iteration, same reference point.
+
+    Empty when the step has no history or its final front has zero hypervolume.
+    """
+    ref = np.asarray(step.reference_point, dtype=float)
+    if not step.history or not step.hypervolume > 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    n_eval = np.array([n for n, _ in step.history], dtype=np.int64)
+    hv = np.array([boxpush.hypervolume_2d(np.asarray(F, dtype=float).reshape(-1, 2), ref)
+                   for _, F in step.history])
+    return n_eval, hv / step.hypervolume
 
 
 def log_progress(rec: rr.RecordingStream, step: boxpush.StepRecord, *,
                  evaluations_offset: int = 0) -> None:
     """Log the optimiser's progress within a step on the ``evaluations`` timeline.
 
-    Per iteration: the hypervolume of the current front w.r.t. the step's reference point
-    (``optim/progress/hypervolume``) and the front itself (``optim/progress/front``, in the
-    step's scaled frame). The step's final hypervolume is also logged at step = k + 1.
+    Per iteration: the normalised hypervolume (``optim/progress/hv/step_KKK``, one series
+    per step, so lines never join across steps) and the front itself
+    (``optim/progress/front``, in the step's scaled frame); a marker at the step's start.
     """
-    ref = np.asarray(step.reference_point, dtype=float)
-    end = evaluations_offset + step.evaluations
+    k = step.index + 1
+    entity = f"optim/progress/hv/step_{k:03d}"
+    rec.log(entity, rr.SeriesLines(names=f"step {k}", colors=_STEP_COLOURS[k % 2], widths=2.0),
+            static=True)
+    n_eval, hv = normalised_progress(step)
+    if len(n_eval):
+        evals = rr.TimeColumn(EVAL_TIMELINE, sequence=n_eval + evaluations_offset)
+        rec.send_columns(entity, indexes=[evals], columns=rr.Scalars.columns(scalars=hv))
     if step.history:
-        n_eval = np.array([n for n, _ in step.history], dtype=np.int64) + evaluations_offset
         fronts = [np.asarray(F, dtype=float).reshape(-1, 2) for _, F in step.history]
-        hv = np.array([boxpush.hypervolume_2d(F, ref) for F in fronts])
-        evals = rr.TimeColumn(EVAL_TIMELINE, sequence=n_eval)
-        rec.send_columns("optim/progress/hypervolume", indexes=[evals],
-                         columns=rr.Scalars.columns(scalars=hv))
         lo, span = _front_frame(step)
-        pts = np.vstack(fronts) if fronts else np.zeros((0, 2))
+        evals = rr.TimeColumn(EVAL_TIMELINE, sequence=np.array(
+            [n for n, _ in step.history], dtype=np.int64) + evaluations_offset)
         rec.send_columns("optim/progress/front", indexes=[evals],
-                         columns=rr.Points2D.columns(positions=(pts - lo) / span).partition(
-                             [len(F) for F in fronts]))
-    _set_times(rec, step.index + 1, end)  # the step's result, on both timelines
-    rec.log("optim/progress/hypervolume", rr.Scalars(step.hypervolume))
+                         columns=rr.Points2D.columns(positions=(np.vstack(fronts) - lo) / span
+                                                     ).partition([len(F) for F in fronts]))
+    _set_times(rec, k, evaluations_offset)
+    rec.log("optim/progress/step_start", rr.Scalars(0.0))
 
 
 def _log_styles(rec: rr.RecordingStream) -> None:
-    rec.log("optim", _Y_UP, static=True)
+    # rerun's 2-D view draws +y downwards (image convention); this mirror on the front's
+    # parent shows larger energy upwards. The front's coordinates are scaled, not physical.
+    rec.log("optim", rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
     rec.log("optim/axes/frame", rr.LineStrips2D(
         [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 0]]], colors=_GREY, radii=0.004), static=True)
     rec.log("optim/progress/front", rr.Points2D.from_fields(colors=_PROGRESS, radii=0.008),
             static=True)
-    rec.log("optim/progress/hypervolume",
-            rr.SeriesLines(names="hypervolume (s·J)", colors=_FRONT), static=True)
+    rec.log("optim/progress/step_start", rr.SeriesPoints(
+        names="step start", colors=_GREY, markers="up", marker_sizes=5.0), static=True)
+    # a key above the frame, one short label per colour, spaced so they never overlap
+    keys = [("final front", _FRONT), ("chosen", _CHOSEN), ("null move (ref)", _GREY),
+            ("front at cursor", _PROGRESS)]
+    rec.log("optim/key", rr.Points2D(
+        [[1.12, 0.95 - 0.17 * i] for i in range(len(keys))],
+        colors=[c for _, c in keys], radii=0.018, labels=[k for k, _ in keys],
+        show_labels=True), static=True)
+
+
+# ----------------------------------------------------------------------------- totals
+
+
+def _summary_of(trajectory: boxpush.Trajectory) -> dict[str, Any]:
+    """The summary.json fields the totals panel shows, from the trajectory alone."""
+    return {
+        "arena": trajectory.arena_name, "seed": trajectory.seed, "status": trajectory.status,
+        "message": trajectory.message, "steps": len(trajectory.steps),
+        "total_energy_J": trajectory.total("f2"), "total_time_s": trajectory.total("f1"),
+        "physical_energy_J": trajectory.total("e1") + trajectory.total("e2"),
+        "physical_time_s": trajectory.total("t1") + trajectory.total("t2"),
+        "evaluations": trajectory.evaluations,
+    }
+
+
+def summary_markdown(summary: Mapping[str, Any]) -> str:
+    """The totals panel: status, steps, totals, the algorithm and its settings, the seed."""
+    def num(key: str, fmt: str, scale: float = 1.0) -> str:
+        v = summary.get(key)
+        return "n/a" if v is None else format(float(v) * scale, fmt)
+
+    config = summary.get("config") or {}
+    alg = dict(config.get("algorithm") or {})
+    name = summary.get("algorithm") or alg.get("name") or "?"
+    settings = ", ".join(f"{k}={v}" for k, v in alg.items() if k not in ("name", "_target_"))
+    planner = config.get("planner") or {}
+    lines = [
+        f"## {summary.get('arena', '?')} · {name} · seed {summary.get('seed', '?')}",
+        "",
+        "| | |",
+        "|---|---|",
+        f"| status | **{summary.get('status', '?')}** ({summary.get('message') or '-'}) |",
+        f"| steps | {summary.get('steps', '?')} |",
+        f"| total energy (sum of f2) | {num('total_energy_J', '.3f', 1e-3)} kJ |",
+        f"| total time (sum of f1) | {num('total_time_s', '.2f')} s |",
+        f"| physical energy (E1+E2) | {num('physical_energy_J', '.3f', 1e-3)} kJ |",
+        f"| physical time (t1+t2) | {num('physical_time_s', '.2f')} s |",
+        f"| min clearance | {num('min_clearance_m', '.3f')} m |",
+        f"| evaluations | {summary.get('evaluations', '?')} "
+        f"({summary.get('budget_evaluations', '?')} per step) |",
+        f"| algorithm | {name}{(': ' + settings) if settings else ''} |",
+        f"| distance to goal | {summary.get('distance') or planner.get('distance') or '?'} |",
+        f"| seed | {summary.get('seed', '?')} |",
+        "",
+        "### Legend",
+        "",
+        LEGEND,
+        "",
+    ]
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- the file
 
 
 def write_recording(path: str | os.PathLike, arena: boxpush.Arena,
                     trajectory: boxpush.Trajectory, model: boxpush.ModelParams, *,
-                    recording_id: str, title: str = "boxpush") -> None:
+                    recording_id: str, summary: Mapping[str, Any] | None = None,
+                    cost_map: tuple[np.ndarray, tuple[float, float, float, float]] | None = None,
+                    title: str | None = None) -> None:
     """Write the whole run as one .rrd file at ``path``, with the blueprint embedded.
 
-    The file is complete (flushed, footer written, closed) on return; on an exception the
-    partial file is removed and the exception re-raised.
+    ``summary`` is summary.json's dict (the totals panel; without it the panel shows what
+    the trajectory holds). ``cost_map`` = (values (nx, ny) [m], (xmin, ymin, xmax, ymax)),
+    drawn as a static heat map under the arena. The file is complete (flushed, footer
+    written, closed) on return; on an exception the partial file is removed and re-raised.
     """
     path = Path(path)
     rec = rr.RecordingStream(application_id="boxpush", recording_id=recording_id)
@@ -244,21 +522,27 @@ def write_recording(path: str | os.PathLike, arena: boxpush.Arena,
         rec.save(path)
         # Active as well as default, so the file opens in this layout even when the viewer
         # remembers another layout for the "boxpush" application.
-        rec.send_blueprint(blueprint(), make_active=True, make_default=True)
-        rec.send_recording_name(title)
+        rec.send_blueprint(blueprint(arena.bounds, trajectory.evaluations),
+                           make_active=True, make_default=True)
+        rec.send_recording_name(title or recording_id)
         log_arena(rec, arena, model)
+        if cost_map is not None:
+            log_cost_map(rec, cost_map, arena)
         _log_styles(rec)
+        rec.log("run/summary", rr.TextDocument(
+            summary_markdown({**_summary_of(trajectory), **dict(summary or {})}),
+            media_type=rr.MediaType.MARKDOWN), static=True)
         offset = 0
         poses = trajectory.path()
         for k, step in enumerate(trajectory.steps):
-            log_step(rec, step, model, poses[:k + 1], evaluations_offset=offset)
+            log_step(rec, step, model, poses[:k + 1], arena=arena, evaluations_offset=offset)
             log_progress(rec, step, evaluations_offset=offset)
             offset += step.evaluations
         # The final pose, one step past the last, with nothing being pushed.
         _set_times(rec, len(trajectory.steps) + 1, offset)
         _log_footprint(rec, trajectory.final_pose, model,
                        f"final pose ({trajectory.status})")
-        _log_path(rec, poses)
+        _log_path(rec, poses, final=True)
         for entity in _PER_STEP:
             rec.log(entity, rr.Clear(recursive=False))
         rec.flush()
