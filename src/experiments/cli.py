@@ -20,6 +20,7 @@ commands:
              python -m experiments run --cfg job           print the composed config
   report   (re)write the report of a sweep directory
              python -m experiments report results/sweeps/2026-01-31_12-00-00
+  view     open a run, or one arena's runs side by side, in rerun (view --help; --web)
 
 A=B..C in a run argument means the integers B to C inclusive (Hydra's range(B,C+1)).
 """
@@ -300,7 +301,13 @@ def cmd_report(argv: Sequence[str]) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "report": cmd_report}
+def cmd_view(argv: Sequence[str]) -> int:
+    from .view import main as view_main
+
+    return view_main(argv)
+
+
+COMMANDS = {"run": cmd_run, "report": cmd_report, "view": cmd_view}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -136,7 +136,7 @@ def run_views(bounds: tuple[float, float, float, float], evaluations: int, *,
             origin=_entity(prefix, ""), name=f"{tag}Pareto front (per-step scale)",
             contents=[f"{optim}/axes/**", f"{optim}/front", f"{optim}/chosen",
                       f"{optim}/reference", f"{optim}/progress/front", f"{optim}/key/**"],
-            visual_bounds=rrb.VisualBounds2D(x_range=[-0.34, 1.7], y_range=[-1.08, 0.3])),
+            visual_bounds=rrb.VisualBounds2D(x_range=[-0.4, 1.7], y_range=[-1.08, 0.34])),
         "progress": rrb.TimeSeriesView(
             origin=f"{optim}/progress", contents=["$origin/hv/**", "$origin/step_start"],
             name=f"{tag}hypervolume / final (per step)",
@@ -150,22 +150,25 @@ def run_views(bounds: tuple[float, float, float, float], evaluations: int, *,
 
 
 def blueprint(bounds: tuple[float, float, float, float] = (0.0, 0.0, 20.0, 12.0),
-              evaluations: int = 0) -> rrb.Blueprint:
+              evaluations: int = 0, *, play_state: str = "paused") -> rrb.Blueprint:
     """Arena on the left; the front, the progress plot and the run's totals on the right."""
     v = run_views(bounds, evaluations)
     return rrb.Blueprint(
         rrb.Horizontal(v["arena"], rrb.Vertical(v["front"], v["progress"], v["summary"],
                                                 row_shares=[5, 3, 4]),
                        column_shares=[3, 2]),
-        time_panel(),
+        time_panel(play_state),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
     )
 
 
-def time_panel() -> rrb.TimePanel:
-    """On ``evaluations`` (the progress plot's axis), paused: a file is reviewed, not played."""
-    return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state="paused", state="expanded")
+def time_panel(play_state: str = "paused") -> rrb.TimePanel:
+    """On ``evaluations`` (the progress plot's axis), paused: a file is reviewed, not played.
+
+    (``"following"`` puts the cursor at the end of the data; the screenshots use it.)
+    """
+    return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state=play_state, state="expanded")
 
 
 # ----------------------------------------------------------------------------- scenery
@@ -352,8 +355,8 @@ def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.M
     """
     _set_times(rec, step.index + 1, evaluations_offset)
     x, y, th = (float(v) for v in step.pose)
-    _log_footprint(rec, step.pose, model,
-                   f"step {step.index + 1}: box at ({x:.2f}, {y:.2f}) m, {math.degrees(th):.1f} deg")
+    _log_footprint(rec, step.pose, model, f"step {step.index + 1}: box at ({x:.2f}, {y:.2f}) "
+                                          f"m, {math.degrees(th):.1f} deg")
     _log_path(rec, path_so_far)
     origins, dirs, newtons, labels, colors = forces(step, arena, model)
     vectors = dirs * arrow_length(newtons, arena, model)[:, None]
@@ -381,7 +384,7 @@ def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.M
         [(ref - lo) / span], colors=_GREY, radii=0.025, show_labels=False,
         labels=[f"null move (HV ref): {ref[0]:.2f} s, {ref[1]:.0f} J"]))
     rec.log("optim/axes/ticks", rr.Points2D(
-        [[0.0, -0.07], [1.0, -0.07], [-0.16, 0.0], [-0.16, 1.0], [0.5, -0.16], [-0.16, 0.5]],
+        [[0.0, -0.09], [1.0, -0.09], [-0.2, 0.02], [-0.2, 1.0], [0.5, -0.2], [-0.2, 0.5]],
         radii=0.002, colors=_GREY, show_labels=True,
         labels=[f"{lo[0]:.2f} s", f"{hi[0]:.2f} s", f"{lo[1]:.0f} J", f"{hi[1]:.0f} J",
                 "time f1 (s)", "energy f2 (J)"]))
