@@ -26,7 +26,7 @@ EVAL_TIMELINE = "evaluations"
 # Force arrows: a force of max(f_rot_max_n, f_trans_max_n) (the largest force bound) is drawn
 # ARROW_FULL_SCALE x the arena's larger side long; longer forces (R2's turning force reaches
 # f_rot * d1 / d2, up to ~9x the bound) are capped at that length. Newtons are in the hover.
-ARROW_FULL_SCALE = 0.06
+ARROW_FULL_SCALE = 0.04
 # Turns smaller than this get no turning-force arrows (a 1.2 m box turned by 0.01 rad moves
 # its corners by under 1 cm: nothing to see).
 MIN_TURN_RAD = 0.01

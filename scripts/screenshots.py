@@ -1,0 +1,178 @@
+"""Screenshots of the recordings in rerun's native viewer under Xvfb: a check by looking.
+
+    python scripts/screenshots.py [--out DIR] [--sweep DIR] [--readme]
+
+Plans map2 with MOPSO and NSGA-II (seed 0, the default budget) and NSGA-II with the
+geodesic distance (its cost-to-go heat map) unless ``--sweep`` gives a sweep directory
+that holds them, then writes into DIR (default results/screenshots/):
+
+- ``nsga2_first.png``, ``nsga2_middle.png``, ``nsga2_end.png``: one run at its first step
+  (where a file opens: paused at evaluation 0), at the start of its middle step and at the
+  end (the recording is cut after that time and opened following its end, so the cursor
+  sits there; the progress plot then ends there too);
+- ``view_middle.png``: ``python -m experiments view`` of MOPSO and NSGA-II side by side;
+- ``geodesic_middle.png``: the geodesic run with the heat map under the arena.
+
+Each PNG is checked (it exists, is 1600 x 1000 points or more, and is not one flat colour);
+the script exits 1 when one fails. ``--readme`` also writes docs/img/recording.png (the
+README's picture, halved in size). Needs ``xvfb-run`` (Debian: apt-get install xvfb
+mesa-vulkan-drivers; xdotool, optional, parks the pointer off the views); software
+rendering works, slowly (10-60 s per screenshot on a busy 2-core machine).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pyarrow.compute as pc
+import rerun as rr
+from rerun.chunk import Chunk, RrdReader
+
+from experiments import recording, view
+
+ROOT = Path(__file__).resolve().parents[1]
+WINDOW = "1600x1000"
+
+
+def plan_runs(out: Path) -> Path:
+    """The map2 sweep (MOPSO, NSGA-II, seed 0) and a geodesic NSGA-II run, under ``out``."""
+    sweep = out / "sweep"
+    shutil.rmtree(sweep, ignore_errors=True)
+    run = [sys.executable, "-m", "experiments", "run"]
+    subprocess.run(run + ["-m", "seed=0", "arena=map2", "algorithm=mopso,nsga2",
+                          f"hydra.sweep.dir={sweep}"], check=True, cwd=ROOT)
+    subprocess.run(run + ["arena=map2", "algorithm=nsga2", "seed=0", "planner.distance=geodesic",
+                          f"hydra.run.dir={sweep / 'map2_nsga2_seed0_geodesic'}"],
+                   check=True, cwd=ROOT)
+    return sweep
+
+
+def step_starts(rrd: Path, box: str = "/world/box") -> list[int]:
+    """The ``evaluations`` time of every step (and of the final pose) in a recording."""
+    times: list[int] = []
+    for c in RrdReader(rrd).stream().to_chunks():
+        if c.entity_path.endswith(box) and not c.is_static:
+            times += c.to_record_batch().column(recording.EVAL_TIMELINE).to_pylist()
+    return sorted(set(times))
+
+
+def cut(src: Path, dst: Path, until: int | None, blueprint: object) -> Path:
+    """Copy ``src`` to ``dst`` keeping temporal rows at evaluations <= ``until``, with
+    ``blueprint`` (a following time panel, so the viewer opens at the end of the data)."""
+    rec = rr.RecordingStream(application_id="boxpush", recording_id=f"shot_{dst.stem}")
+    rr.set_log_time_enabled(False, recording=rec)
+    rec.save(dst)
+    rec.send_blueprint(blueprint, make_active=True, make_default=True)
+    kept = []
+    for c in RrdReader(src).stream().to_chunks():
+        if c.entity_path.startswith("/__properties"):
+            continue
+        if until is not None and not c.is_static:
+            rb = c.to_record_batch()
+            rb = rb.filter(pc.less_equal(rb.column(recording.EVAL_TIMELINE), until))
+            if rb.num_rows == 0:
+                continue
+            kept += Chunk.from_record_batch(rb)
+        else:
+            kept.append(c)
+    rr.send_chunks(kept, recording=rec)
+    rec.flush()
+    rec.disconnect()
+    return dst
+
+
+def screenshot(rrd: Path, png: Path) -> None:
+    png.unlink(missing_ok=True)
+    env = {**os.environ, "RUST_LOG": "error"}  # no warning toasts over the views
+    viewer = [sys.executable, "-m", "rerun", "--new", "--window-size", WINDOW,
+              "--screenshot-to", str(png), str(rrd)]
+    # the pointer starts mid-screen, where its hover card would cover the arena: park it on
+    # the menu bar first (xdotool, when installed)
+    script = ('command -v xdotool >/dev/null && (sleep 2; xdotool mousemove 1200 4; sleep 2; '
+              'xdotool mousemove 1201 4) & exec "$@"')
+    subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", "sh", "-c", script, "sh",
+                    *viewer], check=True, env=env, timeout=300, stdout=subprocess.DEVNULL,
+                   stderr=subprocess.DEVNULL)
+
+
+def check(png: Path) -> str | None:
+    """Why the screenshot is no good, or None."""
+    from PIL import Image
+
+    if not png.is_file():
+        return "missing"
+    img = np.asarray(Image.open(png).convert("RGB"))
+    if img.shape[0] < 1000 or img.shape[1] < 1600:
+        return f"too small: {img.shape[1]} x {img.shape[0]}"
+    if img.reshape(-1, 3).std(axis=0).max() < 5:
+        return "one flat colour (nothing rendered)"
+    return None
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(ROOT / "results" / "screenshots"))
+    ap.add_argument("--sweep", help="a sweep directory holding the map2 runs (skips planning)")
+    ap.add_argument("--readme", action="store_true", help="also write docs/img/recording.png")
+    args = ap.parse_args(argv)
+    if shutil.which("xvfb-run") is None:
+        print("error: xvfb-run: not found (apt-get install xvfb mesa-vulkan-drivers)",
+              file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    sweep = Path(args.sweep) if args.sweep else plan_runs(out)
+    runs = {r.name: r for r in view.find_runs(sweep)}
+    nsga2, mopso = runs["map2_nsga2_seed0"], runs["map2_mopso_seed0"]
+    geo = runs.get("map2_nsga2_seed0_geodesic")
+
+    def bp(run: view.Run) -> object:
+        return recording.blueprint(tuple(run.summary["arena_geometry"]["bounds"]),
+                                   int(run.summary["evaluations"]), play_state="following")
+
+    shots: dict[str, Path] = {}
+    with tempfile.TemporaryDirectory(prefix="boxpush-shots-") as tmp:
+        t = Path(tmp)
+        starts = step_starts(nsga2.recording)
+        middle = starts[(len(starts) - 1) // 2]
+        shots["nsga2_first"] = nsga2.recording  # as a file opens: paused at evaluation 0
+        shots["nsga2_middle"] = cut(nsga2.recording, t / "middle.rrd", middle, bp(nsga2))
+        shots["nsga2_end"] = cut(nsga2.recording, t / "end.rrd", None, bp(nsga2))
+        both = view.combine([mopso, nsga2], t / "both.rrd", recording_id="shot_view")
+        shots["view_middle"] = cut(both, t / "view_middle.rrd", middle,
+                                   view.combined_blueprint([mopso, nsga2], "following"))
+        if geo is not None:
+            g_starts = step_starts(geo.recording)
+            shots["geodesic_middle"] = cut(geo.recording, t / "geo.rrd",
+                                           g_starts[(len(g_starts) - 1) // 2], bp(geo))
+        failed = 0
+        for name, rrd in shots.items():
+            png = out / f"{name}.png"
+            screenshot(rrd, png)
+            problem = check(png)
+            print(f"{png}: {problem or 'ok'}")
+            failed += problem is not None
+    if args.readme and not failed:
+        from PIL import Image
+
+        src = out / ("geodesic_middle.png" if geo is not None else "nsga2_middle.png")
+        img = Image.open(src)
+        img = img.resize((img.width // 2, img.height // 2), Image.LANCZOS)
+        dst = ROOT / "docs" / "img" / "recording.png"
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        img.save(dst, optimize=True)
+        print(f"wrote {dst}")
+    print(json.dumps({"screenshots": len(shots), "failed": failed}))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
