@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -9,15 +10,17 @@ import pytest
 import rerun as rr
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from rerun.chunk import RrdReader
+from shapely.geometry import LineString, Point, Polygon
 
 import boxpush
 from boxpush.kinematics import body_points, box_corners, contact_points, to_world
 from experiments import recording
-from experiments.recording import FORCE_SCALE_M_PER_N, write_recording
+from experiments.recording import write_recording
 
-STATIC = ("/world/arena/walls", "/world/arena/obstacles", "/world/goal", "/world/goal/epsilon")
-PER_STEP = ("/world/box", "/world/robots", "/world/forces", "/world/path", "/optim/front",
-            "/optim/chosen")
+STATIC = ("/world/arena/walls", "/world/arena/obstacles", "/world/goal", "/world/goal/epsilon",
+          "/world/scale", "/run/summary")
+PER_STEP = ("/world/box", "/world/box/heading", "/world/robots", "/world/forces",
+            "/world/path", "/world/path/steps", "/optim/front", "/optim/chosen")
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -37,11 +40,15 @@ def run() -> tuple[boxpush.Arena, boxpush.Trajectory, boxpush.ModelParams]:
     return arena, traj, boxpush.ModelParams()
 
 
+SUMMARY = {"algorithm": "nsga2", "seed": 0, "distance": "euclidean", "budget_evaluations": 300,
+           "min_clearance_m": 0.5, "config": {"algorithm": {"name": "nsga2", "pop_size": 20}}}
+
+
 @pytest.fixture(scope="module")
 def rrd(run, tmp_path_factory):
     arena, traj, model = run
     path = tmp_path_factory.mktemp("rec") / "recording.rrd"
-    write_recording(path, arena, traj, model, recording_id="map1_nsga2_seed0")
+    write_recording(path, arena, traj, model, recording_id="map1_nsga2_seed0", summary=SUMMARY)
     return path
 
 
@@ -60,10 +67,55 @@ def rows(chunks, entity: str, timeline: str = "step") -> list[dict]:
     return sorted(out, key=lambda r: r[timeline])
 
 
+def static(chunks, entity: str) -> dict:
+    out: dict = {}
+    for c in chunks:
+        if c.entity_path == entity and c.is_static:
+            d = c.to_record_batch().to_pydict()
+            out.update({k: v[-1] for k, v in d.items()})
+    assert out, entity
+    return out
+
+
 def at(chunks, entity: str, step: int) -> dict:
     found = [r for r in rows(chunks, entity) if r["step"] == step]
     assert len(found) == 1, (entity, step, found)
     return found[0]
+
+
+def blueprint_of(path) -> dict[str, dict]:
+    """The blueprint's entities -> their (merged) component values."""
+    reader = RrdReader(path)
+    (bp,) = reader.blueprints()
+    out: dict[str, dict] = {}
+    for c in reader.stream(store=bp).to_chunks():
+        d = c.to_record_batch().to_pydict()
+        out.setdefault(c.entity_path, {}).update({k: v[-1] for k, v in d.items()})
+    return out
+
+
+def views(bp: dict[str, dict]) -> dict[str, dict]:
+    """class identifier -> the view's components (and its properties under their names)."""
+    out = {}
+    for path, comps in bp.items():
+        if path.startswith("/view/") and path.count("/") == 2:
+            props = {k: v for p, c in bp.items() if p.startswith(path + "/") for k, v in c.items()}
+            out[comps["ViewBlueprint:class_identifier"][0]] = {**comps, **props}
+    return out
+
+
+def hv2d(F: np.ndarray, ref: np.ndarray) -> float:
+    """The dominated area by hand: sort by f1, sum the rectangles up to the reference."""
+    P = np.array([p for p in np.asarray(F, dtype=float) if p[0] < ref[0] and p[1] < ref[1]])
+    if not len(P):
+        return 0.0
+    P = P[np.lexsort((P[:, 1], P[:, 0]))]
+    area, best = 0.0, ref[1]
+    for i, (f1, f2) in enumerate(P):
+        nxt = P[i + 1, 0] if i + 1 < len(P) else ref[0]
+        best = min(best, f2)
+        area += (nxt - f1) * (ref[1] - best)
+    return area
 
 
 def test_file_holds_one_boxpush_recording_and_a_blueprint(rrd):
@@ -72,23 +124,52 @@ def test_file_holds_one_boxpush_recording_and_a_blueprint(rrd):
     assert (rec.application_id, rec.recording_id) == ("boxpush", "map1_nsga2_seed0")
     (bp,) = reader.blueprints()
     assert bp.application_id == "boxpush"
-    kinds, origins, timeline = [], [], None
-    for c in reader.stream(store=bp).to_chunks():
-        d = c.to_record_batch().to_pydict()
-        kinds += [v[0] for v in d.get("ViewBlueprint:class_identifier", [])]
-        origins += [v[0] for v in d.get("ViewBlueprint:space_origin", [])]
-        timeline = d.get("TimePanelBlueprint:timeline", [[timeline]])[0][0]
-    assert sorted(kinds) == ["2D", "2D", "TimeSeries"]
-    assert "optim/progress" in origins
-    assert timeline == "step"
+
+
+def test_blueprint_has_the_four_views_and_opens_paused_on_evaluations(run, rrd):
+    arena, traj, _ = run
+    bp = blueprint_of(rrd)
+    v = views(bp)
+    assert sorted(v) == ["2D", "3D", "TextDocument", "TimeSeries"]
+    assert v["3D"]["ViewBlueprint:space_origin"] == ["world"]
+    assert v["TimeSeries"]["ViewBlueprint:space_origin"] == ["optim/progress"]
+    assert v["TextDocument"]["ViewBlueprint:space_origin"] == ["run"]
+    panel = bp["/time_panel"]
+    assert panel["TimePanelBlueprint:timeline"] == ["evaluations"]
+    assert panel["TimePanelBlueprint:play_state"] == [1]  # PlayState.Paused: a file, not "Live"
+
+
+def test_arena_view_is_a_fixed_top_down_camera_over_the_arena_with_a_metre_grid(run, rrd):
+    arena, _, _ = run
+    v = views(blueprint_of(rrd))["3D"]
+    xmin, ymin, xmax, ymax = arena.bounds
+    centre = [(xmin + xmax) / 2, (ymin + ymax) / 2]
+    (pos,) = v["EyeControls3D:position"]
+    (target,) = v["EyeControls3D:look_target"]
+    assert np.allclose(target, centre + [0.0]) and np.allclose(pos[:2], centre)
+    assert pos[2] > 0.5 * max(xmax - xmin, ymax - ymin)  # high enough to see it all
+    assert np.allclose(v["EyeControls3D:eye_up"][0], [0, 1, 0])  # +y up on screen
+    assert v["LineGrid3D:spacing"] == [1.0] and v["LineGrid3D:visible"] == [True]
+    assert np.allclose(v["LineGrid3D:plane"][0], [0, 0, 1, 0])  # the plane z = 0
+
+
+def test_progress_view_shows_the_whole_run_on_a_fixed_unit_axis(run, rrd):
+    _, traj, _ = run
+    v = views(blueprint_of(rrd))["TimeSeries"]
+    (ranges,) = v["VisibleTimeRanges:ranges"]
+    assert ranges["timeline"] == "evaluations"
+    assert ranges["range"] == {"start": None, "end": None}  # infinite both ways
+    assert v["TimeAxis:view_range"][0] == {"start": 0, "end": traj.evaluations}
+    assert np.allclose(v["ScalarAxis:range"][0], [0.0, 1.1])
 
 
 def test_expected_entities_exist(chunks):
     paths = {c.entity_path for c in chunks}
     expected = set(STATIC) | set(PER_STEP) | {"/world/pivot", "/optim/reference",
                                               "/optim/axes/ticks", "/optim/progress/front",
-                                              "/optim/progress/hypervolume"}
+                                              "/optim/progress/step_start", "/optim/key"}
     assert expected <= paths, expected - paths
+    assert "/world/cost_to_go" not in paths  # no cost map given
 
 
 def test_scenery_is_static_and_steps_are_not(chunks):
@@ -100,18 +181,55 @@ def test_scenery_is_static_and_steps_are_not(chunks):
         assert cs and not any(c.is_static for c in cs), entity
 
 
-def test_walls_and_obstacles_are_closed_polygons(run, chunks):
+def test_true_coordinates_with_z_up_no_mirror(chunks):
+    # the 3-D view needs no y flip: hover reads the arena's own (positive) coordinates
+    for entity in ("/", "/world"):
+        # rerun's ViewDir codes: 3 = right, 5 = forward, 1 = up (x right, y forward, z up)
+        assert static(chunks, entity)["ViewCoordinates:xyz"] == [[3, 5, 1]]
+    assert not any(c.entity_path == "/world" and "Transform3D:scale" in c.to_record_batch()
+                   .schema.names for c in chunks)
+
+
+def test_walls_and_obstacles_are_closed_polygons_in_the_plane(run, chunks):
     arena, _, _ = run
-    (walls,) = [c for c in chunks if c.entity_path == "/world/arena/walls"]
-    (strip,) = walls.to_record_batch().to_pydict()["LineStrips2D:strips"][0]
+    (strip,) = static(chunks, "/world/arena/walls")["LineStrips3D:strips"]
     xmin, ymin, xmax, ymax = arena.bounds
-    assert np.allclose(strip, [[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax],
-                               [xmin, ymin]])
-    (obst,) = [c for c in chunks if c.entity_path == "/world/arena/obstacles"]
-    strips = obst.to_record_batch().to_pydict()["LineStrips2D:strips"][0]
+    assert np.allclose(strip, [[xmin, ymin, 0], [xmax, ymin, 0], [xmax, ymax, 0],
+                               [xmin, ymax, 0], [xmin, ymin, 0]])
+    strips = static(chunks, "/world/arena/obstacles")["LineStrips3D:strips"]
     assert len(strips) == len(arena.obstacles)
     for s, o in zip(strips, arena.obstacles, strict=True):
-        assert np.allclose(s[:-1], o) and np.allclose(s[-1], o[0])
+        s = np.array(s)
+        assert np.allclose(s[:-1, :2], o) and np.allclose(s[-1, :2], o[0])
+        assert np.allclose(s[:, 2], 0.0)
+
+
+def test_scale_labels_sit_outside_the_walls_every_5_m(run, chunks):
+    arena, _, _ = run  # map1: 20 x 12 m
+    d = static(chunks, "/world/scale")
+    assert d["Points3D:labels"] == ["x=0", "x=5", "x=10", "x=15", "x=20", "y=0", "y=5", "y=10"]
+    pts = np.array(d["Points3D:positions"])
+    assert np.allclose(pts[:5, 0], [0, 5, 10, 15, 20]) and (pts[:5, 1] < 0).all()
+    assert np.allclose(pts[5:, 1], [0, 5, 10]) and (pts[5:, 0] < 0).all()
+
+
+def test_no_label_is_drawn_on_the_scenery_or_the_box(chunks):
+    # piles of labels were unreadable: names live in the hover text only
+    for entity in ("/world/arena/obstacles", "/world/goal", "/world/goal/epsilon"):
+        assert static(chunks, entity)[entity_kind(entity) + ":show_labels"] == [False] or \
+            static(chunks, entity)[entity_kind(entity) + ":show_labels"] is False
+    for entity, kind in (("/world/box", "LineStrips3D"), ("/world/robots", "Points3D"),
+                         ("/world/forces", "Arrows3D"), ("/world/pivot", "Points3D"),
+                         ("/optim/chosen", "Points2D"), ("/optim/reference", "Points2D")):
+        for r in rows(chunks, entity):
+            if f"{kind}:show_labels" in r and r[f"{kind}:show_labels"] is not None:
+                assert not np.any(r[f"{kind}:show_labels"]), entity
+    goal = static(chunks, "/world/goal/epsilon")
+    assert "epsilon = 0.3 m" in goal["LineStrips3D:labels"][0]  # still there, on hover
+
+
+def entity_kind(entity: str) -> str:
+    return "Points3D" if entity == "/world/goal" else "LineStrips3D"
 
 
 def test_step_timeline_has_every_step_and_the_final_pose(run, chunks):
@@ -122,14 +240,37 @@ def test_step_timeline_has_every_step_and_the_final_pose(run, chunks):
     # the pose BEFORE step k is shown at step k; the final pose at n + 1
     poses = list(traj.path())
     for r, pose in zip(box, poses, strict=True):
-        assert np.allclose(r["LineStrips2D:strips"][0][:4], box_corners(pose, model))
+        corners = np.array(r["LineStrips3D:strips"][0])[:4, :2]
+        assert np.allclose(corners, box_corners(pose, model))
+        # the footprint is the box's rectangle, by shapely
+        assert Polygon(corners).area == pytest.approx(model.box_length_m * model.box_width_m)
     robots = rows(chunks, "/world/robots")
-    assert np.allclose(robots[0]["Points2D:positions"],
+    assert np.allclose(np.array(robots[0]["Points3D:positions"])[:, :2],
                        to_world(poses[0], body_points(model)[0][4:6]))
-    assert np.allclose(robots[0]["Points2D:radii"], model.robot_radius_m)
+    assert np.allclose(robots[0]["Points3D:radii"], model.robot_radius_m)
     path = rows(chunks, "/world/path")
-    assert [len(r["LineStrips2D:strips"][0]) for r in path] == list(range(1, n + 2))
-    assert np.allclose(path[-1]["LineStrips2D:strips"][0], traj.path()[:, :2])
+    assert [len(r["LineStrips3D:strips"][0]) for r in path] == list(range(1, n + 2))
+    assert np.allclose(np.array(path[-1]["LineStrips3D:strips"][0])[:, :2], traj.path()[:, :2])
+
+
+def test_heading_marker_points_along_the_heading_from_the_centre(run, chunks):
+    _, traj, model = run
+    for r, pose in zip(rows(chunks, "/world/box/heading"), traj.path(), strict=True):
+        (o,), (v,) = r["Arrows3D:origins"], r["Arrows3D:vectors"]
+        assert np.allclose(o[:2], pose[:2])
+        assert math.atan2(v[1], v[0]) == pytest.approx(math.remainder(pose[2], 2 * math.pi),
+                                                       abs=1e-6)
+        assert 0 < math.hypot(v[0], v[1]) <= model.box_length_m / 2  # inside the box
+
+
+def test_step_numbers_mark_the_poses_so_far(run, chunks):
+    _, traj, _ = run
+    marks = rows(chunks, "/world/path/steps")
+    n = len(traj.steps)
+    assert [r["Points3D:labels"] for r in marks] == (
+        [[str(i) for i in range(1, k + 1)] for k in range(1, n + 1)]
+        + [[str(i) for i in range(1, n + 1)]])  # the final pose is not numbered
+    assert np.allclose(np.array(marks[-1]["Points3D:positions"])[:, :2], traj.path()[:n, :2])
 
 
 def test_front_of_step_one_has_every_member_and_marks_the_chosen(run, chunks):
@@ -150,25 +291,71 @@ def test_front_of_step_one_has_every_member_and_marks_the_chosen(run, chunks):
     assert chosen["Points2D:radii"][0] > front["Points2D:radii"][0]
 
 
-def test_force_arrows_follow_the_contract(run, chunks):
-    _, traj, model = run
+def test_front_key_names_every_colour_once_without_overlap(chunks):
+    key = static(chunks, "/optim/key")
+    assert key["Points2D:labels"] == ["final front", "chosen", "null move (ref)",
+                                      "front at cursor"]
+    pts = np.array(key["Points2D:positions"])
+    assert (pts[:, 0] > 1.0).all()  # right of the unit frame, clear of the points
+    assert np.diff(pts[:, 1]).max() < -0.1  # one per row
+
+
+def expected_arrows(step, model, arena):
+    """Hand-worked arrows: (origin, vector [m]) per the contract and the recording's scale."""
+    alpha, d1, f_rot, f_trans, d = step.decision
+    full = 0.04 * max(arena.bounds[2] - arena.bounds[0], arena.bounds[3] - arena.bounds[1])
+
+    def length(f):
+        return full * min(f / 100.0, 1.0)  # 100 N = the largest force bound
+
+    out = []
+    if abs(alpha) >= 0.01:
+        h = np.array([math.cos(step.pose[2]), math.sin(step.pose[2])])
+        e, f = contact_points(step.pose, model)
+        f2 = f_rot * d1 / (2 * model.contact_offset_m - d1)
+        sgn = np.sign(alpha)
+        out += [(e, -sgn * length(f_rot) * h), (f, sgn * length(f2) * h)]
+    if d > 0:
+        th = step.pose[2] + alpha
+        out += [(None, length(f_trans) * np.array([math.cos(th), math.sin(th)]))] * 2
+    return out
+
+
+def test_force_arrows_are_proportional_and_capped_with_newtons_on_hover(run, chunks):
+    arena, traj, model = run
+    assert recording.ARROW_FULL_SCALE == 0.04 and recording.MIN_TURN_RAD == 0.01
     for s in traj.steps:
-        alpha, d1, f_rot, f_trans, d = s.decision
         r = at(chunks, "/world/forces", s.index + 1)
-        origins = np.array(r["Arrows2D:origins"])
-        vectors = np.array(r["Arrows2D:vectors"])
-        assert len(vectors) == 4  # a turn and a translation at every step of this run
-        heading = np.array([math.cos(s.pose[2]), math.sin(s.pose[2])])
-        e, f = contact_points(s.pose, model)
-        assert np.allclose(origins[:2], [e, f])
-        mags = np.linalg.norm(vectors, axis=1) / FORCE_SCALE_M_PER_N
-        d2 = 2 * model.contact_offset_m - d1
-        assert np.allclose(mags, [f_rot, f_rot * d1 / d2, f_trans, f_trans])
-        # alpha > 0: R1 pulls (against the heading), R2 pushes; opposite for alpha < 0
-        assert np.sign(vectors[0] @ heading) == -np.sign(alpha)
-        assert np.sign(vectors[1] @ heading) == np.sign(alpha)
-        new_heading = np.array([math.cos(s.pose[2] + alpha), math.sin(s.pose[2] + alpha)])
-        assert np.allclose(vectors[2:] @ new_heading, f_trans * FORCE_SCALE_M_PER_N)
+        origins = np.array(r["Arrows3D:origins"])[:, :2]
+        vectors = np.array(r["Arrows3D:vectors"])[:, :2]
+        expect = expected_arrows(s, model, arena)
+        assert len(vectors) == len(expect)
+        for (o, v), got_o, got_v in zip(expect, origins, vectors, strict=True):
+            assert np.allclose(got_v, v)
+            if o is not None:
+                assert np.allclose(got_o, o)
+        alpha, d1, f_rot, f_trans, _ = s.decision
+        labels = r["Arrows3D:labels"]
+        if abs(alpha) >= 0.01:
+            f2 = f_rot * d1 / (2 * model.contact_offset_m - d1)
+            assert labels[0] == f"R1 turn {f_rot:.1f} N"
+            assert labels[1].startswith(f"R2 turn {f2:.1f} N")
+            assert ("capped" in labels[1]) == (f2 > 100.0)
+            assert np.allclose(r["force_N"][:2], [f_rot, f2])
+        assert labels[-1] == f"R2 push {f_trans:.1f} N"
+        # no arrow longer than the full scale, whatever the force
+        assert np.linalg.norm(vectors, axis=1).max() <= 0.04 * 20.0 + 1e-9
+
+
+def test_a_turn_too_small_to_see_gets_no_turn_arrows(run, tmp_path):
+    arena, traj, model = run
+    s = traj.steps[0]
+    tiny = dataclasses.replace(s, decision=np.array([-2e-6, *s.decision[1:]]))
+    t = dataclasses.replace(traj, steps=[tiny])
+    path = tmp_path / "tiny.rrd"
+    write_recording(path, arena, t, model, recording_id="tiny")
+    r = at(RrdReader(path).stream().to_chunks(), "/world/forces", 1)
+    assert [lab.split()[1] for lab in r["Arrows3D:labels"]] == ["push", "push"]
 
 
 def test_nothing_is_pushed_at_the_final_pose(run, chunks):
@@ -177,28 +364,35 @@ def test_nothing_is_pushed_at_the_final_pose(run, chunks):
     for entity in ("/world/forces", "/world/pivot"):
         last = rows(chunks, entity)[-1]
         assert last["step"] == final and "Clear:is_recursive" in last, entity
-    # the last step's front stays on view at the end, where the viewer opens
+    # the last step's front stays on view at the end
     for entity in ("/optim/front", "/optim/chosen"):
         assert all("Clear:is_recursive" not in r for r in rows(chunks, entity)), entity
 
 
-def test_progress_hypervolume_per_iteration_on_a_cumulative_evaluations_timeline(run, chunks):
+def test_progress_is_per_step_hypervolume_over_the_final_fronts(run, chunks):
     _, traj, _ = run
-    hv = rows(chunks, "/optim/progress/hypervolume", "evaluations")
-    per_iter = [r for r in hv if "step" not in r]
-    per_step = [r for r in hv if "step" in r]
-    assert len(per_iter) == sum(len(s.history) for s in traj.steps)
-    assert [r["step"] for r in per_step] == [s.index + 1 for s in traj.steps]
-    assert np.allclose([r["Scalars:scalars"][0] for r in per_step],
-                       [s.hypervolume for s in traj.steps])
-    offset, expect_t, expect_hv = 0, [], []
+    offset = 0
     for s in traj.steps:
-        expect_t += [offset + n for n, _ in s.history]
-        expect_hv += [boxpush.hypervolume_2d(F, s.reference_point) for _, F in s.history]
+        entity = f"/optim/progress/hv/step_{s.index + 1:03d}"
+        got = rows(chunks, entity, "evaluations")
+        assert all("step" not in r for r in got)  # only on evaluations
+        assert [r["evaluations"] for r in got] == [offset + n for n, _ in s.history]
+        final = hv2d(s.front_F, s.reference_point)
+        assert final == pytest.approx(s.hypervolume, rel=1e-9)
+        assert np.allclose([r["Scalars:scalars"][0] for r in got],
+                           [hv2d(F, s.reference_point) / final for _, F in s.history])
+        # one series per step: nothing joins this step's line to the next one's
+        assert all(offset <= r["evaluations"] <= offset + s.evaluations for r in got)
+        style = static(chunks, entity)
+        assert style["SeriesLines:names"] == [f"step {s.index + 1}"]
         offset += s.evaluations
-    assert [r["evaluations"] for r in per_iter] == expect_t
-    assert np.allclose([r["Scalars:scalars"][0] for r in per_iter], expect_hv)
-    assert per_step[-1]["evaluations"] == traj.evaluations
+    # consecutive steps alternate colours; step starts are marked at their first evaluation
+    colours = [static(chunks, f"/optim/progress/hv/step_{k:03d}")["SeriesLines:colors"]
+               for k in (1, 2)]
+    assert colours[0] != colours[1]
+    starts = rows(chunks, "/optim/progress/step_start", "evaluations")
+    assert [r["evaluations"] for r in starts] == list(
+        np.cumsum([0] + [s.evaluations for s in traj.steps[:-1]]))
     fronts = rows(chunks, "/optim/progress/front", "evaluations")
     assert [len(r["Points2D:positions"]) for r in fronts] == [
         len(F) for s in traj.steps for _, F in s.history]
@@ -208,6 +402,104 @@ def test_step_data_sits_at_the_start_of_its_evaluations(run, chunks):
     _, traj, _ = run
     starts = np.cumsum([0] + [s.evaluations for s in traj.steps])
     assert [r["evaluations"] for r in rows(chunks, "/world/box")] == list(starts)
+
+
+def test_totals_panel_shows_status_totals_algorithm_settings_and_seed(run, chunks):
+    _, traj, _ = run
+    doc = static(chunks, "/run/summary")
+    text = doc["TextDocument:text"][0] if isinstance(doc["TextDocument:text"], list) \
+        else doc["TextDocument:text"]
+    assert doc["TextDocument:media_type"] in ("text/markdown", ["text/markdown"])
+    assert "map1 · nsga2 · seed 0" in text
+    assert f"**{traj.status}**" in text
+    assert f"| steps | {len(traj.steps)} |" in text
+    energy = sum(s.components["f2"] for s in traj.steps) / 1000
+    time = sum(s.components["f1"] for s in traj.steps)
+    phys = sum(s.components["e1"] + s.components["e2"] for s in traj.steps) / 1000
+    assert f"{energy:.3f} kJ" in text and f"{time:.2f} s" in text and f"{phys:.3f} kJ" in text
+    assert "nsga2: pop_size=20" in text
+    assert "| seed | 0 |" in text and "(300 per step)" in text
+    assert "### Legend" in text
+
+
+def test_totals_panel_without_a_summary_uses_the_trajectory(run, tmp_path):
+    arena, traj, model = run
+    path = tmp_path / "r.rrd"
+    write_recording(path, arena, traj, model, recording_id="x")
+    text = static(RrdReader(path).stream().to_chunks(), "/run/summary")["TextDocument:text"]
+    text = text[0] if isinstance(text, list) else text
+    assert f"| steps | {len(traj.steps)} |" in text and f"**{traj.status}**" in text
+
+
+def test_cost_map_of_a_geodesic_distance_is_drawn_under_the_arena(run, tmp_path):
+    arena, traj, model = run
+    geo = boxpush.GeodesicDistance(arena, model, cell_m=0.25)
+    values, extent = geo.cost_map()
+    nx, ny = values.shape
+    xmin, ymin, xmax, ymax = extent
+    assert (xmin, ymin) == arena.bounds[:2]
+    assert xmax == pytest.approx(xmin + 0.25 * (nx - 1)) and xmax >= arena.bounds[2]
+    # independent check of the field: nodes that see the goal in a straight line (shapely,
+    # obstacles inflated by the half box width) lie between the straight distance and the
+    # 8-connected grid's worst case (x 1.0824) plus a cell
+    inflated = [Polygon(o).buffer(model.box_width_m / 2) for o in arena.obstacles]
+    goal = Point(arena.goal_xy)
+    rng = np.random.default_rng(0)
+    checked = 0
+    for i, j in zip(rng.integers(0, nx, 200), rng.integers(0, ny, 200), strict=True):
+        p = (xmin + 0.25 * i, ymin + 0.25 * j)
+        if not (arena.bounds[0] + 0.4 <= p[0] <= arena.bounds[2] - 0.4
+                and arena.bounds[1] + 0.4 <= p[1] <= arena.bounds[3] - 0.4):
+            continue
+        if any(LineString([p, goal.coords[0]]).intersects(o) for o in inflated):
+            continue
+        straight = goal.distance(Point(p))
+        assert straight - 0.25 <= values[i, j] <= 1.0824 * straight + 0.25, (p, values[i, j])
+        checked += 1
+    assert checked > 20
+
+    path = tmp_path / "geo.rrd"
+    write_recording(path, arena, traj, model, recording_id="geo", cost_map=(values, extent))
+    mesh = static(RrdReader(path).stream().to_chunks(), "/world/cost_to_go")
+    verts = np.array(mesh["Mesh3D:vertex_positions"])
+    assert len(verts) == nx * ny  # under HEAT_MAX_NODES per axis: every node
+    assert np.allclose(verts[:, :2].min(axis=0), [xmin, ymin])
+    assert np.allclose(verts[:, :2].max(axis=0), [xmax, ymax])
+    assert (verts[:, 2] < 0).all()  # under the scenery
+    tris = np.array(mesh["Mesh3D:triangle_indices"])
+    assert len(tris) > 0
+    # no drawn triangle has a corner inside an obstacle (shapely)
+    used = np.unique(tris)
+    polys = [Polygon(o) for o in arena.obstacles]
+    assert not any(p.contains(Point(verts[k, :2])) for k in used[::7] for p in polys)
+    # the node nearest the goal gets the colour of the smallest value
+    from matplotlib import colormaps
+    k = int(np.argmin(np.hypot(*(verts[:, :2] - arena.goal_xy).T)))
+    colour = np.array(mesh["Mesh3D:vertex_colors"][k]).astype(np.uint32)
+    rgba = [(colour >> s) & 255 for s in (24, 16, 8)]
+    shown = values[np.isfinite(values)].max()  # upper end of the colour scale (all finite)
+    expect = np.array(colormaps["viridis"](values.ravel()[k] / shown)[:3]) * 255
+    assert np.allclose(rgba, expect, atol=3)
+
+
+def test_cost_map_blocked_nodes_stay_uncoloured(run, tmp_path):
+    arena, traj, model = run
+    values = np.arange(12.0).reshape(4, 3)
+    values[1, 1] = np.inf  # blocked
+    path = tmp_path / "inf.rrd"
+    write_recording(path, arena, traj, model, recording_id="inf",
+                    cost_map=(values, (1.0, 1.0, 4.0, 3.0)))
+    mesh = static(RrdReader(path).stream().to_chunks(), "/world/cost_to_go")
+    verts = np.array(mesh["Mesh3D:vertex_positions"])
+    assert np.allclose(verts[4, :2], [2.0, 2.0])  # node (1, 1): x = 1 + 1 * 3/3, y = 1 + 1 * 2/2
+    tris = np.array(mesh["Mesh3D:triangle_indices"])
+    assert 4 not in tris
+    # 3 x 2 cells, 2 triangles each; the blocked node touches 6 of the 12
+    assert len(tris) == 6
+    with pytest.raises(ValueError, match="cost_map values"):
+        write_recording(tmp_path / "bad.rrd", arena, traj, model, recording_id="bad",
+                        cost_map=(np.zeros(5), (0.0, 0.0, 1.0, 1.0)))
+    assert not (tmp_path / "bad.rrd").exists()
 
 
 def test_a_failure_leaves_no_file(run, tmp_path, monkeypatch):
@@ -231,7 +523,8 @@ def test_zero_step_trajectory_still_writes_the_arena_and_start_pose(run, tmp_pat
     write_recording(path, arena, traj, model, recording_id="empty")
     chunks = RrdReader(path).stream().to_chunks()
     assert [r["step"] for r in rows(chunks, "/world/box")] == [1]
-    assert {"/world/arena/walls", "/world/goal"} <= {c.entity_path for c in chunks}
+    assert {"/world/arena/walls", "/world/goal", "/run/summary"} <= {c.entity_path
+                                                                     for c in chunks}
 
 
 def test_file_is_complete_on_return_even_while_the_stream_lives_on(run, tmp_path, monkeypatch):
@@ -252,9 +545,6 @@ def test_file_is_complete_on_return_even_while_the_stream_lives_on(run, tmp_path
     assert "/world/box" in store.summary()
 
 
-def test_arena_and_front_parents_flip_y_up(chunks):
-    # rerun's 2-D view draws +y down; a static mirror on the parents shows the map y-up
-    for entity in ("/world", "/optim"):
-        (c,) = [c for c in chunks if c.entity_path == entity]
-        assert c.is_static
-        assert np.allclose(c.to_record_batch().to_pydict()["Transform3D:scale"][0], [1, -1, 1])
+def test_front_parent_flips_y_up(chunks):
+    # rerun's 2-D view draws +y down; a static mirror on the front's parent shows it y-up
+    assert np.allclose(static(chunks, "/optim")["Transform3D:scale"], [1, -1, 1])
