@@ -1,0 +1,221 @@
+"""``python -m experiments view``: choosing runs, the combined recording, the viewer command."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from rerun.chunk import RrdReader
+
+import boxpush
+from experiments import cli, view
+from experiments.recording import write_recording
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory) -> Path:
+    """A sweep folder: map1 x {mopso, nsga2} x seeds {0, 1}, map2 nsga2 seed 0, and junk."""
+    root = tmp_path_factory.mktemp("sweep")
+    model = boxpush.ModelParams()
+    cache: dict[str, Path] = {}
+    for arena_name, alg, seed in [("map1", "mopso", 0), ("map1", "nsga2", 0),
+                                  ("map1", "mopso", 1), ("map1", "nsga2", 1),
+                                  ("map2", "nsga2", 0)]:
+        d = root / f"{arena_name}_{alg}_seed{seed}"
+        d.mkdir()
+        arena = boxpush.load_arena(arena_name)
+        if arena_name not in cache:  # one small plan per arena is enough to test the view
+            traj = boxpush.plan(arena, NSGA2(pop_size=10), seed=0, evaluations=100,
+                                max_steps=2)
+            cache[arena_name] = root / f"{arena_name}.rrd"
+            write_recording(cache[arena_name], arena, traj, model, recording_id=arena_name,
+                            summary={"algorithm": alg, "seed": seed})
+        shutil.copy(cache[arena_name], d / "recording.rrd")
+        summary = {"arena": arena_name, "algorithm": alg, "seed": seed, "evaluations": 200,
+                   "arena_geometry": {"bounds": list(arena.bounds)}}
+        (d / "summary.json").write_text(json.dumps(summary))
+    (root / "map1_nsga2_seed9").mkdir()  # incomplete: no summary, no recording
+    (root / "map1_nsga2_seed9" / "steps.csv").write_text("step\n")
+    (root / "notes.txt").write_text("not a run")
+    return root
+
+
+def names(runs) -> list[str]:
+    return [r.name for r in runs]
+
+
+def test_find_runs_keeps_complete_runs_with_a_recording(sweep):
+    assert names(view.find_runs(sweep)) == ["map1_mopso_seed0", "map1_mopso_seed1",
+                                            "map1_nsga2_seed0", "map1_nsga2_seed1",
+                                            "map2_nsga2_seed0"]
+
+
+def test_default_selection_is_the_first_arena_and_its_lowest_seed(sweep):
+    runs = view.find_runs(sweep)
+    assert names(view.select(runs)) == ["map1_mopso_seed0", "map1_nsga2_seed0"]
+    assert names(view.select(runs, seed=1)) == ["map1_mopso_seed1", "map1_nsga2_seed1"]
+    assert names(view.select(runs, arena="map2")) == ["map2_nsga2_seed0"]
+    assert names(view.select(runs, names=["map2_nsga2_seed0", "map1_mopso_seed1"])) == [
+        "map2_nsga2_seed0", "map1_mopso_seed1"]
+
+
+@pytest.mark.parametrize("kwargs, key, fragment", [
+    ({"arena": "map9"}, "--arena", "available: map1, map2"),
+    ({"seed": 7}, "--seed", "available: 0, 1"),
+    ({"names": ["map1_nsga2_seed9"]}, "--runs", "no complete run"),
+])
+def test_selection_errors_name_the_key_and_what_is_allowed(sweep, kwargs, key, fragment):
+    with pytest.raises(view.InputError) as info:
+        view.select(view.find_runs(sweep), **kwargs)
+    assert info.value.key == key and fragment in info.value.rule
+
+
+def test_combined_recording_puts_each_run_under_its_name_with_one_column_each(sweep, tmp_path):
+    runs = view.select(view.find_runs(sweep))
+    out = view.combine(runs, tmp_path / "both.rrd", recording_id="both")
+    reader = RrdReader(out)
+    (rec,) = reader.recordings()
+    assert rec.recording_id == "both"
+    chunks = reader.stream().to_chunks()
+    paths = {c.entity_path for c in chunks}
+    single = {c.entity_path for c in RrdReader(runs[0].recording).stream().to_chunks()}
+    for run in runs:
+        moved = {f"/{run.name}" if p == "/" else f"/{run.name}{p}" for p in single
+                 if not p.startswith("/__properties")}
+        assert moved <= paths, moved - paths
+    assert not any(p.startswith("/world") or p.startswith("/optim") for p in paths)
+    # the same data, only moved: the box rows of a run equal the single recording's
+    def box(cs, entity):
+        return sorted(v for c in cs if c.entity_path == entity
+                      for v in c.to_record_batch().column("evaluations").to_pylist())
+    assert box(chunks, f"/{runs[0].name}/world/box") == box(
+        RrdReader(runs[0].recording).stream().to_chunks(), "/world/box")
+
+    (bp,) = reader.blueprints()
+    kinds: dict[str, list[str]] = {}
+    timeline = None
+    for c in reader.stream(store=bp).to_chunks():
+        d = c.to_record_batch().to_pydict()
+        for kind, origin in zip(d.get("ViewBlueprint:class_identifier", []),
+                                d.get("ViewBlueprint:space_origin", []), strict=True):
+            kinds.setdefault(kind[0], []).append(origin[0])
+        if "TimePanelBlueprint:timeline" in d:
+            timeline = d["TimePanelBlueprint:timeline"][0][0]
+    assert sorted(kinds["3D"]) == [f"{r.name}/world" for r in runs]
+    assert sorted(kinds["TimeSeries"]) == [f"{r.name}/optim/progress" for r in runs]
+    assert sorted(kinds["TextDocument"]) == [f"{r.name}/run" for r in runs]
+    assert len(kinds["2D"]) == len(runs)
+    assert timeline == "evaluations"  # one cursor for all the runs
+
+
+def test_run_names_with_symbols_become_one_entity_part():
+    assert view._part("map1_mopso_seed0_distance=geodesic") == "map1_mopso_seed0_distance_geodesic"
+    assert view._moved("/", "a") == "/a" and view._moved("/world/box", "a") == "/a/world/box"
+
+
+def test_viewer_command_starts_a_new_viewer_on_the_file_or_serves_the_web_viewer(tmp_path):
+    f = tmp_path / "x.rrd"
+    cmd = view.viewer_command(f)
+    assert cmd[:3] == [sys.executable, "-m", "rerun"] and "--new" in cmd and cmd[-1] == str(f)
+    web = view.viewer_command(f, web=True, web_port=9191, grpc_port=9877)
+    assert "--serve-web" in web and "--new" not in web
+    assert web[web.index("--web-viewer-port") + 1] == "9191"
+    assert web[web.index("--port") + 1] == "9877" and web[-1] == str(f)
+
+
+def test_main_opens_the_combined_file_and_waits_for_the_viewer(sweep, monkeypatch, capsys):
+    seen = {}
+
+    def fake_run(cmd, check):
+        path = Path(cmd[-1])
+        seen["cmd"] = cmd
+        seen["exists"] = path.is_file()
+        seen["recordings"] = len(RrdReader(path).recordings())
+        seen["paths"] = {c.entity_path for c in RrdReader(path).stream().to_chunks()}
+        return subprocess.CompletedProcess(cmd, 0)
+
+    monkeypatch.setattr(view.subprocess, "run", fake_run)
+    assert cli.main(["view", str(sweep), "--seed", "1"]) == 0
+    assert seen["exists"] and seen["recordings"] == 1 and "--new" in seen["cmd"]
+    assert {"/map1_mopso_seed1/world/box", "/map1_nsga2_seed1/world/box"} <= seen["paths"]
+    assert not Path(seen["cmd"][-1]).exists()  # the temporary file goes with the viewer
+    assert "showing map1_mopso_seed1, map1_nsga2_seed1" in capsys.readouterr().err
+
+
+def test_main_opens_one_run_directory_as_its_own_file(sweep, monkeypatch):
+    seen = {}
+    monkeypatch.setattr(view.subprocess, "run",
+                        lambda cmd, check: seen.setdefault("cmd", cmd) and
+                        subprocess.CompletedProcess(cmd, 0))
+    assert view.main([str(sweep / "map2_nsga2_seed0")]) == 0
+    assert seen["cmd"][-1] == str(sweep / "map2_nsga2_seed0" / "recording.rrd")
+
+
+def test_save_writes_the_combined_recording_and_opens_nothing(sweep, tmp_path, monkeypatch,
+                                                                capsys):
+    monkeypatch.setattr(view.subprocess, "run", lambda *a, **k: pytest.fail("opened a viewer"))
+    out = tmp_path / "cmp.rrd"
+    assert view.main([str(sweep), "--runs", "map1_nsga2_seed0,map2_nsga2_seed0", "--save",
+                      str(out)]) == 0
+    paths = {c.entity_path for c in RrdReader(out).stream().to_chunks()}
+    assert {"/map1_nsga2_seed0/world/box", "/map2_nsga2_seed0/world/box"} <= paths
+    assert f"wrote {out}" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("args, line", [
+    ([], "error: DIR=: missing"),
+    (["{missing}"], "error: DIR={missing}: no such directory"),
+    (["{sweep}", "--seed", "x"], "error: --seed=x: must be a non-negative integer"),
+    (["{sweep}", "--seed", "4"], "error: --seed=4: no run of arena map1 with this seed"),
+    (["{sweep}", "--arena", "hall"], "error: --arena=hall: no run of this arena"),
+    (["{sweep}", "--web-port", "0"], "error: --web-port=0: must be a port number"),
+    (["{sweep}", "--bogus"], "error: view=--bogus: unknown argument"),
+    (["{sweep}", "--save", "{tmp}/out.txt"], "error: --save={tmp}/out.txt: must be a .rrd"),
+    (["{run}", "--seed", "0"], "error: DIR={run}: is one run"),
+    (["{tmp}"], "error: DIR={tmp}: holds no run"),
+])
+def test_bad_input_is_one_line_exit_2_and_writes_nothing(sweep, tmp_path, monkeypatch, capsys,
+                                                         args, line):
+    monkeypatch.setattr(view.subprocess, "run", lambda *a, **k: pytest.fail("opened a viewer"))
+    fill = {"sweep": str(sweep), "missing": str(tmp_path / "nope"), "tmp": str(tmp_path),
+            "run": str(sweep / "map2_nsga2_seed0")}
+    argv = [a.format(**fill) for a in args]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert cli.main(["view", *argv]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(line.format(**fill)) and err.count("\n") == 1, err
+    assert "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_view_is_listed_in_the_usage_and_has_help(capsys):
+    assert cli.main(["--help"]) == 0
+    assert "view " in capsys.readouterr().out
+    assert cli.main(["view", "--help"]) == 0
+    assert "--web" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (apt-get install "
+                    "xvfb mesa-vulkan-drivers)")
+def test_screenshots_of_the_native_viewer_render(tmp_path):
+    # plans two map2 runs and a geodesic one, then takes five screenshots (minutes)
+    out = tmp_path / "shots"
+    proc = subprocess.run([sys.executable, str(ROOT / "scripts" / "screenshots.py"), "--out",
+                           str(out)], cwd=ROOT, capture_output=True, text=True, timeout=1800)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    assert pngs == ["geodesic_middle.png", "nsga2_end.png", "nsga2_first.png",
+                    "nsga2_middle.png", "view_middle.png"]
+    from PIL import Image
+    for p in out.glob("*.png"):
+        img = np.asarray(Image.open(p).convert("RGB"))
+        assert img.reshape(-1, 3).std(axis=0).max() > 5, p  # not one flat colour
