@@ -548,3 +548,29 @@ def test_file_is_complete_on_return_even_while_the_stream_lives_on(run, tmp_path
 def test_front_parent_flips_y_up(chunks):
     # rerun's 2-D view draws +y down; a static mirror on the front's parent shows it y-up
     assert np.allclose(static(chunks, "/optim")["Transform3D:scale"], [1, -1, 1])
+
+
+def test_the_app_passes_the_summary_and_the_geodesic_cost_map(tmp_path):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from experiments.app import run as app_run
+    from experiments.config import CONF_DIR
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[
+            "budget.evaluations=100", "algorithm.pop_size=20", "planner.max_steps=1",
+            "algorithm=nsga2", "planner.distance=geodesic", "planner.geodesic_cell_m=0.25"],
+            return_hydra_config=True)
+    GlobalHydra.instance().clear()
+    summary = app_run(cfg, output_dir=tmp_path, choices=dict(cfg.hydra.runtime.choices))
+    chunks = RrdReader(tmp_path / "recording.rrd").stream().to_chunks()
+    text = static(chunks, "/run/summary")["TextDocument:text"]
+    text = text[0] if isinstance(text, list) else text
+    assert "map1 · nsga2 · seed 0" in text and "pop_size=20" in text
+    assert "| distance to goal | geodesic |" in text
+    assert f"{summary['total_energy_J'] / 1000:.3f} kJ" in text
+    mesh = static(chunks, "/world/cost_to_go")
+    # map1 is 20 x 12 m: 81 x 49 nodes at 0.25 m
+    assert len(mesh["Mesh3D:vertex_positions"]) == 81 * 49
