@@ -284,7 +284,7 @@ def arrow_length(force_n: np.ndarray | float, arena: boxpush.Arena,
     return full * np.minimum(np.abs(np.asarray(force_n, dtype=float)) / ref, 1.0)
 
 
-def forces(step: boxpush.StepRecord, arena: boxpush.Arena, model: boxpush.ModelParams
+def forces(step: boxpush.StepRecord, model: boxpush.ModelParams
            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str], list[tuple[int, int, int]]]:
     """Force arrows per docs/contracts.md: (origins, unit directions, newtons, labels, colours).
 
@@ -358,7 +358,7 @@ def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.M
     _log_footprint(rec, step.pose, model, f"step {step.index + 1}: box at ({x:.2f}, {y:.2f}) "
                                           f"m, {math.degrees(th):.1f} deg")
     _log_path(rec, path_so_far)
-    origins, dirs, newtons, labels, colors = forces(step, arena, model)
+    origins, dirs, newtons, labels, colors = forces(step, model)
     vectors = dirs * arrow_length(newtons, arena, model)[:, None]
     rec.log("world/forces", rr.Arrows3D(origins=_z(origins, _Z_FORCE).reshape(-1, 3),
                                         vectors=_z(vectors, 0.0).reshape(-1, 3),
