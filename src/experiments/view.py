@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -272,8 +273,16 @@ def main(argv: Sequence[str]) -> int:
         print(f"showing {shown}" + (f"; web viewer on port {web_port}, data on port "
                                     f"{grpc_port} (forward both; Ctrl-C stops)" if args.web
                                     else ""), file=sys.stderr)
+        # a SIGTERM ends like Ctrl-C: the viewer is killed and the temporary file removed
+        previous = signal.signal(signal.SIGTERM, _terminate)
         try:
             # wait: the temporary file must outlive the viewer that reads it
             return subprocess.run(cmd, check=False).returncode
         except KeyboardInterrupt:
             return 130
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt
