@@ -12,7 +12,7 @@ from omegaconf import OmegaConf
 
 import boxpush
 from boxpush.mopso import MOPSO
-from experiments.algorithms import REGISTRY, build_algorithm
+from experiments.algorithms import META_KEYS, build_algorithm
 from experiments.app import ConfigError, plain_config, validate
 from experiments.config import CONF_DIR, MopsoConfig, NSGA2Config
 
@@ -56,7 +56,7 @@ def test_mopso_node_defaults_equal_the_constructor_defaults(cfg_of):
     alg = OmegaConf.to_container(cfg_of().algorithm)
     sig = inspect.signature(MOPSO.__init__).parameters
     for key, value in alg.items():
-        if key != "name":
+        if key not in (*META_KEYS, "_target_"):
             assert sig[key].default == value, key
 
 
@@ -75,9 +75,17 @@ def test_mopso_is_built_from_its_node(cfg_of):
     assert (alg.pop_size, alg.w, alg.n_div, alg.archive_size) == (30, 0.5, 7, 100)
 
 
-def test_every_algorithm_file_is_registered():
+def test_every_algorithm_file_builds_its_target_class(cfg_of):
+    from hydra.utils import get_class
+
     names = sorted(p.stem for p in (CONF_DIR / "algorithm").glob("*.yaml"))
-    assert names == sorted(REGISTRY)
+    assert {"mopso", "mopso_tuned", "nsga2", "smsemoa"} <= set(names)
+    for name in names:
+        node = OmegaConf.to_container(cfg_of(f"algorithm={name}").algorithm)
+        assert node["name"] == name and node["label"] and node["pop_size"] == 100
+        alg = build_algorithm(node)
+        assert type(alg) is get_class(node["_target_"])
+        assert alg.pop_size == 100
 
 
 @pytest.mark.parametrize("override", ["seed=abc", "model.mass_kg=heavy", "model.mas_kg=1",

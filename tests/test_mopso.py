@@ -377,6 +377,21 @@ class TestPymooIntegration:
         np.testing.assert_allclose(alg.pbest_CV, [float(np.max(ind.CV)) for ind in alg.pop])
         np.testing.assert_allclose(alg.rep_CV, small.CV.ravel())
 
+    def test_pymoo_evaluator_fallback_uses_only_the_public_interface(self, monkeypatch):
+        p = get_problem("bnh")
+        fast = minimize(p, MOPSO(pop_size=30), ("n_gen", 20), seed=7)
+
+        def private(*args, **kwargs):
+            raise AssertionError("the fallback built Individuals from pymoo's private layout")
+
+        monkeypatch.setattr(M, "_new_population", private)
+        slow = minimize(p, MOPSO(pop_size=30, evaluator=Evaluator()), ("n_gen", 20), seed=7)
+        np.testing.assert_array_equal(fast.F, slow.F)
+        np.testing.assert_array_equal(fast.X, slow.X)
+        # the front is read through pymoo's Population interface, like any algorithm's
+        F, feas = slow.algorithm.opt.get("F", "feas")
+        np.testing.assert_array_equal(F[feas.ravel()], slow.F)
+
     def test_callback_verbose_and_history(self, capsys):
         class Count(Callback):
             def notify(self, algorithm):
@@ -416,15 +431,22 @@ class TestPymooIntegration:
         assert np.all(algorithm.V == 0.0)
         assert X.mean() == pytest.approx(0.5, abs=0.01)
 
-    def test_rejects_bad_options(self):
-        with pytest.raises(ValueError):
-            MOPSO(boundary="wrap")
-        with pytest.raises(ValueError):
-            MOPSO(velocity="fast")
-        with pytest.raises(ValueError):
-            MOPSO(mutation="gauss")
-        with pytest.raises(ValueError, match="^n_div must be positive, got 0$"):
-            MOPSO(n_div=0)
+    @pytest.mark.parametrize("kwargs, key, rule", [
+        ({"boundary": "wrap"}, "algorithm.boundary", "must be one of bound, random"),
+        ({"velocity": "fast"}, "algorithm.velocity", "must be one of coello, smpso"),
+        ({"mutation": "gauss"}, "algorithm.mutation", "must be one of coello, polynomial, none"),
+        ({"n_div": 0}, "algorithm.n_div", "must be > 0"),
+        ({"archive_size": -3}, "algorithm.archive_size", "must be > 0"),
+        ({"mutation_rate": True}, "algorithm.mutation_rate", "must be > 0"),
+    ])
+    def test_rejects_bad_options_with_typed_errors(self, kwargs, key, rule):
+        from boxpush.errors import InputError
+
+        with pytest.raises(InputError) as info:
+            MOPSO(**kwargs)
+        (value,) = kwargs.values()
+        assert (info.value.key, info.value.value, info.value.rule) == (key, value, rule)
+        assert str(info.value) == f"{key}={value!r}: {rule}"
 
 
 # =========================================================================================

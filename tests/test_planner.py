@@ -167,22 +167,30 @@ def test_calibration_every_seed_reaches_in_10_to_13_steps_at_default_budget(name
         assert 10 <= len(traj.steps) <= 13, (seed, len(traj.steps))
 
 
-def test_front_history_reads_mopso_arrays_like_its_population():
-    from types import SimpleNamespace
-
+@pytest.mark.parametrize("algorithm", ["mopso", "nsga2", "smsemoa"])
+def test_front_history_reads_every_algorithm_through_opt(algorithm):
     from pymoo.optimize import minimize
 
     from boxpush import StepProblem
-    from boxpush.mopso import MOPSO
     from boxpush.planner import _FrontHistory
+    from experiments.algorithms import build_algorithm
 
     arena = load_arena("map1")
-    res = minimize(StepProblem(arena, np.array([5.2, 4.6, 0.69])), MOPSO(pop_size=30),
-                   ("n_eval", 600), seed=1)
-    alg = res.algorithm
-    fast, slow = _FrontHistory(), _FrontHistory()
-    fast.notify(alg)  # uses rep_F / rep_CV
-    slow.notify(SimpleNamespace(opt=alg.opt, evaluator=alg.evaluator))  # the population
-    (n1, f1), (n2, f2) = fast.fronts[0], slow.fronts[0]
-    assert n1 == n2 == 600 and len(f1) > 1
-    np.testing.assert_array_equal(f1, f2)
+    problem = StepProblem(arena, np.array([5.2, 4.6, 0.69]))
+    history = _FrontHistory()
+    res = minimize(problem, build_algorithm({"_target_": _TARGETS[algorithm], "name": algorithm,
+                                             "pop_size": 30}),
+                   ("n_eval", 600), seed=1, callback=history)
+    n, F = history.fronts[-1]
+    assert n == 600 and len(F) > 1 and [k for k, _ in history.fronts] == list(range(30, 601, 30))
+    # independent check: re-evaluate the final front's X and keep the feasible rows
+    out = problem.evaluate(res.X, return_as_dictionary=True)
+    feasible = np.all(out["G"] <= 0, axis=1)
+    np.testing.assert_array_equal(np.sort(F, axis=0), np.sort(out["F"][feasible], axis=0))
+    if algorithm == "mopso":  # MOPSO's own arrays say the same
+        alg = res.algorithm
+        np.testing.assert_array_equal(F, alg.rep_F[alg.rep_CV <= 0])
+
+
+_TARGETS = {"mopso": "boxpush.mopso.MOPSO", "nsga2": "pymoo.algorithms.moo.nsga2.NSGA2",
+            "smsemoa": "pymoo.algorithms.moo.sms.SMSEMOA"}

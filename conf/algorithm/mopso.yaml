@@ -6,7 +6,9 @@ defaults:
   - /mopso_schema@_here_
   - _self_
 
+_target_: boxpush.mopso.MOPSO   # built with hydra.utils.instantiate(_partial_=True)
 name: mopso
+label: MOPSO             # display name in tables
 pop_size: 100            # particles (same key and default as NSGA-II's population)
 archive_size: 100        # repository (external archive) size
 n_div: 30                # adaptive-grid divisions per objective

@@ -7,6 +7,7 @@ defaults:
   - _self_
 
 name: mopso_tuned
+label: MOPSO-tuned
 w: 0.1
 velocity: smpso
 mutation: polynomial

@@ -1,11 +1,17 @@
 # NSGA-II (Deb et al. 2002) as implemented by pymoo: pymoo.algorithms.moo.nsga2.NSGA2.
-# Schema: experiments.config.NSGA2Config.
+# Schema: experiments.config.NSGA2Config. Operators are nested _target_ nodes.
 defaults:
   - /nsga2_schema@_here_
   - _self_
 
+_target_: pymoo.algorithms.moo.nsga2.NSGA2
 name: nsga2
+label: NSGA-II         # display name in tables
 pop_size: 100          # population (same key and default as MOPSO's swarm)
-sbx_eta: 15.0          # SBX crossover distribution index (pymoo default)
-sbx_prob: 0.9          # SBX crossover probability (pymoo default)
-pm_eta: 20.0           # polynomial mutation distribution index (pymoo default)
+crossover:
+  _target_: pymoo.operators.crossover.sbx.SBX
+  eta: 15.0            # SBX distribution index (pymoo default)
+  prob: 0.9            # SBX crossover probability (pymoo default)
+mutation:
+  _target_: pymoo.operators.mutation.pm.PM
+  eta: 20.0            # polynomial mutation distribution index (pymoo default)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
@@ -15,6 +16,8 @@ from pymoo.core.termination import Termination
 from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
+
+from .errors import InputError
 
 __all__ = [
     "MOPSO",
@@ -389,9 +392,12 @@ def max_iter_from_termination(termination: Termination | None, pop_size: int) ->
 # Algorithm
 # =========================================================================================
 
+# The fast path (ArrayEvaluator, the default) builds Individuals from a template's attribute
+# dict: pymoo's private layout, tested on the pinned range pymoo>=0.6.2,<0.7. The fallback
+# (evaluator=Evaluator()) uses only pymoo's public interface and gives identical results.
 _TEMPLATE = Individual()
 # attributes a fresh Individual holds as empty arrays (so an empty (n, 0) result needs no copy)
-_EMPTY_BY_DEFAULT = {k for k in ("F", "G", "H") if np.size(getattr(_TEMPLATE, "_" + k, None)) == 0}
+_EMPTY_BY_DEFAULT = {k for k in ("F", "G", "H") if np.size(getattr(_TEMPLATE, k, None)) == 0}
 # pymoo's default CV config if it is the plain sum form that `total_violation` reproduces
 _DEFAULT_CV = (
     _TEMPLATE.config
@@ -494,7 +500,9 @@ class MOPSO(Algorithm):
     by roulette over occupied hypercubes (fitness ``grid_fitness_x / count``), Coello's
     mutation with rate ``(1 - it / max_it) ** (5 / mutation_rate)``, a repository of
     non-dominated particles truncated in the most crowded hypercubes, and Deb's constraint
-    rules in every comparison. ``res.X`` / ``res.F`` are the final repository.
+    rules in every comparison. ``algorithm.opt`` (a pymoo Population, read like any pymoo
+    algorithm's front) is the repository after every generation; ``res.X`` / ``res.F`` are
+    the final one.
 
     Args:
         pop_size: Number of particles.
@@ -551,12 +559,16 @@ class MOPSO(Algorithm):
             evaluator=ArrayEvaluator() if evaluator is None else evaluator,
             **kwargs,
         )
-        if boundary not in ("bound", "random"):
-            raise ValueError(f"boundary must be 'bound' or 'random', got {boundary!r}")
-        if velocity not in ("coello", "smpso"):
-            raise ValueError(f"velocity must be 'coello' or 'smpso', got {velocity!r}")
-        if mutation not in ("coello", "polynomial", "none"):
-            raise ValueError(f"mutation must be 'coello', 'polynomial' or 'none', got {mutation!r}")
+        # bad arguments raise InputError(key="algorithm.<arg>", ...): the experiment's config
+        # node has the constructor's keys, so the key names what the user typed
+        for name, value, allowed in (
+            ("boundary", boundary, ("bound", "random")),
+            ("velocity", velocity, ("coello", "smpso")),
+            ("mutation", mutation, ("coello", "polynomial", "none")),
+        ):
+            if value not in allowed:
+                raise InputError(f"algorithm.{name}", value,
+                                 f"must be one of {', '.join(allowed)}")
         for name, value in (
             ("pop_size", pop_size),
             ("archive_size", archive_size),
@@ -564,8 +576,8 @@ class MOPSO(Algorithm):
             ("mutation_rate", mutation_rate),
             ("max_iter", max_iter),
         ):
-            if not value > 0:
-                raise ValueError(f"{name} must be positive, got {value!r}")
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
+                raise InputError(f"algorithm.{name}", value, "must be > 0")
         self.pop_size = int(pop_size)
         self.archive_size = int(archive_size)
         self.n_div = int(n_div)
@@ -597,6 +609,9 @@ class MOPSO(Algorithm):
         self.n_max_iter: int = self.max_iter
         self._proposed: Population | None = None
         self._proposed_X: np.ndarray | None = None
+        # ArrayEvaluator: the fast path (private Individual layout, pinned pymoo range);
+        # any other evaluator: pymoo's public Population interface only
+        self._fast = isinstance(self.evaluator, ArrayEvaluator)
 
     # ------------------------------------------------------------------ pymoo hooks
 
@@ -674,28 +689,36 @@ class MOPSO(Algorithm):
     # ------------------------------------------------------------------ helpers
 
     def _arrays(self, pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        # pymoo keeps values per Individual; reading the attributes directly is ~3x faster
-        # than Population.get, and X is reused when `pop` is the batch this swarm proposed
-        if pop is self._proposed:
-            X = self._proposed_X
-        else:
-            X = np.array([ind.X for ind in pop], dtype=float)
+        # X is reused when `pop` is the batch this swarm proposed
+        own = pop is self._proposed
+        if not self._fast:  # pymoo's public interface only
+            X = self._proposed_X if own else pop.get("X").astype(float)
+            F = pop.get("F").astype(float)
+            CV = (pop.get("CV").astype(float).reshape(len(pop), -1)[:, 0] if self._constrained
+                  else np.zeros(len(pop)))
+            return X, F, CV
+        # reading the properties directly is ~3x faster than Population.get
+        X = self._proposed_X if own else np.array([ind.X for ind in pop], dtype=float)
         F = np.array([ind.F for ind in pop], dtype=float)
         if not self._constrained:  # skip pymoo's lazy per-individual CV: zero by definition
             CV = np.zeros(len(pop))
-        elif pop is self._proposed and _DEFAULT_CV and all(ind._CV is None for ind in pop):
-            # our own individuals share pymoo's default config and nobody set CV: compute
-            # pymoo's total violation on the stacked G, H instead of once per individual
+        elif own and _DEFAULT_CV and not any("CV" in ind.evaluated for ind in pop):
+            # our own individuals share pymoo's default config and the problem gave no CV:
+            # compute pymoo's total violation on the stacked G, H instead of once per
+            # individual, and store it (CV setter) so that readers of `opt` need not
             n = len(pop)
             G = np.array([ind.G for ind in pop], dtype=float).reshape(n, -1)
             H = np.array([ind.H for ind in pop], dtype=float).reshape(n, -1)
             CV = total_violation(G, H, _DEFAULT_CV["cv_ieq"]["eps"], _DEFAULT_CV["cv_eq"]["eps"])
+            for ind, cv in zip(pop, CV[:, None], strict=True):
+                ind.CV = cv
         else:
             CV = np.array([ind.CV[0] for ind in pop], dtype=float)
         return X, F, CV
 
     def _propose(self, X: np.ndarray) -> Population:
-        self._proposed, self._proposed_X = _new_population(X), X
+        pop = _new_population(X) if self._fast else Population.new("X", X)
+        self._proposed, self._proposed_X = pop, X
         return self._proposed
 
     def _update_repository(

@@ -23,27 +23,23 @@ AlgorithmFactory = Callable[[], Algorithm]
 
 
 class _FrontHistory(Callback):
-    """Keeps (evaluations so far, current front F) after every iteration."""
+    """Keeps (evaluations so far, current feasible front F) after every iteration.
+
+    Reads every algorithm the same way, through pymoo's public interface: ``algorithm.opt``
+    (the Population of the current optimum), its ``F`` and ``feas``.
+    """
 
     def __init__(self) -> None:
         super().__init__()
         self.fronts: list[tuple[int, np.ndarray]] = []
 
     def notify(self, algorithm: Algorithm) -> None:
-        rep_F, rep_CV = getattr(algorithm, "rep_F", None), getattr(algorithm, "rep_CV", None)
-        if rep_F is not None and rep_CV is not None:
-            # an algorithm that keeps its front as arrays (boxpush.mopso.MOPSO's repository)
-            self.fronts.append((int(algorithm.evaluator.n_eval), rep_F[rep_CV <= 0].copy()))
-            return
         opt = algorithm.opt
         if opt is None or len(opt) == 0:
             F = np.zeros((0, 2))
         else:
-            # read the attributes directly: Population.get("feas") recomputes every
-            # individual's violation in Python and cost ~20 % of a MOPSO step
-            F = np.array([ind.F for ind in opt], dtype=float)
-            G = np.array([ind.G for ind in opt], dtype=float).reshape(len(F), -1)
-            F = F[np.all(G <= 0, axis=1)]  # StepProblem has inequality constraints only
+            F, feas = opt.get("F", "feas")
+            F = np.asarray(F, dtype=float)[np.asarray(feas, dtype=bool).reshape(-1)]
         self.fronts.append((int(algorithm.evaluator.n_eval), F))
 
 

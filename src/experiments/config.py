@@ -4,10 +4,12 @@ The YAML files under ``conf/`` fill these dataclasses in; because the root confi
 a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at composition.
 
 - ``base_config``: the root schema (``Config``), first entry of ``conf/config.yaml``'s defaults.
-- ``mopso_schema``, ``nsga2_schema``: the per-algorithm schemas, first entries of
-  ``conf/algorithm/<name>.yaml``'s defaults (``/<name>_schema@_here_``; stored outside any
-  group so that they are not offered as choices). A new algorithm with its own keys adds a
-  subclass of ``AlgorithmConfig`` here and stores it as ``<name>_schema``.
+- ``mopso_schema``, ``nsga2_schema``, ``smsemoa_schema``: the per-algorithm schemas, first
+  entries of ``conf/algorithm/<name>.yaml``'s defaults (``/<name>_schema@_here_``; stored
+  outside any
+  group so that they are not offered as choices). A new algorithm needs no schema (one YAML
+  with ``_target_``, ``name``, ``label``, ``pop_size`` and its options); for typed keys add a
+  subclass of ``AlgorithmConfig`` here and store it as ``<name>_schema``.
 """
 
 from __future__ import annotations
@@ -64,7 +66,11 @@ class ArenaConfig:
 
 @dataclass
 class AlgorithmConfig:
-    name: str = MISSING  # key of experiments.algorithms.REGISTRY
+    """What every algorithm node has; the other keys are the class's constructor options."""
+
+    _target_: str = MISSING  # the pymoo Algorithm class (hydra.utils.instantiate)
+    name: str = MISSING  # the config name (conf/algorithm/<name>.yaml), used in run names
+    label: str = MISSING  # display name in tables and figures
     pop_size: int = 100  # population / swarm size, the same for every algorithm
 
 
@@ -72,6 +78,8 @@ class AlgorithmConfig:
 class MopsoConfig(AlgorithmConfig):
     """Keyword arguments of boxpush.mopso.MOPSO (see its docstring for their meaning)."""
 
+    _target_: str = "boxpush.mopso.MOPSO"
+    label: str = "MOPSO"
     archive_size: int = 100
     n_div: int = 30
     w: float = 0.4
@@ -89,12 +97,43 @@ class MopsoConfig(AlgorithmConfig):
 
 
 @dataclass
-class NSGA2Config(AlgorithmConfig):
-    """pymoo NSGA2 with its default operators; the SBX and PM parameters are exposed."""
+class SBXConfig:
+    """pymoo's simulated binary crossover (its defaults)."""
 
-    sbx_eta: float = 15.0
-    sbx_prob: float = 0.9
-    pm_eta: float = 20.0
+    _target_: str = "pymoo.operators.crossover.sbx.SBX"
+    eta: float = 15.0  # distribution index
+    prob: float = 0.9  # probability that a pair of parents is crossed
+
+
+@dataclass
+class PMConfig:
+    """pymoo's polynomial mutation (its defaults)."""
+
+    _target_: str = "pymoo.operators.mutation.pm.PM"
+    eta: float = 20.0  # distribution index
+
+
+@dataclass
+class NSGA2Config(AlgorithmConfig):
+    """pymoo NSGA2 with its default operators; SBX and PM are nested _target_ nodes."""
+
+    _target_: str = "pymoo.algorithms.moo.nsga2.NSGA2"
+    label: str = "NSGA-II"
+    crossover: SBXConfig = field(default_factory=SBXConfig)
+    mutation: PMConfig = field(default_factory=PMConfig)
+
+
+@dataclass
+class SMSEMOAConfig(AlgorithmConfig):
+    """pymoo SMSEMOA (Beume et al. 2007): hypervolume-contribution survival, Deb's rules."""
+
+    _target_: str = "pymoo.algorithms.moo.sms.SMSEMOA"
+    label: str = "SMS-EMOA"
+    crossover: SBXConfig = field(default_factory=SBXConfig)
+    mutation: PMConfig = field(default_factory=PMConfig)
+    n_offsprings: int | None = None  # offspring per generation; None: pop_size (pymoo)
+    normalize: bool = True  # normalise objectives before the hypervolume contributions
+    eliminate_duplicates: bool = True
 
 
 @dataclass
@@ -105,7 +144,9 @@ class Config:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     arena: ArenaConfig = MISSING
-    algorithm: AlgorithmConfig = MISSING
+    # Any, not AlgorithmConfig: a one-YAML algorithm may add keys without a schema; a YAML
+    # that starts from its schema (/<name>_schema@_here_) stays typed
+    algorithm: Any = MISSING
 
 
 def register_configs() -> None:
@@ -114,6 +155,7 @@ def register_configs() -> None:
     cs.store(name="base_config", node=Config)
     cs.store(name="mopso_schema", node=MopsoConfig)
     cs.store(name="nsga2_schema", node=NSGA2Config)
+    cs.store(name="smsemoa_schema", node=SMSEMOAConfig)
 
 
 register_configs()
