@@ -18,6 +18,8 @@ commands:
                                                            2 algorithms x 10 seeds = 40 runs
              python -m experiments run --help              config groups and the config
              python -m experiments run --cfg job           print the composed config
+  fronts   every optimiser at the same fixed states, front quality (a Hydra app like run)
+             python -m experiments fronts -m seed=0..9     map1, map2 x mopso, nsga2
   report   (re)write the report of a sweep directory
              python -m experiments report results/sweeps/2026-01-31_12-00-00
 
@@ -143,7 +145,8 @@ def _check_additions(overrides: Sequence[str]) -> None:
             key = ov[1:].partition("=")[0]
             raise UsageError(f"{ov}: cannot delete keys from the config (allowed: setting a "
                              f"value, {key}=VALUE)")
-        if ov.startswith("+") and not ov.lstrip("+").startswith(("hydra.", "hydra/")):
+        if ov.startswith("+") and not ov.lstrip("+").startswith(("hydra.", "hydra/",
+                                                                 "experiment=")):
             key = ov.lstrip("+").partition("=")[0]
             raise UsageError(f"{ov}: cannot add keys to the config (allowed: existing keys, "
                              f"e.g. {key}=VALUE if {key} exists; see run --cfg job)")
@@ -300,7 +303,13 @@ def cmd_report(argv: Sequence[str]) -> int:
     return 0
 
 
-COMMANDS = {"run": cmd_run, "report": cmd_report}
+def cmd_fronts(argv: Sequence[str]) -> int:
+    from .fronts import cli_main
+
+    return cli_main(argv)
+
+
+COMMANDS = {"run": cmd_run, "report": cmd_report, "fronts": cmd_fronts}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

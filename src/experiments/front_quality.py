@@ -1,0 +1,385 @@
+"""Front quality of a ``fronts`` sweep: reference fronts, normalised HV, IGD+, EAF, anytime.
+
+For each arena, distance and state, the **reference front** is the non-dominated union of
+the final fronts of every algorithm and seed at the largest budget of the sweep. Objectives
+are normalised per state by the reference front's ideal and nadir points,
+``f' = (f - ideal) / (nadir - ideal)`` (a zero range counts as 1), and every front is scored
+with one reference point ``REF_POINT = (1.1, 1.1)`` for all algorithms:
+``hv_norm = HV(front') / HV(reference')`` (pymoo's HV; 1 = as good as the reference, 0 for
+no feasible point) and ``igd_plus`` (pymoo's IGD+ to the reference', empty when the front is
+empty). The empirical attainment function (moocore) compares two algorithms at the state
+where their median ``hv_norm`` differ most; anytime curves are the median ``hv_norm`` over
+seeds and states against evaluations and against CPU seconds.
+
+Files (in the sweep folder): ``front_quality.csv`` (one row per job and state; ``cpu_s`` in
+its own last column, everything else byte-identical for the same sweep),
+``front_states.csv``, ``front_anytime.csv``, ``front_eaf_<arena>_<distance>.csv``,
+``front_quality_stats.csv`` (when ``experiments.report.stats`` is available),
+``front_quality.md`` and ``fig_front_*.png``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .fronts import CPU_FILE, FRONTS_FILE, read_job
+
+REF_POINT = np.array([1.1, 1.1])
+GROUP = ["arena", "planner.distance"]  # a reference front is per group and state
+RUN_KEYS = [*GROUP, "budget.evaluations", "algorithm", "seed"]
+METRICS = {"hv_norm": True, "igd_plus": False}  # metric -> higher is better
+
+
+class FrontQualityError(ValueError):
+    """The sweep folder holds no complete fronts job."""
+
+
+def load(sweep_dir: Path) -> tuple[pd.DataFrame, pd.DataFrame, list[dict[str, Any]]]:
+    """(points, cpu, jobs) of every complete job directory under ``sweep_dir``."""
+    points, cpu, jobs = [], [], []
+    for d in sorted(p for p in Path(sweep_dir).iterdir() if p.is_dir()):
+        job = read_job(d)
+        if job is None:
+            continue
+        keys = {k: job[k] for k in RUN_KEYS}
+        f = pd.read_csv(d / FRONTS_FILE)
+        c = pd.read_csv(d / CPU_FILE)
+        for k, v in keys.items():
+            f[k] = v
+            c[k] = v
+        points.append(f)
+        cpu.append(c)
+        jobs.append(job)
+    if not jobs:
+        raise FrontQualityError(f"{sweep_dir}: no complete fronts job (no fronts_job.json)")
+    return pd.concat(points, ignore_index=True), pd.concat(cpu, ignore_index=True), jobs
+
+
+def nondominated(F: np.ndarray) -> np.ndarray:
+    """The distinct non-dominated rows of F (n, 2), sorted by f1 (minimisation)."""
+    if len(F) == 0:
+        return F.reshape(0, 2)
+    F = np.unique(F, axis=0)  # sorted by f1, then f2
+    best = np.minimum.accumulate(F[:, 1])
+    keep = np.ones(len(F), dtype=bool)
+    keep[1:] = F[1:, 1] < best[:-1]
+    return F[keep]
+
+
+def hv(Fn: np.ndarray) -> float:
+    """pymoo's hypervolume of normalised points w.r.t. REF_POINT (0 for none)."""
+    from pymoo.indicators.hv import HV
+
+    if len(Fn) == 0:
+        return 0.0
+    return float(HV(ref_point=REF_POINT).do(Fn))
+
+
+def igd_plus(Fn: np.ndarray, ref_n: np.ndarray) -> float:
+    """pymoo's IGD+ of normalised points to the normalised reference front (nan for none)."""
+    from pymoo.indicators.igd_plus import IGDPlus
+
+    if len(Fn) == 0:
+        return math.nan
+    return float(IGDPlus(ref_n).do(Fn))
+
+
+def reference_fronts(points: pd.DataFrame) -> dict[tuple[Any, ...], dict[str, Any]]:
+    """(arena, distance, state) -> reference front, ideal, nadir, scale and its HV."""
+    out = {}
+    for key, g in points.groupby(GROUP, sort=True):
+        top = g["budget.evaluations"].max()
+        final = g[(g["budget.evaluations"] == top) & (g["checkpoint"] == top)]
+        for state, s in final.groupby("state", sort=True):
+            ref = nondominated(s[["f1_s", "f2_J"]].to_numpy(float))
+            ideal, nadir = ref.min(axis=0), ref.max(axis=0)
+            scale = np.where(nadir > ideal, nadir - ideal, 1.0)
+            ref_n = (ref - ideal) / scale
+            out[(*key, int(state))] = {"front": ref, "ideal": ideal, "nadir": nadir,
+                                       "scale": scale, "front_n": ref_n, "hv": hv(ref_n),
+                                       "budget": int(top)}
+    return out
+
+
+def score(points: pd.DataFrame, refs: dict[tuple[Any, ...], dict[str, Any]],
+          jobs: Sequence[dict[str, Any]]) -> pd.DataFrame:
+    """hv_norm and igd_plus of every job, state and checkpoint (empty fronts included)."""
+    rows = []
+    grouped = {k: g for k, g in points.groupby([*RUN_KEYS, "state", "checkpoint"], sort=False)}
+    for job in jobs:
+        run = tuple(job[k] for k in RUN_KEYS)
+        for st in job["states"]:
+            ref = refs.get((job["arena"], job["planner.distance"], st["index"]))
+            for cp in job["checkpoints"]:
+                g = grouped.get((*run, st["index"], cp))
+                F = (np.zeros((0, 2)) if g is None else g[["f1_s", "f2_J"]].to_numpy(float))
+                if ref is None:  # no algorithm found a feasible point at the top budget
+                    h, i = math.nan, math.nan
+                else:
+                    Fn = (F - ref["ideal"]) / ref["scale"]
+                    h = hv(Fn) / ref["hv"] if ref["hv"] > 0 else math.nan
+                    i = igd_plus(Fn, ref["front_n"])
+                rows.append({**dict(zip(RUN_KEYS, run, strict=True)), "state": st["index"],
+                             "checkpoint": cp, "n_points": len(F), "hv_norm": h,
+                             "igd_plus": i})
+    return pd.DataFrame(rows)
+
+
+def _stats(per_run: pd.DataFrame, baseline: str) -> tuple[pd.DataFrame | None, str]:
+    """experiments.report.stats.compare on the per-run means, if that package is present."""
+    try:
+        from .report.stats import compare  # issue 8a's package; guarded until it is merged
+    except ImportError as exc:
+        return None, (f"statistics not computed: experiments.report.stats is not available "
+                      f"({exc}); they appear once the report package is merged")
+    if baseline not in set(per_run["algorithm"]):
+        return None, f"statistics not computed: baseline {baseline!r} is not in the sweep"
+    df = per_run.copy()
+    stats = compare(df, metrics=list(METRICS), group_keys=[*GROUP, "budget.evaluations"],
+                    baseline=baseline, algorithm_col="algorithm",
+                    higher_is_better=dict(METRICS))
+    return stats, ""
+
+
+def _fig_anytime(curves: pd.DataFrame, arena: str, distance: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4), sharey=True)
+    for alg, g in curves.groupby("algorithm", sort=True):
+        a1.plot(g["checkpoint"], g["median_hv_norm"], marker="o", label=alg)
+        a2.plot(g["median_cpu_s"], g["median_hv_norm"], marker="o", label=alg)
+    a1.set_xlabel("evaluations")
+    a2.set_xlabel("CPU seconds (median, measured)")
+    a2.set_xscale("log")
+    a1.set_ylabel("median normalised HV")
+    a1.legend()
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.suptitle(f"Anytime front quality, {arena} ({distance} distance)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _eaf(final: pd.DataFrame, refs: dict, quality: pd.DataFrame, arena: str, distance: str,
+         algs: list[str], baseline: str, sweep_dir: Path) -> tuple[list[Path], str]:
+    """EAF difference of one algorithm against the baseline at the most different state."""
+    import moocore
+
+    other = [a for a in algs if a != baseline]
+    if baseline not in algs or not other:
+        return [], ""
+    a = other[0]
+    med = quality.groupby(["algorithm", "state"])["hv_norm"].median().unstack(0)
+    if a not in med or baseline not in med:
+        return [], ""
+    gap = (med[a] - med[baseline]).abs().dropna()
+    if gap.empty:
+        return [], ""
+    state = int(gap.idxmax())
+    ref = refs[(arena, distance, state)]
+    sets = {}
+    for alg in (a, baseline):
+        g = final[(final["algorithm"] == alg) & (final["state"] == state)]
+        seeds = sorted(g["seed"].unique())
+        rows = []
+        for k, s in enumerate(seeds, start=1):
+            F = (g[g["seed"] == s][["f1_s", "f2_J"]].to_numpy(float) - ref["ideal"]) / ref["scale"]
+            rows.append(np.column_stack([F, np.full(len(F), k)]))
+        sets[alg] = (np.vstack(rows) if rows else np.zeros((0, 3)), len(seeds))
+    (xa, na), (xb, nb) = sets[a], sets[baseline]
+    if na == 0 or nb == 0 or len(xa) == 0 or len(xb) == 0:
+        return [], ""
+    rect = moocore.eafdiff(xa, xb, rectangles=True)
+    surfaces = []
+    for alg, (x, _) in sets.items():
+        s = moocore.eaf(x[:, :2], x[:, 2], percentiles=[10, 50, 90])
+        surfaces.append(pd.DataFrame({"algorithm": alg, "percentile": s[:, 2],
+                                      "f1_norm": s[:, 0], "f2_norm": s[:, 1]}))
+    csv = sweep_dir / f"front_eaf_{arena}_{distance}.csv"
+    pd.concat(surfaces, ignore_index=True).to_csv(csv, index=False)
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    hi = np.array([1.3, 1.3])
+    n = max(na, nb)
+    for ax, sign, who in ((axes[0], 1, a), (axes[1], -1, baseline)):
+        for x1, y1, x2, y2, d in rect:
+            if d * sign <= 0:
+                continue
+            x2, y2 = min(x2, hi[0]), min(y2, hi[1])
+            ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, lw=0,
+                                   color=plt.cm.Greys(0.25 + 0.75 * abs(d) / n)))
+        for alg, style in ((a, "-"), (baseline, "--")):
+            s = moocore.eaf(sets[alg][0][:, :2], sets[alg][0][:, 2], percentiles=[50])
+            s = s[np.argsort(s[:, 0])]
+            ax.step(s[:, 0], s[:, 1], where="post", ls=style, color="C0" if alg == a else "C3",
+                    label=f"{alg}: median attainment")
+        ax.plot(ref["front_n"][:, 0], ref["front_n"][:, 1], ".", ms=3, color="k",
+                label="reference front")
+        ax.set_xlim(-0.05, hi[0])
+        ax.set_ylim(-0.05, hi[1])
+        ax.set_xlabel("time f1 (normalised)")
+        ax.set_title(f"where {who} attains more often (darker: larger difference)")
+    axes[0].set_ylabel("energy f2 (normalised)")
+    axes[0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"EAF difference {a} vs {baseline}, {arena} state {state} ({distance}), "
+                 f"{na} vs {nb} seeds")
+    fig.tight_layout()
+    png = sweep_dir / f"fig_front_eaf_{arena}_{distance}.png"
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    share = float(np.sum(rect[:, 4] > 0)), float(np.sum(rect[:, 4] < 0))
+    note = (f"{arena} ({distance}), state {state}: {a} vs {baseline}, {int(share[0])} regions "
+            f"attained more often by {a}, {int(share[1])} by {baseline}")
+    return [csv, png], note
+
+
+def write_front_quality(sweep_dir: str | Path, *, baseline: str = "nsga2") -> list[Path]:
+    """Write every front-quality file of a fronts sweep folder; returns the paths."""
+    sweep_dir = Path(sweep_dir)
+    points, cpu, jobs = load(sweep_dir)
+    refs = reference_fronts(points)
+    scores = score(points, refs, jobs)
+    budgets = {j["budget.evaluations"] for j in jobs}
+    is_final = scores["checkpoint"] == scores["budget.evaluations"]
+    quality = scores[is_final].drop(columns="checkpoint").copy()
+    cpu_final = cpu[cpu["checkpoint"] == cpu["budget.evaluations"]]
+    quality = quality.merge(cpu_final[[*RUN_KEYS, "state", "cpu_s"]], on=[*RUN_KEYS, "state"],
+                            how="left")
+    quality = quality.sort_values([*RUN_KEYS, "state"], kind="stable").reset_index(drop=True)
+    files = []
+    path = sweep_dir / "front_quality.csv"
+    quality.to_csv(path, index=False)
+    files.append(path)
+
+    state_rows = []
+    seen = set()
+    for job in jobs:
+        for st in job["states"]:
+            key = (job["arena"], job["planner.distance"], st["index"])
+            if key in seen:
+                continue
+            seen.add(key)
+            ref = refs.get(key)
+            state_rows.append({
+                "arena": key[0], "planner.distance": key[1], "state": key[2],
+                "kind": st["kind"], "note": st["note"], "x_m": st["pose"][0],
+                "y_m": st["pose"][1], "heading_rad": st["pose"][2],
+                "reference_points": 0 if ref is None else len(ref["front"]),
+                "ideal_f1_s": math.nan if ref is None else ref["ideal"][0],
+                "ideal_f2_J": math.nan if ref is None else ref["ideal"][1],
+                "nadir_f1_s": math.nan if ref is None else ref["nadir"][0],
+                "nadir_f2_J": math.nan if ref is None else ref["nadir"][1]})
+    states = pd.DataFrame(state_rows).sort_values(["arena", "planner.distance", "state"])
+    path = sweep_dir / "front_states.csv"
+    states.to_csv(path, index=False)
+    files.append(path)
+
+    # per run: the mean over states (igd_plus over the states with a front)
+    per_run = (quality.groupby(RUN_KEYS, sort=True)
+               .agg(hv_norm=("hv_norm", "mean"), igd_plus=("igd_plus", "mean"),
+                    states=("state", "count"),
+                    empty_states=("n_points", lambda s: int((s == 0).sum())),
+                    cpu_s=("cpu_s", "sum"))
+               .reset_index())
+
+    # anytime: at the largest budget of each group, medians over seeds and states
+    any_rows = []
+    figures = []
+    eaf_notes = []
+    for (arena, distance), g in scores.groupby(GROUP, sort=True):
+        top = g["budget.evaluations"].max()
+        g = g[g["budget.evaluations"] == top]
+        c = cpu[(cpu["arena"] == arena) & (cpu["planner.distance"] == distance)
+                & (cpu["budget.evaluations"] == top)]
+        hv_med = g.groupby(["algorithm", "checkpoint"])["hv_norm"].median()
+        cpu_med = c.groupby(["algorithm", "checkpoint"])["cpu_s"].median()
+        curves = pd.DataFrame({"median_hv_norm": hv_med, "median_cpu_s": cpu_med}).reset_index()
+        curves.insert(0, "planner.distance", distance)
+        curves.insert(0, "arena", arena)
+        curves.insert(2, "budget.evaluations", top)
+        any_rows.append(curves)
+        png = sweep_dir / f"fig_front_anytime_{arena}_{distance}.png"
+        _fig_anytime(curves, arena, distance, png)
+        figures.append(png)
+        fin = points[(points["arena"] == arena) & (points["planner.distance"] == distance)
+                     & (points["budget.evaluations"] == top) & (points["checkpoint"] == top)]
+        qual = quality[(quality["arena"] == arena) & (quality["planner.distance"] == distance)
+                       & (quality["budget.evaluations"] == top)]
+        algs = sorted(qual["algorithm"].unique())
+        made, note = _eaf(fin, refs, qual, arena, distance, algs, baseline, sweep_dir)
+        figures += made
+        if note:
+            eaf_notes.append(note)
+    anytime = pd.concat(any_rows, ignore_index=True)
+    path = sweep_dir / "front_anytime.csv"
+    anytime.to_csv(path, index=False)
+    files.append(path)
+
+    stats, stats_note = _stats(per_run, baseline)
+    if stats is not None:
+        path = sweep_dir / "front_quality_stats.csv"
+        stats.to_csv(path, index=False)
+        files.append(path)
+
+    path = sweep_dir / "front_quality.md"
+    path.write_text(_markdown(per_run, states, stats, stats_note, eaf_notes, figures,
+                              sorted(budgets), baseline))
+    files.append(path)
+    return files + figures
+
+
+def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame | None,
+              stats_note: str, eaf_notes: list[str], figures: list[Path],
+              budgets: list[int], baseline: str) -> str:
+    table = (per_run.groupby([*GROUP, "budget.evaluations", "algorithm"], sort=True)
+             .agg(runs=("seed", "count"), hv_norm_median=("hv_norm", "median"),
+                  hv_norm_min=("hv_norm", "min"), igd_plus_median=("igd_plus", "median"),
+                  empty_states=("empty_states", "sum"),
+                  cpu_s_per_state=("cpu_s", lambda s: float(np.median(s)))))
+    n_states = per_run.groupby(GROUP)["states"].max()
+    table["cpu_s_per_state"] = [v / n_states[k[:2]] for k, v in table["cpu_s_per_state"].items()]
+    lines = [
+        "# Same-state front quality",
+        "",
+        "Every optimiser at the same fixed states of each arena (experiments/front_states.py).",
+        "Per state, the reference front is the non-dominated union of every final front at "
+        f"the largest budget ({max(budgets)} evaluations where present); objectives are "
+        "normalised by its ideal and nadir points, reference point (1.1, 1.1). `hv_norm` = "
+        "HV / HV(reference front), higher is better, 1 at best; `igd_plus` = IGD+ to the "
+        "reference front, lower is better. Per run, both are means over the states "
+        "(IGD+ over the states with a feasible front). CPU s per state are measured "
+        "(median over runs) and are not part of the byte-identical values.",
+        "",
+        table.reset_index().to_markdown(index=False, floatfmt=".4g"),
+        "",
+        "## Statistics",
+        "",
+    ]
+    if stats is not None:
+        lines += [f"Each algorithm against `{baseline}` on the per-run means "
+                  "(experiments.report.stats.compare).", "",
+                  stats.to_markdown(index=False, floatfmt=".4g"), ""]
+    else:
+        lines += [stats_note, ""]
+    lines += ["## Empirical attainment", ""]
+    lines += [f"- {n}" for n in eaf_notes] or ["- (needs the baseline and one other algorithm)"]
+    lines += ["", "## States", "", states.to_markdown(index=False, floatfmt=".4g"), "",
+              "## Figures", ""]
+    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,239 @@
+"""``python -m experiments fronts``: every optimiser at the same fixed states (a Hydra app).
+
+One job = one arena x algorithm x budget x distance x seed: the optimiser runs once at
+every state of ``experiments.front_states.arena_states`` (state i gets the seed
+``boxpush.planner.step_seeds(seed, n_states)[i]``, as step i of ``run`` does) and the
+job directory gets
+
+- ``state_fronts.csv``: the feasible front (``f1_s``, ``f2_J``) at every checkpoint of
+  every state (``checkpoint`` = evaluations of the anytime grid, ``n_eval`` = actual);
+  byte-identical for the same config and seed;
+- ``state_cpu.csv``: CPU seconds of the optimiser at each checkpoint (measured, so kept
+  out of the byte-identical files);
+- ``fronts_job.json`` (written last): the config, its hash and the states.
+
+When the multirun ends, ``experiments.front_quality.write_front_quality`` writes
+``front_quality.csv`` / ``.md`` and figures into the sweep folder. Defaults:
+``conf/fronts.yaml`` (map1, map2 x mopso, nsga2 at 10,000 evaluations per step).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import hydra
+import numpy as np
+import pandas as pd
+from hydra.core.config_store import ConfigStore
+from hydra.core.hydra_config import HydraConfig
+from hydra.experimental.callback import Callback as HydraCallback
+from omegaconf import DictConfig
+from pymoo.core.callback import Callback
+from pymoo.optimize import minimize
+
+from boxpush import StepProblem, make_distance
+from boxpush.planner import step_seeds
+
+from .app import ConfigError, plain_config, validate
+from .config import CONF_DIR, Config
+from .front_states import State, arena_states
+from .runfiles import config_hash
+
+log = logging.getLogger(__name__)
+
+FRONTS_FILE = "state_fronts.csv"
+CPU_FILE = "state_cpu.csv"
+JOB_FILE = "fronts_job.json"
+
+
+@dataclass
+class FrontsOptions:
+    checkpoints: int = 10  # anytime snapshots per state, evenly spaced in evaluations
+    baseline: str = "nsga2"  # algorithm.name the statistics compare the others with
+
+
+@dataclass
+class FrontsConfig(Config):
+    fronts: FrontsOptions = field(default_factory=FrontsOptions)
+
+
+ConfigStore.instance().store(name="fronts_base_config", node=FrontsConfig)
+
+
+def checkpoint_grid(evaluations: int, pop_size: int, n: int) -> list[int]:
+    """Evaluation counts of the anytime snapshots: the first generation, then n even steps."""
+    grid = {min(pop_size, evaluations)}
+    grid |= {max(1, round(evaluations * k / n)) for k in range(1, n + 1)}
+    return sorted(grid)
+
+
+class _Checkpoints(Callback):
+    """After each generation: the feasible front of ``algorithm.opt`` at every grid point passed."""
+
+    def __init__(self, grid: Sequence[int]) -> None:
+        super().__init__()
+        self.grid = list(grid)
+        self.next = 0
+        self.t0 = time.process_time()
+        self.rows: list[tuple[int, int, np.ndarray]] = []  # (checkpoint, n_eval, F)
+        self.cpu: list[tuple[int, int, float]] = []
+
+    def notify(self, algorithm: Any) -> None:
+        n_eval = int(algorithm.evaluator.n_eval)
+        if self.next >= len(self.grid) or n_eval < self.grid[self.next]:
+            return
+        cpu = time.process_time() - self.t0
+        opt = algorithm.opt
+        if opt is None or len(opt) == 0:
+            F = np.zeros((0, 2))
+        else:
+            F, feas = opt.get("F", "feas")
+            F = np.asarray(F, dtype=float)[np.asarray(feas, dtype=bool).reshape(-1)]
+        F = F[np.lexsort((F[:, 1], F[:, 0]))] if len(F) else F
+        while self.next < len(self.grid) and n_eval >= self.grid[self.next]:
+            self.rows.append((self.grid[self.next], n_eval, F))
+            self.cpu.append((self.grid[self.next], n_eval, cpu))
+            self.next += 1
+
+
+def job_name(config: Mapping[str, Any]) -> str:
+    """``<arena>_<algorithm>_e<evaluations>_<distance>_seed<seed>``: a job directory's name."""
+    return (f"{config['arena']['name']}_{config['algorithm']['name']}_e"
+            f"{config['budget']['evaluations']}_{config['planner']['distance']}_seed"
+            f"{config['seed']}")
+
+
+def _write_atomic(path: Path, write: Any) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    write(tmp)
+    os.replace(tmp, path)
+
+
+def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = None,
+            choices: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Run one fronts job into ``output_dir`` (Hydra's by default); returns fronts_job.json."""
+    config = plain_config(cfg)
+    if output_dir is None and HydraConfig.initialized():
+        hc = HydraConfig.get()
+        output_dir, choices = hc.runtime.output_dir, dict(hc.runtime.choices)
+    if output_dir is None:
+        raise ValueError("run_job(): output_dir is required outside a Hydra app")
+    out = Path(output_dir)
+    checked = validate(config, choices)
+    digest = config_hash(config)
+    done = read_job(out)
+    if done is not None and done.get("config_hash") == digest:
+        log.info("%s: skipped, complete (%s)", job_name(config), out)
+        return done
+    opts = config.get("fronts") or {}
+    evaluations = int(config["budget"]["evaluations"])
+    pop = int(config["algorithm"]["pop_size"])
+    grid = checkpoint_grid(evaluations, pop, int(opts.get("checkpoints", 10)))
+    planner = config["planner"]
+    dist = make_distance(planner["distance"], checked.arena, checked.model,
+                         planner["geodesic_cell_m"])
+    states = arena_states(checked.arena, checked.model)
+    seeds = step_seeds(int(config["seed"]), len(states))
+    front_rows: list[dict[str, Any]] = []
+    cpu_rows: list[dict[str, Any]] = []
+    for st in states:
+        problem = StepProblem(checked.arena, np.array(st.pose), checked.model, distance=dist)
+        rec = _Checkpoints(grid)
+        minimize(problem, checked.algorithm(), ("n_eval", evaluations),
+                 seed=int(seeds[st.index]), callback=rec, verbose=False, copy_algorithm=False)
+        for checkpoint, n_eval, F in rec.rows:
+            for f1, f2 in F:
+                front_rows.append({"state": st.index, "checkpoint": checkpoint,
+                                   "n_eval": n_eval, "f1_s": float(f1), "f2_J": float(f2)})
+        for checkpoint, n_eval, cpu in rec.cpu:
+            cpu_rows.append({"state": st.index, "checkpoint": checkpoint, "n_eval": n_eval,
+                             "cpu_s": cpu})
+    out.mkdir(parents=True, exist_ok=True)
+    fronts = pd.DataFrame(front_rows, columns=["state", "checkpoint", "n_eval", "f1_s", "f2_J"])
+    cpu = pd.DataFrame(cpu_rows, columns=["state", "checkpoint", "n_eval", "cpu_s"])
+    _write_atomic(out / FRONTS_FILE, lambda p: fronts.to_csv(p, index=False))
+    _write_atomic(out / CPU_FILE, lambda p: cpu.to_csv(p, index=False))
+    job = {"name": job_name(config), "arena": config["arena"]["name"],
+           "algorithm": config["algorithm"]["name"],
+           "label": config["algorithm"].get("label") or config["algorithm"]["name"],
+           "seed": config["seed"], "budget.evaluations": evaluations,
+           "planner.distance": planner["distance"], "checkpoints": grid,
+           "states": [_state_dict(s) for s in states], "config_hash": digest,
+           "config": config}
+    _write_atomic(out / JOB_FILE,
+                  lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
+    log.info("%s: %d states at %d evaluations into %s", job["name"], len(states), evaluations,
+             out)
+    return job
+
+
+def _state_dict(s: State) -> dict[str, Any]:
+    return {"index": s.index, "kind": s.kind, "pose": list(s.pose), "note": s.note}
+
+
+def read_job(job_dir: Path) -> dict[str, Any] | None:
+    """fronts_job.json of a complete job directory (both CSV files present), else None."""
+    path = Path(job_dir) / JOB_FILE
+    if not (path.is_file() and (path.parent / FRONTS_FILE).is_file()
+            and (path.parent / CPU_FILE).is_file()):
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+class FrontQualityCallback(HydraCallback):
+    """``on_multirun_end``: write front_quality.csv / .md and figures into the sweep folder."""
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from .front_quality import write_front_quality
+
+        sweep_dir = Path(str(config.hydra.sweep.dir))
+        baseline = str(config.get("fronts", {}).get("baseline", "nsga2"))
+        try:
+            files = write_front_quality(sweep_dir, baseline=baseline)
+        except Exception as exc:  # noqa: BLE001 - the jobs are complete; never fail the sweep
+            log.exception("front quality of %s failed", sweep_dir)
+            print(f"error: front quality of {sweep_dir}: {exc}", file=sys.stderr)
+            return
+        log.info("front quality of %s: %s", sweep_dir, ", ".join(f.name for f in files))
+
+
+@hydra.main(version_base="1.3", config_path=str(CONF_DIR), config_name="fronts")
+def main(cfg: DictConfig) -> None:
+    """The Hydra task: one fronts job. Bad input: one line on stderr, exit 2."""
+    try:
+        run_job(cfg)
+    except ConfigError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        sys.exit(2)
+
+
+def cli_main(argv: Sequence[str]) -> int:
+    """``python -m experiments fronts [-m] [overrides]``: validate every job, then run."""
+    from hydra._internal.utils import get_args_parser
+
+    from .cli import prevalidate, rewrite_ranges
+
+    args_list = rewrite_ranges(argv)
+    try:
+        parser = get_args_parser()
+        parser.prog = "python -m experiments fronts"
+        args = parser.parse_args(args_list)
+    except SystemExit as exc:
+        return int(exc.code or 2)
+    if not (args.help or args.hydra_help or args.cfg or args.info):
+        prevalidate(args.overrides, bool(args.multirun), "fronts")
+    sys.argv = ["python -m experiments fronts", *args_list]
+    main()
+    return 0
