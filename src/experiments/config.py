@@ -6,9 +6,9 @@ a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at comp
 - ``base_config``: the root schema (``Config``), first entry of ``conf/config.yaml``'s defaults.
 - ``mopso_schema``, ``nsga2_schema``, ``smsemoa_schema``: the per-algorithm schemas, first
   entries of ``conf/algorithm/<name>.yaml``'s defaults (``/<name>_schema@_here_``; stored
-  outside any group so that they are not offered as choices). A new algorithm needs no schema (one YAML
-  with ``_target_``, ``name``, ``label``, ``pop_size`` and its options); for typed keys add a
-  subclass of ``AlgorithmConfig`` here and store it as ``<name>_schema``.
+  outside any group so that they are not offered as choices). A new algorithm needs no
+  schema (one YAML with ``_target_``, ``name``, ``label``, ``pop_size`` and its options); for
+  typed keys add a subclass of ``AlgorithmConfig`` here and store it as ``<name>_schema``.
 """
 
 from __future__ import annotations
