@@ -446,7 +446,8 @@ class TestPymooIntegration:
             MOPSO(**kwargs)
         (value,) = kwargs.values()
         assert (info.value.key, info.value.value, info.value.rule) == (key, value, rule)
-        assert str(info.value) == f"{key}={value!r}: {rule}"
+        shown = value if isinstance(value, str) else repr(value)  # text echoed as typed
+        assert str(info.value) == f"{key}={shown}: {rule}"
 
 
 # =========================================================================================

@@ -17,7 +17,7 @@ from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 
-from .errors import InputError
+from .errors import InputError, Typed
 
 __all__ = [
     "MOPSO",
@@ -567,7 +567,8 @@ class MOPSO(Algorithm):
             ("mutation", mutation, ("coello", "polynomial", "none")),
         ):
             if value not in allowed:
-                raise InputError(f"algorithm.{name}", value,
+                shown = Typed(value) if isinstance(value, str) else value  # echo as typed
+                raise InputError(f"algorithm.{name}", shown,
                                  f"must be one of {', '.join(allowed)}")
         for name, value in (
             ("pop_size", pop_size),

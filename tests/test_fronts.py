@@ -1,0 +1,212 @@
+"""The same-state ``fronts`` benchmark: states, indicators (hand-worked), the command."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import shapely
+from shapely.geometry import Point, Polygon
+
+from boxpush import ModelParams, load_arena
+from boxpush.kinematics import body_points, to_world
+from experiments import cli
+from experiments.front_quality import (
+    REF_POINT,
+    nondominated,
+    write_front_quality,
+)
+from experiments.front_states import GAP_M, N_LINE, arena_states
+from experiments.fronts import CPU_FILE, FRONTS_FILE, JOB_FILE, checkpoint_grid
+
+# ----------------------------------------------------------------------------- states
+
+
+def _footprint(pose, model):
+    """The box polygon and the two robot discs at ``pose`` as one shapely geometry."""
+    body, radii = body_points(model)
+    pts = to_world(np.asarray(pose), body)
+    box = Polygon(pts[:4])
+    robots = [Point(*pts[k]).buffer(radii[k], quad_segs=64) for k in (4, 5)]
+    return shapely.union_all([box, *robots])
+
+
+@pytest.mark.parametrize("name", ["map1", "map2"])
+def test_states_are_free_deterministic_and_next_to_obstacles(name):
+    arena, model = load_arena(name), ModelParams()
+    states = arena_states(arena, model)
+    assert states == arena_states(arena, model)  # a fixed set
+    assert [s.index for s in states] == list(range(len(states)))
+    kinds = [s.kind for s in states]
+    assert kinds[0] == "line" and states[0].pose == tuple(arena.start)
+    assert 1 <= kinds.count("line") <= N_LINE and kinds.count("obstacle") >= 2
+    xmin, ymin, xmax, ymax = arena.bounds
+    walls = Polygon([(xmin, ymin), (xmax, ymin), (xmax, ymax), (xmin, ymax)]).exterior
+    obstacles = [Polygon(o) for o in arena.obstacles]
+    for s in states:
+        fp = _footprint(s.pose, model)
+        room = min([fp.distance(walls)] + [fp.distance(o) for o in obstacles])
+        assert room >= 2 * model.min_clearance_m - 1e-6, s  # independent check (shapely)
+        assert math.dist(s.pose[:2], arena.goal) > model.epsilon_m
+        if s.kind == "obstacle":
+            k = int(s.note.split()[-1])
+            # GAP_M from its own obstacle, to the resolution of the ray search (0.02 m)
+            assert GAP_M - 1e-6 <= fp.distance(obstacles[k]) <= GAP_M + 0.03, s
+
+
+def test_checkpoint_grid():
+    assert checkpoint_grid(10_000, 100, 10) == [100, 1000, 2000, 3000, 4000, 5000, 6000, 7000,
+                                                8000, 9000, 10000]
+    assert checkpoint_grid(200, 100, 4) == [50, 100, 150, 200]
+
+
+# ----------------------------------------------------------------------------- indicators
+
+
+def test_nondominated_against_brute_force():
+    rng = np.random.default_rng(3)
+    F = np.round(rng.random((200, 2)), 1)  # many ties and duplicates
+    got = nondominated(F)
+    brute = {tuple(p) for p in F
+             if not any(np.all(q <= p) and np.any(q < p) for q in F)}
+    assert {tuple(p) for p in got} == brute and len(got) == len(brute)
+
+
+def _fake_job(sweep: Path, algorithm: str, seed: int, fronts: dict[int, list], budget=100):
+    """A complete job directory whose final fronts (per state) are given in raw units."""
+    name = f"toy_{algorithm}_e{budget}_euclidean_seed{seed}"
+    d = sweep / name
+    d.mkdir(parents=True)
+    rows = [{"state": s, "checkpoint": budget, "n_eval": budget, "f1_s": f1, "f2_J": f2}
+            for s, pts in fronts.items() for f1, f2 in pts]
+    pd.DataFrame(rows, columns=["state", "checkpoint", "n_eval", "f1_s", "f2_J"]).to_csv(
+        d / FRONTS_FILE, index=False)
+    pd.DataFrame([{"state": s, "checkpoint": budget, "n_eval": budget, "cpu_s": 0.5}
+                  for s in fronts]).to_csv(d / CPU_FILE, index=False)
+    job = {"name": name, "arena": "toy", "algorithm": algorithm, "label": algorithm,
+           "seed": seed, "budget.evaluations": budget, "planner.distance": "euclidean",
+           "checkpoints": [budget],
+           "states": [{"index": s, "kind": "line", "pose": [0.0, 0.0, 0.0], "note": "t"}
+                      for s in fronts],
+           "config_hash": "x", "config": {}}
+    (d / JOB_FILE).write_text(json.dumps(job))
+
+
+def test_front_quality_hand_worked(tmp_path):
+    # state 0, raw fronts (time s, energy J). The union's non-dominated set, the reference
+    # front, is {(10, 200), (15, 150), (20, 100)} ((20, 190) is dominated): ideal (10, 100),
+    # nadir (20, 200); normalised {(0, 1), (.5, .5), (1, 0)}; a = {(0, 1), (1, 0)},
+    # b = {(.5, .5), (1, .9)}.
+    _fake_job(tmp_path, "a", 0, {0: [(10.0, 200.0), (20.0, 100.0)]})
+    _fake_job(tmp_path, "b", 0, {0: [(15.0, 150.0), (20.0, 190.0)]})
+    _fake_job(tmp_path, "c", 0, {0: []})  # no feasible point
+    write_front_quality(tmp_path, baseline="a")
+    q = pd.read_csv(tmp_path / "front_quality.csv").set_index("algorithm")
+    # by hand, reference point (1.1, 1.1): HV(ref) = .5 * .1 + .5 * .6 + .1 * 1.1 = 0.46,
+    # HV(a) = 1 * .1 + .1 * 1.1 = 0.21, HV(b) = .6 * .6 = 0.36
+    assert tuple(REF_POINT) == (1.1, 1.1)
+    assert q.loc["a", "hv_norm"] == pytest.approx(0.21 / 0.46)
+    assert q.loc["b", "hv_norm"] == pytest.approx(0.36 / 0.46)
+    assert q.loc["c", "hv_norm"] == 0.0 and math.isnan(q.loc["c", "igd_plus"])
+    # IGD+ (by hand): a misses (.5,.5) by d+ = sqrt(.5^2 + 0) = .5 -> (0 + .5 + 0) / 3
+    assert q.loc["a", "igd_plus"] == pytest.approx(0.5 / 3)
+    # b: to (0,1): d+ = (.5, 0) -> .5; to (.5,.5): 0; to (1,0): (0, .5) -> .5
+    assert q.loc["b", "igd_plus"] == pytest.approx(1.0 / 3)
+    states = pd.read_csv(tmp_path / "front_states.csv")
+    assert states.loc[0, ["ideal_f1_s", "ideal_f2_J", "nadir_f1_s", "nadir_f2_J"]].tolist() \
+        == [10.0, 100.0, 20.0, 200.0]
+    assert states.loc[0, "reference_points"] == 3
+    md = (tmp_path / "front_quality.md").read_text()
+    assert "statistics not computed" in md or "## Statistics" in md
+
+
+def test_front_quality_calls_the_report_statistics_when_present(tmp_path, monkeypatch):
+    calls = {}
+
+    def compare(df, *, metrics, group_keys, baseline, algorithm_col="algorithm",
+                higher_is_better=None):
+        calls.update(df=df.copy(), metrics=metrics, group_keys=group_keys, baseline=baseline,
+                     higher_is_better=higher_is_better)
+        return pd.DataFrame({"metric": ["hv_norm"], "algorithm": ["b"], "baseline": ["a"]})
+
+    fake = types.ModuleType("experiments.report.stats")
+    fake.compare = compare
+    monkeypatch.setitem(sys.modules, "experiments.report.stats", fake)
+    for seed in (0, 1):
+        _fake_job(tmp_path, "a", seed, {0: [(10.0, 200.0), (20.0, 100.0)]})
+        _fake_job(tmp_path, "b", seed, {0: [(15.0, 150.0)]})
+    files = write_front_quality(tmp_path, baseline="a")
+    assert (tmp_path / "front_quality_stats.csv") in files
+    assert calls["metrics"] == ["hv_norm", "igd_plus"] and calls["baseline"] == "a"
+    assert calls["group_keys"] == ["arena", "planner.distance", "budget.evaluations"]
+    assert calls["higher_is_better"] == {"hv_norm": True, "igd_plus": False}
+    df = calls["df"]
+    assert len(df) == 4 and {"algorithm", "seed", "hv_norm", "igd_plus"} <= set(df.columns)
+
+
+# ----------------------------------------------------------------------------- the command
+
+
+def _python_m(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    return subprocess.run([sys.executable, "-m", "experiments", *args], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300)
+
+
+def test_fronts_command_writes_the_report_byte_identical_per_seed(tmp_path):
+    args = ["fronts", "-m", "seed=0..1", "arena=map1", "algorithm=mopso,nsga2",
+            "budget.evaluations=200", "fronts.checkpoints=2", "hydra/launcher=basic"]
+    one, two = tmp_path / "one", tmp_path / "two"
+    for out in (one, two):
+        res = _python_m(*args, f"hydra.sweep.dir={out}", cwd=tmp_path)
+        assert res.returncode == 0, res.stderr
+    for name in ("front_quality.csv", "front_quality.md", "front_states.csv",
+                 "front_anytime.csv", "fig_front_anytime_map1_euclidean.png",
+                 "fig_front_eaf_map1_euclidean.png", "front_eaf_map1_euclidean.csv"):
+        assert (one / name).is_file(), name
+    a, b = (pd.read_csv(d / "front_quality.csv", dtype=str) for d in (one, two))
+    indicators = [c for c in a.columns if not c.startswith("cpu")]
+    assert a.columns[-1] == "cpu_s"
+    pd.testing.assert_frame_equal(a[indicators], b[indicators])
+    assert len(a) == 4 * len(arena_states(load_arena("map1")))
+    for job in sorted(p.name for p in one.iterdir() if (p / JOB_FILE).is_file()):
+        assert (one / job / FRONTS_FILE).read_bytes() == (two / job / FRONTS_FILE).read_bytes()
+    assert {p.name for p in one.iterdir() if p.is_dir() and not p.name.startswith(".")} == {
+        f"map1_{a}_e200_euclidean_seed{s}" for a in ("mopso", "nsga2") for s in (0, 1)}
+    # normalised HV is in [0, 1] (the reference front is the union of these very fronts)
+    hv = a["hv_norm"].astype(float)
+    assert hv.between(0, 1 + 1e-12).all() and hv.max() > 0.5
+
+
+@pytest.mark.parametrize("args, line", [
+    (["budget.evaluations=0"], "error: budget.evaluations=0: must be a positive integer"),
+    (["algorithm.boundary=wrap"], "error: algorithm.boundary=wrap: must be one of bound, "
+                                  "random"),
+    (["algorithm=nsga2", "algorithm.crossover.eta=x"],
+     "error: algorithm.crossover.eta=x: must be a number"),
+    (["fronts.checkpoints=many"], "error: fronts.checkpoints=many: must be an integer"),
+])
+def test_fronts_bad_input_is_one_line_exit_2(args, line, tmp_path, capsys):
+    out = tmp_path / "out"
+    code = cli.main(["fronts", *args, f"hydra.run.dir={out}", f"hydra.sweep.dir={out}"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.startswith(line), err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_fronts_bad_input_subprocess(tmp_path):
+    out = tmp_path / "out"
+    res = _python_m("fronts", "algorithm.n_div=0", f"hydra.run.dir={out}", cwd=tmp_path)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr == "error: algorithm.n_div=0: must be > 0\n"
+    assert not out.exists()
