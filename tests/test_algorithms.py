@@ -1,0 +1,136 @@
+"""Algorithms from their config: one YAML per algorithm, typed errors, experiment overlays."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from omegaconf import OmegaConf
+
+from boxpush import load_arena, plan
+from boxpush.errors import InputError
+from experiments import cli
+from experiments.algorithms import algorithm_factory, algorithm_label, build_algorithm
+from experiments.app import plain_config, validate
+from experiments.config import CONF_DIR
+
+
+@pytest.fixture()
+def conf_copy(tmp_path):
+    """A copy of conf/ that a test may add files to."""
+    dst = tmp_path / "conf"
+    shutil.copytree(CONF_DIR, dst)
+    return dst
+
+
+def _compose(conf_dir, *overrides):
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir), version_base="1.3"):
+            return compose("config", overrides=list(overrides), return_hydra_config=True)
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def test_a_new_pymoo_algorithm_is_one_yaml_file(conf_copy):
+    # no schema, no code: _target_, name, label, pop_size and an option of the class
+    (conf_copy / "algorithm" / "spea2.yaml").write_text(
+        "_target_: pymoo.algorithms.moo.spea2.SPEA2\nname: spea2\nlabel: SPEA2\n"
+        "pop_size: 20\nn_offsprings: 10\n")
+    cfg = _compose(conf_copy, "algorithm=spea2", "budget.evaluations=100",
+                   "planner.max_steps=2")
+    checked = validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
+    alg = checked.algorithm()
+    from pymoo.algorithms.moo.spea2 import SPEA2
+
+    assert type(alg) is SPEA2 and alg.pop_size == 20 and alg.n_offsprings == 10
+    assert checked.algorithm() is not alg  # a fresh one per step
+    traj = plan(checked.arena, checked.algorithm, 0, evaluations=100, max_steps=2,
+                keep_history=True)
+    assert len(traj.steps) == 2 and all(len(s.front_F) for s in traj.steps)
+    assert all(s.evaluations >= 100 for s in traj.steps)
+    assert traj.steps[0].history and traj.steps[0].history[-1][0] == traj.steps[0].evaluations
+    assert algorithm_label(OmegaConf.to_container(cfg.algorithm)) == "SPEA2"
+
+
+def test_an_unknown_option_of_a_schema_less_yaml_is_a_typed_error(conf_copy):
+    (conf_copy / "algorithm" / "spea2.yaml").write_text(
+        "_target_: pymoo.algorithms.moo.spea2.SPEA2\nname: spea2\nlabel: SPEA2\n"
+        "pop_size: 20\nn_ofsprings: 10\n")
+    node = OmegaConf.to_container(_compose(conf_copy, "algorithm=spea2").algorithm)
+    with pytest.raises(InputError) as info:
+        build_algorithm(node)
+    assert (info.value.key, info.value.value) == ("algorithm.n_ofsprings", 10)
+    assert "not an option of pymoo.algorithms.moo.spea2.SPEA2" in info.value.rule
+
+
+@pytest.mark.parametrize("node, key", [
+    ({"name": "x", "pop_size": 10}, "algorithm._target_"),
+    ({"_target_": "pymoo.algorithms.moo.nope.NOPE", "name": "x", "pop_size": 10},
+     "algorithm._target_"),
+    ({"_target_": "numpy.ndarray", "name": "x", "pop_size": 10}, "algorithm._target_"),
+    ({"_target_": "boxpush.mopso.MOPSO", "name": "x", "pop_size": 0}, "algorithm.pop_size"),
+    ({"_target_": "boxpush.mopso.MOPSO", "name": "x", "pop_size": 10, "w": 0.4,
+      "velocity": "warp"}, "algorithm.velocity"),
+])
+def test_bad_algorithm_nodes_raise_input_error(node, key):
+    with pytest.raises(InputError) as info:
+        algorithm_factory(node)
+    assert info.value.key == key and "\n" not in str(info.value)
+
+
+def test_factory_builds_fresh_operators_every_call():
+    node = OmegaConf.to_container(_compose(CONF_DIR, "algorithm=nsga2").algorithm)
+    make = algorithm_factory(node)
+    a, b = make(), make()
+    assert a is not b and a.mating.crossover is not b.mating.crossover
+    assert float(a.mating.crossover.eta.value) == 15.0 and a.mating.crossover.prob.value == 0.9
+    assert float(a.mating.mutation.eta.value) == 20.0
+
+
+def test_nsga2_config_builds_what_the_paper_runs_used():
+    # the previous hard-coded factory: NSGA2(pop_size, SBX(eta=15, prob=0.9), PM(eta=20))
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.operators.crossover.sbx import SBX
+    from pymoo.operators.mutation.pm import PM
+
+    arena = load_arena("map1")
+    node = OmegaConf.to_container(_compose(CONF_DIR, "algorithm=nsga2").algorithm)
+    new = plan(arena, algorithm_factory(node), 3, evaluations=500, max_steps=2,
+               keep_history=False)
+    old = plan(arena, lambda: NSGA2(pop_size=100, crossover=SBX(eta=15.0, prob=0.9),
+                                    mutation=PM(eta=20.0)), 3, evaluations=500, max_steps=2,
+               keep_history=False)
+    for s, t in zip(new.steps, old.steps, strict=True):
+        np.testing.assert_array_equal(s.front_F, t.front_F)
+
+
+# ----------------------------------------------------------------------------- overlays
+
+
+def test_paper_overlay_is_the_default_sweep():
+    base, paper = _compose(CONF_DIR), _compose(CONF_DIR, "+experiment=paper")
+    assert plain_config(base) == plain_config(paper)
+    assert dict(paper.hydra.sweeper.params) == dict(base.hydra.sweeper.params) == {
+        "arena": "map1,map2", "algorithm": "mopso,nsga2"}
+    assert cli.sweep_jobs(["seed=range(0,10)"], dict(paper.hydra.sweeper.params)) == \
+        cli.sweep_jobs(["seed=range(0,10)"], dict(base.hydra.sweeper.params))
+
+
+def test_extended_overlay_sweeps_every_arena_algorithm_budget_and_distance():
+    ext = _compose(CONF_DIR, "+experiment=extended")
+    params = {k: v.split(",") for k, v in ext.hydra.sweeper.params.items()}
+    assert params["arena"] == ["map1", "map2", "passage", "utrap", "slalom", "large"]
+    assert params["algorithm"] == ["mopso", "mopso_tuned", "nsga2", "smsemoa"]
+    assert len(params["budget.evaluations"]) >= 3
+    assert params["planner.distance"] == ["euclidean", "geodesic"]
+    for name in params["algorithm"]:
+        assert (CONF_DIR / "algorithm" / f"{name}.yaml").is_file()
+    assert plain_config(ext) == plain_config(_compose(CONF_DIR))  # the overlay only sweeps
+
+
+def test_paper_overlay_passes_the_cli_validation():
+    assert cli.prevalidate(["+experiment=paper", "seed=range(0,10)"], True) == 40
