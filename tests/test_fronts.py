@@ -170,7 +170,8 @@ def test_fronts_command_writes_the_report_byte_identical_per_seed(tmp_path):
         assert res.returncode == 0, res.stderr
     for name in ("front_quality.csv", "front_quality.md", "front_states.csv",
                  "front_anytime.csv", "fig_front_anytime_map1_euclidean.png",
-                 "fig_front_eaf_map1_euclidean.png", "front_eaf_map1_euclidean.csv"):
+                 "fig_front_eaf_map1_euclidean_mopso_vs_nsga2.png",
+                 "front_eaf_map1_euclidean_mopso_vs_nsga2.csv"):
         assert (one / name).is_file(), name
     a, b = (pd.read_csv(d / "front_quality.csv", dtype=str) for d in (one, two))
     indicators = [c for c in a.columns if not c.startswith("cpu")]

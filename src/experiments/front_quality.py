@@ -13,7 +13,7 @@ seeds and states against evaluations and against CPU seconds.
 
 Files (in the sweep folder): ``front_quality.csv`` (one row per job and state; ``cpu_s`` in
 its own last column, everything else byte-identical for the same sweep),
-``front_states.csv``, ``front_anytime.csv``, ``front_eaf_<arena>_<distance>.csv``,
+``front_states.csv``, ``front_anytime.csv``, ``front_eaf_<arena>_<distance>_<a>_vs_<b>.csv``,
 ``front_quality_stats.csv`` (when ``experiments.report.stats`` is available),
 ``front_quality.md`` and ``fig_front_*.png``.
 """
@@ -171,14 +171,10 @@ def _fig_anytime(curves: pd.DataFrame, arena: str, distance: str, path: Path) ->
 
 
 def _eaf(final: pd.DataFrame, refs: dict, quality: pd.DataFrame, arena: str, distance: str,
-         algs: list[str], baseline: str, sweep_dir: Path) -> tuple[list[Path], str]:
-    """EAF difference of one algorithm against the baseline at the most different state."""
+         a: str, baseline: str, sweep_dir: Path) -> tuple[list[Path], str]:
+    """EAF difference of algorithm ``a`` against the baseline at their most different state."""
     import moocore
 
-    other = [a for a in algs if a != baseline]
-    if baseline not in algs or not other:
-        return [], ""
-    a = other[0]
     med = quality.groupby(["algorithm", "state"])["hv_norm"].median().unstack(0)
     if a not in med or baseline not in med:
         return [], ""
@@ -205,47 +201,65 @@ def _eaf(final: pd.DataFrame, refs: dict, quality: pd.DataFrame, arena: str, dis
         s = moocore.eaf(x[:, :2], x[:, 2], percentiles=[10, 50, 90])
         surfaces.append(pd.DataFrame({"algorithm": alg, "percentile": s[:, 2],
                                       "f1_norm": s[:, 0], "f2_norm": s[:, 1]}))
-    csv = sweep_dir / f"front_eaf_{arena}_{distance}.csv"
+    stem = f"{arena}_{distance}_{a}_vs_{baseline}"
+    csv = sweep_dir / f"front_eaf_{stem}.csv"
     pd.concat(surfaces, ignore_index=True).to_csv(csv, index=False)
 
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
+    from matplotlib.collections import PolyCollection
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
-    hi = np.array([1.3, 1.3])
     n = max(na, nb)
-    for ax, sign, who in ((axes[0], 1, a), (axes[1], -1, baseline)):
-        for x1, y1, x2, y2, d in rect:
-            if d * sign <= 0:
-                continue
-            x2, y2 = min(x2, hi[0]), min(y2, hi[1])
-            ax.add_patch(Rectangle((x1, y1), x2 - x1, y2 - y1, lw=0,
-                                   color=plt.cm.Greys(0.25 + 0.75 * abs(d) / n)))
-        for alg, style in ((a, "-"), (baseline, "--")):
-            s = moocore.eaf(sets[alg][0][:, :2], sets[alg][0][:, 2], percentiles=[50])
-            s = s[np.argsort(s[:, 0])]
-            ax.step(s[:, 0], s[:, 1], where="post", ls=style, color="C0" if alg == a else "C3",
-                    label=f"{alg}: median attainment")
-        ax.plot(ref["front_n"][:, 0], ref["front_n"][:, 1], ".", ms=3, color="k",
-                label="reference front")
-        ax.set_xlim(-0.05, hi[0])
-        ax.set_ylim(-0.05, hi[1])
-        ax.set_xlabel("time f1 (normalised)")
-        ax.set_title(f"where {who} attains more often (darker: larger difference)")
-    axes[0].set_ylabel("energy f2 (normalised)")
-    axes[0].legend(fontsize=8, loc="upper right")
+    # bottom row: a zoom on the knee of the reference front (closest to the ideal point,
+    # where the planner's decision rule picks), since the bands are thin at full scale
+    knee = ref["front_n"][np.argmin(np.hypot(ref["front_n"][:, 0], ref["front_n"][:, 1]))]
+    views = ((-0.05, REF_POINT[0] + 0.2, -0.05, REF_POINT[1] + 0.2),
+             (knee[0] - 0.08, knee[0] + 0.08, knee[1] - 0.08, knee[1] + 0.08))
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9))
+    medians = {}
+    for alg in (a, baseline):
+        s = moocore.eaf(sets[alg][0][:, :2], sets[alg][0][:, 2], percentiles=[50])
+        medians[alg] = s[np.argsort(s[:, 0])]
+    for row, (xl, xh, yl, yh) in enumerate(views):
+        for col, (sign, who) in enumerate(((1, a), (-1, baseline))):
+            ax = axes[row, col]
+            r = rect[rect[:, 4] * sign > 0]
+            x1, y1 = r[:, 0], r[:, 1]
+            x2, y2 = np.minimum(r[:, 2], views[0][1]), np.minimum(r[:, 3], views[0][3])
+            # one collection: tens of thousands of separate patches take minutes to draw
+            verts = np.stack([np.column_stack(c) for c in
+                              ((x1, y1), (x2, y1), (x2, y2), (x1, y2))], axis=1)
+            ax.add_collection(PolyCollection(verts, facecolors=plt.cm.Greys(
+                0.25 + 0.75 * np.abs(r[:, 4]) / n), edgecolors="none", linewidths=0))
+            for alg, style in ((a, "-"), (baseline, "--")):
+                ax.step(medians[alg][:, 0], medians[alg][:, 1], where="post", ls=style,
+                        color="C0" if alg == a else "C3", label=f"{alg}: median attainment")
+            ax.plot(ref["front_n"][:, 0], ref["front_n"][:, 1], ".", ms=3, color="k",
+                    label="reference front")
+            ax.set_xlim(xl, xh)
+            ax.set_ylim(yl, yh)
+            ax.set_xlabel("time f1 (normalised)")
+            ax.set_ylabel("energy f2 (normalised)")
+            ax.set_title(f"where {who} attains more often" + (" (zoom: knee)" if row else ""),
+                         fontsize=10)
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    # advantage: area of the normalised box [0, 1.1]^2 weighted by the difference in the
+    # fraction of runs attaining it
+    cx1, cy1 = np.clip(rect[:, 0], 0, REF_POINT[0]), np.clip(rect[:, 1], 0, REF_POINT[1])
+    cx2, cy2 = np.clip(rect[:, 2], 0, REF_POINT[0]), np.clip(rect[:, 3], 0, REF_POINT[1])
+    weight = (cx2 - cx1) * (cy2 - cy1) * rect[:, 4] / n
+    adv_a, adv_b = float(weight[weight > 0].sum()), float(-weight[weight < 0].sum())
     fig.suptitle(f"EAF difference {a} vs {baseline}, {arena} state {state} ({distance}), "
-                 f"{na} vs {nb} seeds")
+                 f"{na} vs {nb} seeds; darker: larger difference in runs attaining")
     fig.tight_layout()
-    png = sweep_dir / f"fig_front_eaf_{arena}_{distance}.png"
-    fig.savefig(png, dpi=110)
+    png = sweep_dir / f"fig_front_eaf_{stem}.png"
+    fig.savefig(png, dpi=100)
     plt.close(fig)
-    share = float(np.sum(rect[:, 4] > 0)), float(np.sum(rect[:, 4] < 0))
-    note = (f"{arena} ({distance}), state {state}: {a} vs {baseline}, {int(share[0])} regions "
-            f"attained more often by {a}, {int(share[1])} by {baseline}")
+    note = (f"{arena} ({distance}), state {state} (largest median hv_norm gap): {a} vs "
+            f"{baseline}, attainment advantage (area x run fraction in the normalised "
+            f"[0, 1.1]^2 box) {adv_a:.4f} for {a}, {adv_b:.4f} for {baseline}")
     return [csv, png], note
 
 
@@ -322,10 +336,13 @@ def write_front_quality(sweep_dir: str | Path, *, baseline: str = "nsga2") -> li
         qual = quality[(quality["arena"] == arena) & (quality["planner.distance"] == distance)
                        & (quality["budget.evaluations"] == top)]
         algs = sorted(qual["algorithm"].unique())
-        made, note = _eaf(fin, refs, qual, arena, distance, algs, baseline, sweep_dir)
-        figures += made
-        if note:
-            eaf_notes.append(note)
+        for a in (algs if baseline in algs else []):
+            if a == baseline:
+                continue
+            made, note = _eaf(fin, refs, qual, arena, distance, a, baseline, sweep_dir)
+            figures += made
+            if note:
+                eaf_notes.append(note)
     anytime = pd.concat(any_rows, ignore_index=True)
     path = sweep_dir / "front_anytime.csv"
     anytime.to_csv(path, index=False)
