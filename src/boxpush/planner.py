@@ -26,20 +26,28 @@ class _FrontHistory(Callback):
     """Keeps (evaluations so far, current feasible front F) after every iteration.
 
     Reads every algorithm the same way, through pymoo's public interface: ``algorithm.opt``
-    (the Population of the current optimum), its ``F`` and ``feas``.
+    (the Population of the current optimum) and each member's ``F`` and ``feas``.
     """
 
     def __init__(self) -> None:
         super().__init__()
         self.fronts: list[tuple[int, np.ndarray]] = []
+        # an evaluated Individual does not change, and most of the front survives from one
+        # generation to the next: read each member once (reading ~100 properties per
+        # generation cost ~20 % of a MOPSO step)
+        self._seen: dict[Any, tuple[np.ndarray, bool]] = {}
 
     def notify(self, algorithm: Algorithm) -> None:
         opt = algorithm.opt
-        if opt is None or len(opt) == 0:
-            F = np.zeros((0, 2))
-        else:
-            F, feas = opt.get("F", "feas")
-            F = np.asarray(F, dtype=float)[np.asarray(feas, dtype=bool).reshape(-1)]
+        seen = self._seen
+        rows = []
+        for ind in () if opt is None else opt:
+            row = seen.get(ind)
+            if row is None:
+                row = seen[ind] = (np.asarray(ind.F, dtype=float), bool(ind.feas))
+            if row[1]:
+                rows.append(row[0])
+        F = np.array(rows, dtype=float).reshape(len(rows), -1) if rows else np.zeros((0, 2))
         self.fronts.append((int(algorithm.evaluator.n_eval), F))
 
 
