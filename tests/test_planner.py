@@ -192,5 +192,33 @@ def test_front_history_reads_every_algorithm_through_opt(algorithm):
         np.testing.assert_array_equal(F, alg.rep_F[alg.rep_CV <= 0])
 
 
+def test_front_history_equals_mopso_repository_after_every_generation():
+    # the history reads each member of opt once; check every generation against MOPSO's
+    # own repository arrays, recorded by a second callback in the same run
+    from pymoo.core.callback import Callback
+    from pymoo.optimize import minimize
+
+    from boxpush import StepProblem
+    from boxpush.mopso import MOPSO
+    from boxpush.planner import _FrontHistory
+
+    class Both(Callback):
+        def __init__(self):
+            super().__init__()
+            self.history, self.arrays = _FrontHistory(), []
+
+        def notify(self, algorithm):
+            self.history.notify(algorithm)
+            self.arrays.append(algorithm.rep_F[algorithm.rep_CV <= 0].copy())
+
+    both = Both()
+    arena = load_arena("map1")
+    minimize(StepProblem(arena, np.array([5.2, 4.6, 0.69])), MOPSO(pop_size=30),
+             ("n_eval", 1500), seed=4, callback=both)
+    assert len(both.arrays) == len(both.history.fronts) == 50
+    for (_, F), R in zip(both.history.fronts, both.arrays, strict=True):
+        np.testing.assert_array_equal(F, R)
+
+
 _TARGETS = {"mopso": "boxpush.mopso.MOPSO", "nsga2": "pymoo.algorithms.moo.nsga2.NSGA2",
             "smsemoa": "pymoo.algorithms.moo.sms.SMSEMOA"}
