@@ -26,6 +26,8 @@ commands:
                                                            2 algorithms x 10 seeds = 40 runs
              python -m experiments run --help              config groups and the config
              python -m experiments run --cfg job           print the composed config
+  fronts   every optimiser at the same fixed states, front quality (a Hydra app like run)
+             python -m experiments fronts -m seed=0..9     map1, map2 x mopso, nsga2
   report   (re)write the report of a sweep directory
              python -m experiments report results/sweeps/2026-01-31_12-00-00
   view     open a run, or one arena's runs side by side, in rerun (view --help; --web)
@@ -438,7 +440,13 @@ def cmd_view(argv: Sequence[str]) -> int:
     return view_main(argv)
 
 
-COMMANDS = {"run": cmd_run, "report": cmd_report, "view": cmd_view}
+def cmd_fronts(argv: Sequence[str]) -> int:
+    from .fronts import cli_main
+
+    return cli_main(argv)
+
+
+COMMANDS = {"run": cmd_run, "report": cmd_report, "view": cmd_view, "fronts": cmd_fronts}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
