@@ -42,6 +42,19 @@ planner:
   progress_tol_m: 0.001    # [m] a step gaining less than this towards the goal stalls
   stall_patience: 3        # this many stalled steps in a row end the run as stuck
 
+# Noisy sensing and acting (boxpush.noise; docs/model.md "Noise"): all zero is the paper's
+# noise-free model, and then the runs are byte-identical to the reference.
+noise:
+  pose_xy_m: 0.0           # [m] perceived box centre: Gaussian error per axis, per step
+  pose_heading_rad: 0.0    # [rad] perceived heading error, per step
+  clearance_m: 0.0         # [m] measured clearance error, per evaluation (penalty and constraint)
+  objective_rel: 0.0       # each objective value times (1 + N(0, this)), per evaluation
+  alpha_rel: 0.0           # executed turn = commanded * (1 + N(0, this))
+  d_rel: 0.0               # executed push = commanded * (1 + N(0, this))
+  margin_k: 0.0            # plan with clearance >= min_clearance_m + margin_k * clearance_m
+  max_collisions: 1        # the run ends "collided" after this many contacts
+  resample_evaluations: 0  # of each step's budget, kept back to resample the final front
+
 output:
   recording: true          # write recording.rrd (rerun) into every run directory
 

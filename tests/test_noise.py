@@ -147,3 +147,88 @@ def test_resampling_with_too_small_a_reserve_changes_nothing():
     F = np.ones((5, 2))
     rs = resample_front(problem, X, F, reserve=4)
     assert rs.samples == 0 and np.array_equal(rs.F, F) and problem.n_evals == 0
+
+
+HEAVY = NoiseParams(pose_xy_m=0.05, pose_heading_rad=0.05, clearance_m=0.05,
+                    objective_rel=0.05, alpha_rel=0.8, d_rel=0.8, max_collisions=2)
+
+
+def _noisy_run(seed, noise=HEAVY, resample=0):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from boxpush import load_arena, plan
+
+    return plan(load_arena("map1"), NSGA2(pop_size=20), seed, evaluations=400,
+                max_steps=12, noise=noise, resample_evaluations=resample)
+
+
+def test_noisy_runs_are_deterministic_per_seed():
+    from experiments.runfiles import NOISE_COLUMNS, steps_csv
+
+    a, b, c = (steps_csv(_noisy_run(s)) for s in (0, 0, 1))
+    assert a == b and a != c
+    assert a.splitlines()[0].endswith(",".join(NOISE_COLUMNS))
+
+
+def test_noise_free_runs_keep_the_paper_columns_and_values():
+    from experiments.runfiles import STEPS_COLUMNS, steps_csv
+
+    off, zero = _noisy_run(0, NoiseParams()), _noisy_run(0, NoiseParams(margin_k=3.0))
+    assert steps_csv(off) == steps_csv(zero)
+    assert steps_csv(off).splitlines()[0] == ",".join(STEPS_COLUMNS)
+
+
+def test_true_motion_rebuilt_from_steps_csv_agrees_with_shapely(tmp_path):
+    """Independent check: from steps.csv alone, redo each executed motion and sample it."""
+    import csv
+    import io
+
+    from experiments.runfiles import steps_csv
+
+    contacts = 0
+    for seed in range(4):
+        traj = _noisy_run(seed)
+        rows = list(csv.DictReader(io.StringIO(steps_csv(traj))))
+        for r in rows:
+            f = {k: float(v) for k, v in r.items()}
+            pose = np.array([f["x"], f["y"], f["heading"]])
+            x = np.array([f["alpha_executed"], f["d1"], f["f_rot"], f["f_trans"],
+                          f["d_executed"]])
+            s = np.linspace(0, 2, 121)
+            X = np.repeat(x[None], len(s), axis=0)
+            X[:, 0] = x[0] * np.clip(s, 0, 1)
+            X[:, 4] = x[4] * np.clip(s - 1, 0, 1)
+            _, _, ends = step_poses(pose, X, P)
+            assert np.allclose(ends[-1], [f["x_next"], f["y_next"], f["heading_next"]],
+                               atol=1e-9)
+            arena = _map1()
+            dense = min(_clearance_in(arena, e) for e in ends)
+            # the motion never overlaps an obstacle, and the recorded swept clearance is
+            # the least clearance of the motion (dense samples can only be farther)
+            assert dense >= 0.0
+            assert dense >= f["swept_clearance"] - 1e-6
+            if int(f["contact"]):
+                contacts += 1
+                assert f["swept_clearance"] >= CONTACT_GAP_M - 1e-6
+                assert dense < CONTACT_GAP_M + 0.05  # it did stop next to something
+        if traj.collisions >= HEAVY.max_collisions:
+            assert traj.status == "collided" and "contact number" in traj.message
+    assert contacts > 0  # the heavy noise does make contacts: the check above ran
+
+
+def _map1():
+    from boxpush import load_arena
+
+    return load_arena("map1")
+
+
+def _clearance_in(arena, pose):
+    fp = footprint(pose)
+    walls = box(*arena.bounds).exterior
+    return min(fp.distance(walls), *(fp.distance(Polygon(o)) for o in arena.obstacles))
+
+
+def test_resampling_inside_the_planner_stays_in_the_budget():
+    traj = _noisy_run(0, resample=100)
+    assert all(s.evaluations <= 400 for s in traj.steps)
+    assert all(s.noisy.resampled > 0 for s in traj.steps)

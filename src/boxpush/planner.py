@@ -17,9 +17,11 @@ from .arena import Arena
 from .decision import choose, hypervolume_2d
 from .distance import EuclideanDistance, GeodesicDistance, make_distance
 from .feasibility import check_grid_size, check_start_clearance
+from .noise import NoiseParams, NoisyStepProblem, act, execute, noise_rng, perceive
 from .params import ModelParams
 from .problem import StepProblem
-from .trajectory import COMPONENT_NAMES, StepRecord, Trajectory
+from .resampling import resample_front
+from .trajectory import COMPONENT_NAMES, NoisyStep, StepRecord, Trajectory
 
 AlgorithmFactory = Callable[[], Algorithm]
 
@@ -88,7 +90,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
          distance: str = "euclidean", geodesic_cell_m: float = 0.1,
          geodesic_max_cells: int = 4_000_000,
          progress_tol_m: float = 1e-3, stall_patience: int = 3, keep_history: bool = True,
-         on_step: Callable[[StepRecord], Any] | None = None) -> Trajectory:
+         on_step: Callable[[StepRecord], Any] | None = None,
+         noise: NoiseParams | None = None, resample_evaluations: int = 0) -> Trajectory:
     """Plan a whole run from ``arena.start`` to ``arena.goal``.
 
     ``algorithm`` is a pymoo Algorithm (deep-copied fresh for every step) or a factory that
@@ -98,6 +101,13 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     (by the chosen metric) below the least distance reached so far by less than
     ``progress_tol_m``, or the optimiser finds no collision-free move,
     and ``max_steps`` otherwise. ``on_step`` is called with every finished StepRecord.
+
+    ``noise`` (boxpush.noise.NoiseParams) plans on a perceived pose with noisy evaluations
+    and moves the truth by the executed motion, stopped at a first contact; the run ends
+    ``collided`` after ``noise.max_collisions`` contacts. ``resample_evaluations`` of each
+    step's budget are kept back to resample the final front before the decision
+    (boxpush.resampling); the optimiser runs on the rest. Without noise and resampling
+    the run is exactly the paper's.
     """
     model = model or ModelParams()
     if evaluations < 1:
@@ -114,6 +124,13 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
                                  and not isinstance(algorithm, Algorithm)
                                  else (lambda: copy.deepcopy(algorithm)))
     seeds = step_seeds(seed, max_steps)
+    noise = noise or NoiseParams()
+    noisy = noise.enabled
+    rng = noise_rng(seed) if noisy else None
+    if not 0 <= resample_evaluations < evaluations:
+        raise ValueError(f"noise.resample_evaluations={resample_evaluations!r}: must be in "
+                         f"[0, budget.evaluations={evaluations})")
+    collisions = 0
     pose = arena.start_pose
     steps: list[StepRecord] = []
     status, message, stalled = "max_steps", f"max_steps={max_steps} reached", 0
@@ -121,11 +138,18 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     # the goal is checked on the start pose and after every step, before the stall test
     at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
     for k in range(0 if at_goal else max_steps):
-        problem = StepProblem(arena, pose, model, distance=dist)
+        if noisy:
+            assert rng is not None
+            seen = perceive(pose, noise, rng)
+            problem = NoisyStepProblem(arena, seen, model, distance=dist, noise=noise,
+                                       rng=np.random.default_rng(rng.integers(2**63)))
+        else:
+            problem = StepProblem(arena, pose, model, distance=dist)
         history = _FrontHistory() if keep_history else Callback()
         progress = _StepProgress(history, k + 1, evaluations)
-        res = minimize(problem, factory(), ("n_eval", evaluations), seed=int(seeds[k]),
-                       callback=progress, verbose=False, copy_algorithm=False)
+        res = minimize(problem, factory(), ("n_eval", evaluations - resample_evaluations),
+                       seed=int(seeds[k]), callback=progress, verbose=False,
+                       copy_algorithm=False)
         if res.F is None or res.X is None:
             # steps are counted from 1 everywhere, as in steps.csv
             status, message = ("stuck", f"step {k + 1}: the optimiser found no collision-free "
@@ -135,23 +159,45 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         front_X = np.atleast_2d(res.X)
         order = np.lexsort((front_F[:, 1], front_F[:, 0]))  # stable, comparable fronts
         front_F, front_X = front_F[order], front_X[order]
-        i = choose(front_F)
-        comp = problem.components(front_X[i:i + 1])
+        used = int(res.algorithm.evaluator.n_eval)
+        decide_F, resampled = front_F, 0
+        if resample_evaluations:
+            rs = resample_front(problem, front_X, front_F, resample_evaluations)
+            decide_F, resampled = rs.F, rs.evaluations
+            used += resampled
+        i = choose(decide_F)
         ref = problem.null_move()
+        extra = None
+        if noisy:
+            assert rng is not None
+            ex = execute(StepProblem(arena, pose, model, distance=dist),
+                         act(front_X[i], noise, rng))
+            comp = {name: np.array([v]) for name, v in ex.components.items()}
+            comp["next_pose"], comp["pivot"] = ex.next_pose[None], ex.pivot[None]
+            extra = NoisyStep(perceived_pose=problem.pose.copy(), executed=ex.decision,
+                              f_perceived=decide_F[i].copy(), contact=ex.contact,
+                              swept_clearance=ex.swept_clearance, resampled=resampled)
+            collisions += ex.contact
+        else:
+            comp = problem.components(front_X[i:i + 1])
         record = StepRecord(
             index=k, pose=pose.copy(), next_pose=comp["next_pose"][0].copy(),
             decision=front_X[i].copy(), pivot=comp["pivot"][0].copy(),
             components={name: float(comp[name][0]) for name in COMPONENT_NAMES},
-            front_F=front_F, front_X=front_X, chosen=i,
-            evaluations=int(res.algorithm.evaluator.n_eval),
+            front_F=front_F, front_X=front_X, chosen=i, evaluations=used,
             hypervolume=hypervolume_2d(front_F, ref), reference_point=ref,
-            history=history.fronts if keep_history else [])
+            history=history.fronts if keep_history else [], noisy=extra)
         steps.append(record)
         if on_step is not None:
             on_step(record)
         pose = record.next_pose
         at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
         if at_goal:
+            break
+        if collisions >= noise.max_collisions:
+            status = "collided"
+            message = (f"step {k + 1}: contact number {collisions} (noise.max_collisions="
+                       f"{noise.max_collisions})")
             break
         # progress is measured against the best distance so far, so a run that
         # oscillates (gain, loss, gain, ...) without getting closer also stalls

@@ -11,7 +11,23 @@ COMPONENT_NAMES: tuple[str, ...] = (
     "t1", "t2", "t3", "f1", "e1", "e2", "e3", "e4", "f2", "clearance", "distance_to_goal",
 )
 
-STATUSES: tuple[str, ...] = ("reached", "max_steps", "stuck")
+STATUSES: tuple[str, ...] = ("reached", "max_steps", "stuck", "collided")
+
+
+@dataclass(frozen=True)
+class NoisyStep:
+    """What noise did to a step (boxpush.noise): only recorded when noise is on.
+
+    The StepRecord's pose, next_pose, pivot and components are the truth (the executed
+    motion from the true pose); ``decision`` is what was commanded.
+    """
+
+    perceived_pose: np.ndarray  # (3,) the pose the robots planned from
+    executed: np.ndarray  # (5,) the motion really made (deviated, cut at a contact)
+    f_perceived: np.ndarray  # (2,) (f1, f2) of the chosen solution as the optimiser saw it
+    contact: bool  # the motion would have touched a wall or obstacle and was stopped
+    swept_clearance: float  # true least clearance over the executed motion [m]
+    resampled: int = 0  # evaluations spent resampling the front before the decision
 
 
 @dataclass
@@ -37,6 +53,7 @@ class StepRecord:
     hypervolume: float  # of front_F w.r.t. reference_point (s*J)
     reference_point: np.ndarray  # (2,) objectives of the null move (alpha = 0, d = 0)
     history: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    noisy: NoisyStep | None = None
 
 
 @dataclass
@@ -57,6 +74,11 @@ class Trajectory:
     def total(self, name: str) -> float:
         """Sum of one component over the steps (e.g. 'f2' for the paper's total energy)."""
         return float(sum(s.components[name] for s in self.steps))
+
+    @property
+    def collisions(self) -> int:
+        """Steps whose executed motion was stopped at a contact (0 without noise)."""
+        return sum(1 for s in self.steps if s.noisy is not None and s.noisy.contact)
 
     @property
     def min_clearance(self) -> float:

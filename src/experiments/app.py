@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 from boxpush import plan
 from boxpush.distance import make_distance
 from boxpush.errors import InputError
+from boxpush.noise import NoiseParams
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
@@ -91,6 +92,9 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
 
     planner = config["planner"]
     evaluations = config["budget"]["evaluations"]
+    noise_cfg = dict(config["noise"])
+    resample = int(noise_cfg.pop("resample_evaluations"))
+    noise = NoiseParams.from_mapping(noise_cfg)
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
     t0 = time.perf_counter()
@@ -99,7 +103,8 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
                 distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
                 geodesic_max_cells=planner["geodesic_max_cells"],
                 progress_tol_m=planner["progress_tol_m"],
-                stall_patience=planner["stall_patience"], keep_history=True)
+                stall_patience=planner["stall_patience"], keep_history=True,
+                noise=noise, resample_evaluations=resample)
     wall = time.perf_counter() - t0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],

@@ -21,6 +21,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from boxpush import ModelParams
+from boxpush.noise import NoiseParams
 
 from .runnames import register_resolver
 
@@ -49,6 +50,16 @@ class PlannerConfig:
     geodesic_max_cells: int = 4_000_000  # larger geodesic grids are refused (~0.8 GB)
     progress_tol_m: float = 0.001  # a step gaining less than this towards the goal stalls [m]
     stall_patience: int = 3  # this many stalled steps in a row end the run as stuck
+
+
+# Mirror of boxpush.noise.NoiseParams (all zero: the paper's noise-free runs), plus the
+# noise-handling budget; NoiseParams' __post_init__ checks the ranges.
+NoiseConfig = make_dataclass(
+    "NoiseConfig",
+    [(f.name, {"int": int, "float": float}[str(f.type)], field(default=f.default))
+     for f in fields(NoiseParams)]
+    + [("resample_evaluations", int, field(default=0))])
+NoiseConfig.__doc__ = "Mirror of boxpush.noise.NoiseParams, plus noise.resample_evaluations."
 
 
 @dataclass
@@ -144,6 +155,7 @@ class Config:
     budget: BudgetConfig = field(default_factory=BudgetConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
+    noise: NoiseConfig = field(default_factory=NoiseConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     arena: ArenaConfig = MISSING
     # Any, not AlgorithmConfig: a one-YAML algorithm may add keys without a schema; a YAML

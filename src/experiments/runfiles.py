@@ -45,6 +45,13 @@ STEPS_COLUMNS: tuple[str, ...] = (
     "x_next", "y_next", "heading_next", "t1", "t2", "t3", "f1", "e1", "e2", "e3", "e4", "f2",
     "clearance", "distance_to_goal", "front_size", "hypervolume",
 )
+# Appended to steps.csv only when noise is on (boxpush.noise): the existing columns keep
+# their meaning and are the truth (decision = commanded; pose, pivot, components = what the
+# executed motion did from the true pose).
+NOISE_COLUMNS: tuple[str, ...] = (
+    "x_perceived", "y_perceived", "heading_perceived", "alpha_executed", "d_executed",
+    "f1_perceived", "f2_perceived", "contact", "swept_clearance", "resampled",
+)
 FRONTS_COLUMNS: tuple[str, ...] = (
     "step", "index", "f1", "f2", "alpha", "d1", "f_rot", "f_trans", "d", "chosen",
 )
@@ -100,8 +107,9 @@ def _csv_text(columns: Iterable[str], rows: Iterable[Iterable[Any]]) -> str:
 
 
 def steps_csv(traj: Trajectory) -> str:
-    """The text of steps.csv for a trajectory."""
+    """The text of steps.csv for a trajectory (NOISE_COLUMNS appended for a noisy run)."""
     rows = []
+    noisy = any(s.noisy is not None for s in traj.steps)
     for s in traj.steps:
         c = s.components
         alpha, d1, f_rot, f_trans, d = (float(v) for v in s.decision)
@@ -112,7 +120,12 @@ def steps_csv(traj: Trajectory) -> str:
                              "clearance", "distance_to_goal")),
             len(s.front_F), s.hypervolume,
         ])
-    return _csv_text(STEPS_COLUMNS, rows)
+        if noisy and s.noisy is not None:
+            n = s.noisy
+            rows[-1] += [*map(float, n.perceived_pose), float(n.executed[0]),
+                         float(n.executed[4]), *map(float, n.f_perceived), int(n.contact),
+                         n.swept_clearance, int(n.resampled)]
+    return _csv_text(STEPS_COLUMNS + (NOISE_COLUMNS if noisy else ()), rows)
 
 
 def fronts_csv(traj: Trajectory) -> str:
@@ -176,7 +189,17 @@ def summary_dict(traj: Trajectory, *, arena: str, algorithm: str, seed: int, dis
         "config": dict(config),
         "config_hash": config_hash(config),
         "final_pose": [float(v) for v in traj.final_pose],
+        "collisions": traj.collisions,
+        # what the optimiser believed of its chosen solutions (equal to the totals without
+        # noise); the gap to total_energy_J / total_time_s is the price of noise
+        "perceived_energy_J": _perceived(traj, 1),
+        "perceived_time_s": _perceived(traj, 0),
     }
+
+
+def _perceived(traj: Trajectory, j: int) -> float:
+    return float(sum(float(s.noisy.f_perceived[j]) if s.noisy is not None
+                     else s.components["f2" if j else "f1"] for s in traj.steps))
 
 
 def summary_json(summary: Mapping[str, Any]) -> str:

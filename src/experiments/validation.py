@@ -14,6 +14,7 @@ from boxpush import Arena, ModelParams, arena_from_mapping
 from boxpush.distance import DISTANCES
 from boxpush.errors import InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
+from boxpush.noise import NoiseParams
 
 from .algorithms import algorithm_factory
 
@@ -98,6 +99,17 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
         if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
             raise ConfigError(f"planner.{key}", v, f"must be {'>' if strict else '>='} 0")
     model = ModelParams.from_mapping(dict(config["model"]))
+    noise_cfg = dict(config.get("noise") or {})
+    resample = noise_cfg.pop("resample_evaluations", 0)
+    NoiseParams.from_mapping(noise_cfg)
+    if isinstance(resample, bool) or not isinstance(resample, int) or resample < 0 \
+            or resample >= evaluations:
+        raise ConfigError("noise.resample_evaluations", resample,
+                          f"must be an integer in [0, budget.evaluations={evaluations})")
+    if (evaluations - resample) % alg["pop_size"]:
+        raise ConfigError("noise.resample_evaluations", resample,
+                          f"budget.evaluations - this must be a multiple of algorithm.pop_size="
+                          f"{alg['pop_size']} (the optimiser runs whole generations)")
     arena_cfg = dict(config["arena"])
     name = arena_cfg.get("name")
     if choices is not None:
