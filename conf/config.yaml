@@ -6,6 +6,7 @@ defaults:
   - _self_
   - arena: map1            # conf/arena/<name>.yaml
   - algorithm: mopso       # conf/algorithm/<name>.yaml
+  - noise: none            # conf/noise/<level>.yaml: none (the paper), low, high
   - override hydra/launcher: joblib   # n_jobs=-1: all cores; hydra/launcher=basic: one at a time
 
 seed: 0                    # run seed; every step's optimiser seed is drawn from it

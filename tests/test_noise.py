@@ -232,3 +232,30 @@ def test_resampling_inside_the_planner_stays_in_the_budget():
     traj = _noisy_run(0, resample=100)
     assert all(s.evaluations <= 400 for s in traj.steps)
     assert all(s.noisy.resampled > 0 for s in traj.steps)
+
+
+@pytest.mark.parametrize("level", ["low", "high"])
+def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_path, level):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from experiments.app import run
+    from experiments.config import CONF_DIR
+    from experiments.runfiles import NOISE_COLUMNS
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"noise={level}", "budget.evaluations=400",
+                                           "algorithm.pop_size=20", "planner.max_steps=4",
+                                           "output.recording=false",
+                                           "noise.resample_evaluations=100"],
+                      return_hydra_config=True)
+    GlobalHydra.instance().clear()
+    choices = dict(cfg.hydra.runtime.choices)
+    a = run(cfg, output_dir=tmp_path / "a", choices=choices)
+    run(cfg, output_dir=tmp_path / "b", choices=choices)
+    text = (tmp_path / "a" / "steps.csv").read_text()
+    assert text == (tmp_path / "b" / "steps.csv").read_text()
+    assert text.splitlines()[0].endswith(",".join(NOISE_COLUMNS))
+    assert a["collisions"] >= 0 and a["status"] in ("reached", "max_steps", "stuck", "collided")
+    assert a["perceived_energy_J"] != a["total_energy_J"]  # noise separates belief and truth

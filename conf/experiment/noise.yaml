@@ -1,0 +1,12 @@
+# @package _global_
+# The paper's future work: noisy sensing and acting (boxpush.noise), with and without the
+# noise handling that resamples the final front inside the same budget (2,000 of 10,000).
+#   python -m experiments run -m +experiment=noise seed=0..9      (360 runs)
+# Noise levels are the config group conf/noise/ (none, low, high).
+hydra:
+  sweeper:
+    params:
+      arena: map1,map2,utrap
+      algorithm: mopso,nsga2
+      noise: none,low,high
+      noise.resample_evaluations: 0,2000
