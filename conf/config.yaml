@@ -44,6 +44,9 @@ planner:
 output:
   recording: true          # write recording.rrd (rerun) into every run directory
 
+report:                    # the sweep's report (python -m experiments report DIR --baseline NAME)
+  baseline: nsga2          # algorithm.name that every other algorithm is compared with
+
 hydra:
   job:
     name: boxpush

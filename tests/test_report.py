@@ -72,7 +72,9 @@ def write_run(sweep: Path, arena, algorithm: str, seed: int, traj: Trajectory,
             w.writerow(header)
             w.writerows(body)
     config = {"arena": arena.name, "algorithm": {"name": algorithm, "pop_size": POP[algorithm]},
-              "seed": seed, "budget": {"evaluations": budget}, "planner": {"max_steps": max_steps}}
+              # one config for every run: the run cut at 2 steps stands for a short run of the
+              # same config (a varying max_steps would make a group of its own)
+              "seed": seed, "budget": {"evaluations": budget}, "planner": {"max_steps": 3}}
     summary = {
         "arena": arena.name, "algorithm": algorithm, "seed": seed, "status": traj.status,
         "message": traj.message, "steps": len(traj.steps),

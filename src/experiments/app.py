@@ -167,18 +167,18 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     evaluations = config["budget"]["evaluations"]
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
                 evaluations=evaluations, max_steps=planner["max_steps"],
                 distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
                 progress_tol_m=planner["progress_tol_m"],
                 stall_patience=planner["stall_patience"], keep_history=True)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],
         seed=config["seed"], distance=planner["distance"], budget_evaluations=evaluations,
         wall_clock_s=wall, model=checked.model.to_dict(),
-        arena_geometry=checked.arena.geometry(), config=config)
+        arena_geometry=checked.arena.geometry(), config=config, planning_cpu_s=cpu)
     recording = None
     if writer is not None:
         def recording(path: Path) -> None:

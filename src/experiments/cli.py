@@ -20,6 +20,7 @@ commands:
              python -m experiments run --cfg job           print the composed config
   report   (re)write the report of a sweep directory
              python -m experiments report results/sweeps/2026-01-31_12-00-00
+             python -m experiments report DIR --baseline mopso   compare with mopso
 
 A=B..C in a run argument means the integers B to C inclusive (Hydra's range(B,C+1)).
 """
@@ -272,27 +273,47 @@ def cmd_run(argv: Sequence[str]) -> int:
     return 0
 
 
+REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME]"
+
+
 def cmd_report(argv: Sequence[str]) -> int:
     from pathlib import Path
 
-    if len(argv) != 1 or argv[0].startswith("-"):
-        if argv and argv[0] in ("-h", "--help"):
-            print("usage: python -m experiments report SWEEP_DIR")
-            return 0
+    from boxpush.errors import InputError
+
+    args = list(argv)
+    if any(a in ("-h", "--help") for a in args):
+        print(f"{REPORT_USAGE}\n\n  --baseline NAME  algorithm.name every other algorithm is "
+              "compared with\n                   (default: the runs' report.baseline, nsga2)")
+        return 0
+    baseline = None
+    for i, a in enumerate(args):
+        if a == "--baseline" or a.startswith("--baseline="):
+            value = a.partition("=")[2] if "=" in a else (args[i + 1] if i + 1 < len(args)
+                                                           else "")
+            if not value or value.startswith("-"):
+                raise UsageError(f"--baseline: needs an algorithm name ({REPORT_USAGE})")
+            baseline = value
+            del args[i:i + (1 if "=" in a else 2)]
+            break
+    if len(args) != 1 or args[0].startswith("-"):
         raise UsageError(f"report {' '.join(argv)}: needs exactly one sweep directory "
-                         "(usage: python -m experiments report SWEEP_DIR)")
-    sweep = Path(argv[0])
+                         f"({REPORT_USAGE})")
+    sweep = Path(args[0])
     if not sweep.is_dir():
-        raise UsageError(f"DIR={argv[0]}: no such directory (give a sweep directory, e.g. "
+        raise UsageError(f"DIR={args[0]}: no such directory (give a sweep directory, e.g. "
                          "results/sweeps/<date>_<time>)")
     try:
         from .report import ReportError, write_report
     except ImportError as exc:
         raise UsageError(f"report: experiments.report is not available ({exc})") from None
     try:
-        result = write_report(sweep)
+        result = write_report(sweep, baseline=baseline)
     except ReportError as exc:
         raise UsageError(str(exc).splitlines()[0] if str(exc) else "report failed") from None
+    except InputError as exc:  # the option the user typed, from the error's fields
+        key = "--baseline" if baseline is not None and exc.key == "report.baseline" else exc.key
+        raise UsageError(InputError(key, exc.value, exc.rule, exc.source).line()) from None
     for f in result.files:
         print(f"wrote {f}")
     for w in result.warnings:

@@ -53,6 +53,13 @@ class OutputConfig:
 
 
 @dataclass
+class ReportConfig:
+    """How the sweep's report compares the algorithms (not part of the runs' config hash)."""
+
+    baseline: str = "nsga2"  # algorithm.name every other algorithm is compared with
+
+
+@dataclass
 class ArenaConfig:
     name: str = MISSING
     bounds: list[float] = MISSING  # xmin, ymin, xmax, ymax [m]
@@ -104,6 +111,7 @@ class Config:
     model: ModelConfig = field(default_factory=ModelConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    report: ReportConfig = field(default_factory=ReportConfig)
     arena: ArenaConfig = MISSING
     algorithm: AlgorithmConfig = MISSING
 

@@ -29,11 +29,15 @@ import io
 import json
 import math
 import os
+import re
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from boxpush import Trajectory
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 SUMMARY = "summary.json"
 STEPS = "steps.csv"
@@ -53,6 +57,16 @@ SUMMARY_KEYS: tuple[str, ...] = (
     "total_time_s", "physical_energy_J", "physical_time_s", "min_clearance_m", "evaluations",
     "wall_clock_s", "distance", "budget_evaluations", "model", "arena_geometry", "versions",
     "config", "config_hash",
+)
+# Not part of the config hash: settings that only change how results are reported.
+UNHASHED_KEYS: tuple[str, ...] = ("report",)
+# What a reader needs of a summary.json (older files lack some SUMMARY_KEYS), and the types.
+SUMMARY_REQUIRED: tuple[str, ...] = (
+    "arena", "algorithm", "seed", "status", "steps", "total_energy_J", "total_time_s",
+    "physical_energy_J", "physical_time_s",
+)
+SUMMARY_METRICS: tuple[str, ...] = (
+    "total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s", "steps",
 )
 VERSION_PACKAGES: tuple[str, ...] = (
     "boxpush", "numpy", "pandas", "pymoo", "hydra-core", "omegaconf", "rerun-sdk",
@@ -126,7 +140,9 @@ def fronts_csv(traj: Trajectory) -> str:
 
 
 def config_hash(config: Mapping[str, Any]) -> str:
-    """sha256 of the canonical JSON of a resolved job config (without the hydra node)."""
+    """sha256 of the canonical JSON of a resolved job config (without hydra and report)."""
+    # report.* only changes the sweep's report: changing it must not re-run complete runs
+    config = {k: v for k, v in config.items() if k not in UNHASHED_KEYS}
     text = json.dumps(config, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
                       allow_nan=True)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -152,8 +168,13 @@ def _finite_or_none(v: float) -> float | None:
 
 def summary_dict(traj: Trajectory, *, arena: str, algorithm: str, seed: int, distance: str,
                  budget_evaluations: int, wall_clock_s: float, model: Mapping[str, float],
-                 arena_geometry: Mapping[str, Any], config: Mapping[str, Any]) -> dict[str, Any]:
-    """The summary.json object (keys SUMMARY_KEYS, then final_pose)."""
+                 arena_geometry: Mapping[str, Any], config: Mapping[str, Any],
+                 planning_cpu_s: float | None = None) -> dict[str, Any]:
+    """The summary.json object (keys SUMMARY_KEYS, then planning_cpu_s and final_pose).
+
+    ``planning_cpu_s`` is the CPU time [s] of the planning (``time.process_time`` around
+    ``plan()``); like ``wall_clock_s`` it is measured, so it differs between equal runs.
+    """
     return {
         "arena": arena,
         "algorithm": algorithm,
@@ -175,6 +196,7 @@ def summary_dict(traj: Trajectory, *, arena: str, algorithm: str, seed: int, dis
         "versions": package_versions(),
         "config": dict(config),
         "config_hash": config_hash(config),
+        "planning_cpu_s": None if planning_cpu_s is None else float(planning_cpu_s),
         "final_pose": [float(v) for v in traj.final_pose],
     }
 
@@ -255,3 +277,89 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
     if not all((run_dir / name).is_file() for name in needed):
         return None
     return summary
+
+
+# ---------------------------------------------------------------------------- readers
+
+def csv_float_kw() -> dict[str, Any]:
+    """pandas.read_csv keywords that parse floats exactly (the values written with repr)."""
+    import pandas as pd
+
+    # pandas >= 3.1 always parses floats exactly and deprecates the switch; older ones need it
+    version = tuple(int(p) for p in re.findall(r"\d+", pd.__version__)[:2])
+    return {} if version >= (3, 1) else {"float_precision": "round_trip"}
+
+
+class RunFileError(ValueError):
+    """A run file cannot be used; the message says why (without the path)."""
+
+
+def first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_summary(data: Any) -> dict[str, Any]:
+    """``data`` if it is a usable summary object (SUMMARY_REQUIRED, types), else RunFileError."""
+    if not isinstance(data, dict):
+        raise RunFileError(f"must be a JSON object, got {type(data).__name__}")
+    absent = [k for k in SUMMARY_REQUIRED if k not in data]
+    if absent:
+        raise RunFileError(f"missing key(s) {', '.join(absent)}")
+    for key in ("arena", "algorithm", "status"):
+        if not isinstance(data[key], str) or not data[key]:
+            raise RunFileError(f"{key}={data[key]!r}: must be a non-empty string")
+    for key in ("seed", "steps"):
+        if not isinstance(data[key], int) or isinstance(data[key], bool) or data[key] < 0:
+            raise RunFileError(f"{key}={data[key]!r}: must be a non-negative integer")
+    for key in ("total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s"):
+        if not _is_number(data[key]) or not math.isfinite(data[key]):
+            raise RunFileError(f"{key}={data[key]!r}: must be a finite number")
+    cpu = data.get("planning_cpu_s")
+    if cpu is not None and (not _is_number(cpu) or not math.isfinite(cpu) or cpu < 0):
+        raise RunFileError(f"planning_cpu_s={cpu!r}: must be a non-negative number or null")
+    return data
+
+
+def load_summary(path: Path) -> dict[str, Any]:
+    """A checked summary.json (see check_summary); RunFileError says what is wrong."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RunFileError(f"cannot be read ({first_line(exc)})") from None
+    except json.JSONDecodeError as exc:
+        raise RunFileError(f"not valid JSON ({first_line(exc)})") from None
+    return check_summary(data)
+
+
+def check_table(df: pd.DataFrame, required: Iterable[str]) -> pd.DataFrame:
+    """``df`` if it has the ``required`` columns, numeric and without gaps, else RunFileError."""
+    import pandas as pd
+
+    absent = [c for c in required if c not in df.columns]
+    if absent:
+        raise RunFileError(f"missing column(s) {', '.join(absent)}")
+    for c in required:
+        if len(df) == 0:
+            df[c] = df[c].astype(float)
+        elif not pd.api.types.is_numeric_dtype(df[c]):
+            raise RunFileError(f"column {c} is not numeric")
+        elif df[c].isna().any():
+            raise RunFileError(f"column {c} has empty values")
+    return df
+
+
+def load_table(path: Path, required: Iterable[str]) -> pd.DataFrame:
+    """A steps.csv or fronts.csv as written (floats exact), checked by check_table."""
+    import pandas as pd
+
+    try:
+        df = pd.read_csv(path, **csv_float_kw())
+    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError,
+            ValueError) as exc:
+        raise RunFileError(f"not a readable CSV ({first_line(exc)})") from None
+    return check_table(df, required)

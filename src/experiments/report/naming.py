@@ -1,0 +1,55 @@
+"""Display names, the order of arenas, algorithms and group values, and file-safe names."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Any
+
+# Display names of runs whose config has no algorithm.label (older runs, the reference);
+# anything else is shown upper-cased.
+METHOD_NAMES: dict[str, str] = {"nsga2": "NSGA-II", "mopso": "MOPSO"}
+DEFAULT_BASELINE = "nsga2"  # experiments.config.ReportConfig.baseline
+COLOURS: tuple[str, ...] = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
+                            "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
+
+_LABELS: dict[str, str] = {}  # algorithm.label of the runs read (set by the reader)
+
+
+def set_labels(labels: dict[str, str]) -> None:
+    """Display labels found in the runs' configs (``algorithm.label``), by algorithm name."""
+    _LABELS.clear()
+    _LABELS.update(labels)
+
+
+def method_name(algorithm: str) -> str:
+    """Display name of an algorithm: its config label, mopso -> MOPSO, nsga2 -> NSGA-II, else
+    upper-cased."""
+    return _LABELS.get(algorithm) or METHOD_NAMES.get(algorithm, algorithm.upper())
+
+
+def natural(s: str) -> tuple[tuple[int, Any], ...]:
+    # map2 before map10; ints and strings never compared with each other
+    return tuple((0, int(p)) if p.isdigit() else (1, p) for p in re.split(r"(\d+)", s) if p)
+
+
+def value_key(v: str) -> tuple[Any, ...]:
+    """Group values in numeric order when they are numbers (0.05 before 0.1), else natural."""
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return (1, natural(str(v)))
+    return (0, f) if math.isfinite(f) else (1, natural(str(v)))
+
+
+def method_key(algorithm: str, baseline: str = DEFAULT_BASELINE) -> tuple[Any, ...]:
+    """The baseline first (the paper shows NSGA-II before MOPSO), then by name."""
+    return (0 if algorithm == baseline else 1), natural(algorithm)
+
+
+def safe_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.=-]", "_", text)
+
+
+def colours(algorithms: list[str]) -> dict[str, str]:
+    return {g: COLOURS[i % len(COLOURS)] for i, g in enumerate(algorithms)}

@@ -1,0 +1,168 @@
+"""The report's tables as DataFrames: Table III per group, Tables I/II per step, one row per run."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .naming import method_key, method_name, natural, value_key
+from .runs import Run, Sweep, flatten
+
+# Table III columns: (column stem, summary.json key, scale)
+TOTALS: tuple[tuple[str, str, float], ...] = (
+    ("energy_kJ", "total_energy_J", 1e-3), ("time_s", "total_time_s", 1.0),
+    ("steps", "steps", 1.0), ("physical_energy_kJ", "physical_energy_J", 1e-3),
+    ("physical_time_s", "physical_time_s", 1.0))
+VERDICT_METRICS: tuple[str, ...] = ("total_energy_J", "total_time_s")
+
+
+def _mean_std(values: list[float]) -> tuple[float, float]:
+    if not values:
+        return math.nan, math.nan
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else math.nan
+
+
+def group_sort_key(group: tuple[str, ...]) -> tuple[Any, ...]:
+    return (natural(group[0]), *(value_key(v) for v in group[1:]))
+
+
+def combos(sweep: Sweep, baseline: str) -> list[tuple[tuple[str, ...], str]]:
+    """(group, algorithm) pairs that have at least one run, in table order."""
+    seen = {(sweep.group_of(r), r.algorithm) for r in sweep.runs
+            if r.arena is not None and r.algorithm is not None}
+    return sorted(seen, key=lambda c: (group_sort_key(c[0]), method_key(c[1], baseline)))
+
+
+def by_combo(sweep: Sweep) -> dict[tuple[tuple[str, ...], str | None], list[Run]]:
+    out: dict[tuple[tuple[str, ...], str | None], list[Run]] = {}
+    for r in sweep.runs:
+        out.setdefault((sweep.group_of(r), r.algorithm), []).append(r)
+    return out
+
+
+def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per group and algorithm: counts, success rate, mean and sample std of the totals over
+    the runs that reached the goal, the relative difference to the baseline, planning CPU
+    seconds per step, and the verdicts of the U test against the baseline."""
+    keys = sweep.group_keys
+    runs_of = by_combo(sweep)
+    verdicts: dict[tuple[Any, ...], str] = {}
+    if stats is not None and len(stats):
+        from .stats import verdict
+
+        better = stats.attrs.get("higher_is_better", {})
+        for row in stats.to_dict("records"):
+            if row["metric"] in VERDICT_METRICS:
+                g = tuple(str(row[k]) for k in keys)
+                verdicts[(row["metric"], row["algorithm"], g)] = verdict(
+                    row, better.get(row["metric"], False))
+    rows = []
+    for group, alg in combos(sweep, baseline):
+        mine = runs_of.get((group, alg), [])
+        done = [r for r in mine if r.finished]
+        ok = [r.summary for r in done if r.reached and r.summary is not None]
+        row: dict[str, Any] = dict(zip(keys, group, strict=True))
+        row.update({
+            "algorithm": alg, "method": method_name(alg),
+            "runs": len(done), "reached": len(ok),
+            "success_rate": len(ok) / len(done) if done else math.nan,
+            "incomplete": sum(r.status == "incomplete" for r in mine),
+            "missing": sum(r.status == "missing" for r in mine),
+        })
+        for col, key, scale in TOTALS:
+            row[f"{col}_mean"], row[f"{col}_std"] = _mean_std([s[key] * scale for s in ok])
+        cpu = [s["planning_cpu_s"] / s["steps"] for s in (r.summary for r in done)
+               if s is not None and s.get("planning_cpu_s") is not None and s["steps"]]
+        row["planning_cpu_s_per_step_mean"], row["planning_cpu_s_per_step_std"] = \
+            _mean_std(cpu)
+        for m in VERDICT_METRICS:
+            row[f"verdict_{m}"] = ("baseline" if alg == baseline
+                                   else verdicts.get((m, alg, group), ""))
+        rows.append(row)
+    stems = [f"{c}_{s}" for c, _, _ in TOTALS for s in ("mean", "std")]
+    cols = [*keys, "algorithm", "method", "runs", "reached", "success_rate", "incomplete",
+            "missing", *stems]
+    extra = ["planning_cpu_s_per_step_mean", "planning_cpu_s_per_step_std",
+             *(f"verdict_{m}" for m in VERDICT_METRICS)]
+    df = pd.DataFrame(rows, columns=cols + extra)
+    base_of = {tuple(r[k] for k in keys): r for r in rows if r["algorithm"] == baseline}
+    for col in ("energy_kJ", "time_s", "steps"):
+        rel = []
+        for r in rows:
+            b_row = base_of.get(tuple(r[k] for k in keys))
+            b = b_row[f"{col}_mean"] if b_row else math.nan
+            v = r[f"{col}_mean"]
+            rel.append(math.nan if r["algorithm"] == baseline or not b or math.isnan(b)
+                       else 100.0 * (v - b) / b)
+        df[f"rel_{col}_vs_{baseline}_pct"] = rel
+    # the columns of the first version of this table first, the newer ones after them
+    return df[cols + [f"rel_{c}_vs_{baseline}_pct" for c in ("energy_kJ", "time_s", "steps")]
+              + extra]
+
+
+def steps_table(sweep: Sweep, baseline: str) -> pd.DataFrame:
+    """Per group, algorithm and step: mean and std of chosen f2 (J), f1 (s) and the physical
+    energy e1+e2 and time t1+t2, over the finished runs that have that step (count n)."""
+    keys = sweep.group_keys
+    cols = [*keys, "algorithm", "method", "step", "n"]
+    values = ["energy_J", "time_s", "physical_energy_J", "physical_time_s"]
+    cols += [f"{v}_{s}" for v in values for s in ("mean", "std")]
+    d = sweep.steps
+    if d is None or not len(d):
+        return pd.DataFrame(columns=cols)
+    owners = np.unique(d["_run"].to_numpy())
+    info = pd.DataFrame([[*sweep.group_of(sweep.runs[i]), sweep.runs[i].algorithm]
+                         for i in owners], index=owners, columns=[*keys, "algorithm"])
+    frame = pd.DataFrame({"step": d["step"].astype(int).to_numpy(),
+                          "energy_J": d["f2"].to_numpy(), "time_s": d["f1"].to_numpy(),
+                          "physical_energy_J": (d["e1"] + d["e2"]).to_numpy(),
+                          "physical_time_s": (d["t1"] + d["t2"]).to_numpy()})
+    for c in (*keys, "algorithm"):
+        frame[c] = info[c].reindex(d["_run"].to_numpy()).to_numpy()
+    g = frame.groupby([*keys, "algorithm", "step"], sort=False)
+    out = g[values].agg(["mean", "std"])
+    out.columns = [f"{v}_{s}" for v, s in out.columns]
+    out["n"] = g.size()
+    out = out.reset_index()
+    out["method"] = out["algorithm"].map(method_name)
+    order = sorted(range(len(out)), key=lambda i: (
+        group_sort_key(tuple(out[k].iat[i] for k in keys)),
+        method_key(out["algorithm"].iat[i], baseline), int(out["step"].iat[i])))
+    return out.iloc[order][cols].reset_index(drop=True)
+
+
+def runs_table(sweep: Sweep) -> pd.DataFrame:
+    """One row per run: identity, status, the summary flattened (model.*, versions.*), and
+    arena_geometry and config JSON-encoded."""
+    lead = ["run_dir", "arena", "algorithm", "method", "seed", "status", "problem", "message",
+            "steps", "total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s",
+            "min_clearance_m", "evaluations", "wall_clock_s", "distance", "budget_evaluations",
+            "config_hash"]
+    rows = []
+    for r in sweep.runs:
+        row: dict[str, Any] = {"run_dir": r.name, "arena": r.arena, "algorithm": r.algorithm,
+                               "method": method_name(r.algorithm) if r.algorithm else None,
+                               "seed": r.seed, "status": r.status, "problem": r.problem}
+        for key, value in (r.summary or {}).items():
+            if key in ("arena", "algorithm", "seed", "status"):
+                continue
+            if key in ("arena_geometry", "config") or (isinstance(value, (dict, list))
+                                                       and key not in ("model", "versions")):
+                row[key] = json.dumps(value, sort_keys=True)
+            elif isinstance(value, dict):
+                row.update({k: (json.dumps(v, sort_keys=True) if isinstance(v, list) else v)
+                            for k, v in flatten(key, value).items()})
+            else:
+                row[key] = value
+        rows.append(row)
+    extra = sorted({k for row in rows for k in row} - set(lead))
+    df = pd.DataFrame(rows, columns=lead + extra)
+    for col in ("seed", "steps", "evaluations", "budget_evaluations"):
+        df[col] = pd.array([None if v is None or (isinstance(v, float) and math.isnan(v))
+                            else int(v) for v in df[col]], dtype="Int64")
+    return df

@@ -1,0 +1,173 @@
+"""write_report: read a sweep folder, compute the tables and statistics, write every file."""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from boxpush.errors import InputError, Typed
+
+from ..runfiles import SUMMARY_METRICS, atomic_write_text
+from . import figures as fg
+from . import markdown as mdown
+from . import tables
+from .naming import DEFAULT_BASELINE, method_key, natural, safe_name, set_labels
+from .runs import Sweep, read_sweep, runs_frame
+from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
+
+STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
+
+
+@dataclass
+class ReportResult:
+    """Files written (in writing order) and the warnings about damaged or odd runs."""
+
+    files: list[Path] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+def _write_text(path: Path, text: str) -> None:
+    atomic_write_text(path, text)
+
+
+def _write_csv(path: Path, df: pd.DataFrame) -> None:
+    _write_text(path, df.to_csv(index=False, lineterminator="\n"))
+
+
+def _labels(sweep: Sweep) -> dict[str, str]:
+    """algorithm.label of the runs' configs (a YAML file's display name), if they have one."""
+    out: dict[str, str] = {}
+    for r in sweep.runs:
+        alg = ((r.summary or {}).get("config") or {}).get("algorithm")
+        if r.algorithm and isinstance(alg, dict) and isinstance(alg.get("label"), str):
+            out.setdefault(r.algorithm, alg["label"])
+    return out
+
+
+def resolve_baseline(sweep: Sweep, baseline: str | None) -> tuple[str, str]:
+    """The baseline and a note ("" when the statistics can be computed).
+
+    An explicit ``baseline`` (or a ``report.baseline`` in the runs' config other than the
+    default) that is not one of the sweep's algorithms raises InputError; the default that
+    is not in the sweep only skips the statistics, with a note.
+    """
+    algorithms = sorted({r.algorithm for r in sweep.runs if r.algorithm}, key=natural)
+    explicit = baseline is not None
+    if baseline is None:
+        configured = {((r.summary or {}).get("config") or {}).get("report", {}).get("baseline")
+                      for r in sweep.runs if r.finished}
+        configured = {c for c in configured if isinstance(c, str)}
+        if len(configured) > 1:
+            sweep.warnings.append("report.baseline differs between runs ("
+                                  f"{', '.join(sorted(configured))}); using {DEFAULT_BASELINE}")
+        baseline = configured.pop() if len(configured) == 1 else DEFAULT_BASELINE
+        explicit = baseline != DEFAULT_BASELINE
+    if baseline not in algorithms:
+        rule = f"must be one of the sweep's algorithms: {', '.join(algorithms) or 'none'}"
+        if explicit:
+            raise InputError("report.baseline", Typed(baseline), rule)
+        return baseline, (f"No statistics: the baseline `{baseline}` (the default "
+                          f"report.baseline) has no runs in this sweep; choose one with "
+                          f"`python -m experiments report DIR --baseline NAME` "
+                          f"(NAME: {', '.join(algorithms) or 'none'}).")
+    return baseline, ""
+
+
+def statistics(sweep: Sweep, frame: pd.DataFrame, baseline: str,
+               note: str) -> tuple[pd.DataFrame | None, list[Ranks], str]:
+    """compare() against the baseline and, with three or more algorithms, the ranks."""
+    if note:
+        return None, [], note
+    if baseline not in set(frame["algorithm"]):
+        return None, [], (f"No statistics: no finished run of the baseline `{baseline}`.")
+    frame = frame.sort_values(["algorithm"], key=lambda s: s.map(
+        lambda a: method_key(a, baseline)), kind="stable")
+    stats = compare(frame, metrics=list(STATS_METRICS), group_keys=sweep.group_keys,
+                    baseline=baseline, higher_is_better={SUCCESS: True})
+    ranks = []
+    reached = frame[frame[SUCCESS] == 1]
+    for m in SUMMARY_METRICS:
+        r = rank_comparison(reached, metric=m, block_keys=[*sweep.group_keys, "seed"])
+        if r is not None:
+            ranks.append(r)
+    return stats, ranks, ""
+
+
+def _ranks_table(ranks: list[Ranks]) -> pd.DataFrame:
+    rows = []
+    for r in ranks:
+        for a in r.mean_ranks.index:
+            row = {"metric": r.metric, "algorithm": a, "mean_rank": float(r.mean_ranks[a]),
+                   "blocks": r.blocks, "friedman_chi2": r.statistic, "friedman_p": r.p,
+                   "cd": r.cd}
+            row.update({f"p_vs_{b}": float(r.pairwise.loc[a, b]) for b in r.mean_ranks.index})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
+                 baseline: str | None = None) -> ReportResult:
+    """Write table3, stats, steps, runs, the figures and report.md into the sweep directory.
+
+    ``partial`` marks report.md as the report of an interrupted sweep. ``baseline`` (an
+    algorithm.name of the sweep; default: the runs' report.baseline, else nsga2) is what
+    every other algorithm is compared with. Damaged run files are named in the returned
+    warnings, never fatal. Raises ReportError if the directory does not exist or holds no
+    run directories, InputError for a baseline that is not in the sweep (nothing written).
+    """
+    root = Path(sweep_dir)
+    sweep = read_sweep(root)
+    set_labels(_labels(sweep))
+    baseline, note = resolve_baseline(sweep, baseline)
+    if note:
+        sweep.warnings.append(note)
+    result = ReportResult(warnings=sweep.warnings)
+    keys = sweep.group_keys
+    frame = runs_frame(sweep)
+    stats, ranks, note = statistics(sweep, frame, baseline, note)
+    t3 = tables.table3(sweep, baseline, stats)
+    st = tables.steps_table(sweep, baseline)
+    combos = tables.combos(sweep, baseline)
+    t3_md = mdown.table3_markdown(t3, keys, baseline)
+    steps_md = mdown.steps_markdown(st, combos, keys)
+    stats_csv = stats if stats is not None else pd.DataFrame(columns=[*COLUMNS, *keys])
+    outputs: list[tuple[str, pd.DataFrame | str]] = [
+        ("table3.csv", t3), ("table3.md", t3_md), ("stats.csv", stats_csv),
+        ("stats.md", mdown.stats_markdown(stats, keys, baseline, ranks, note))]
+    if ranks:
+        outputs.append(("ranks.csv", _ranks_table(ranks)))
+    outputs += [("steps.csv", st), ("steps.md", steps_md),
+                ("runs.csv", tables.runs_table(sweep))]
+    for name, content in outputs:
+        path = root / name
+        if isinstance(content, pd.DataFrame):
+            _write_csv(path, content)
+        else:
+            _write_text(path, content.rstrip("\n") + "\n")
+        result.files.append(path)
+    figures: dict[str, list[str]] = {}
+    arenas = sorted({r.arena for r in sweep.runs if r.arena is not None}, key=natural)
+    for arena in arenas:
+        safe = safe_name(arena)
+        for kind, plot in (("trajectories", fg.plot_trajectories), ("fronts", fg.plot_fronts)):
+            path = root / f"fig_{kind}_{safe}.png"
+            if plot(sweep, arena, path, baseline):
+                figures.setdefault(arena, []).append(path.name)
+                result.files.append(path)
+        path = root / f"fig_budget_{safe}.png"
+        if fg.plot_budget(frame, keys, arena, path, baseline):
+            figures.setdefault(arena, []).append(path.name)
+            result.files.append(path)
+    for r in ranks:
+        path = root / f"fig_cd_{r.metric}.png"
+        if fg.plot_cd(r, path, baseline):
+            figures.setdefault("", []).append(path.name)
+            result.files.append(path)
+    report = root / "report.md"
+    _write_text(report, mdown.report_markdown(sweep, baseline, t3_md, steps_md, figures,
+                                              partial=partial, stats_note=note))
+    result.files.append(report)
+    return result
