@@ -79,10 +79,10 @@ def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bo
     handles = []
     params_cache: dict[str, Any] = {}
     for g in algorithms:
-        mine = [r for r in done if r.algorithm == g and r.steps is not None][:MAX_DRAWN]
+        mine = [r for r in done if r.algorithm == g and r.step_rows is not None][:MAX_DRAWN]
         for r in mine:
-            d = r.steps
-            if not len(d):
+            d = sweep.steps_of(r)
+            if d is None or not len(d):
                 continue
             segs = np.stack([d[["x", "y"]].to_numpy(), d[["x_next", "y_next"]].to_numpy()], 1)
             ax.add_collection(LineCollection(segs, colors=colour[g], lw=1.2, alpha=0.8))

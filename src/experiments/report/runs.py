@@ -60,10 +60,12 @@ class Run:
     status: str
     problem: str = ""  # why a run is incomplete, missing or duplicate
     summary: dict[str, Any] | None = None
-    steps: pd.DataFrame | None = None
+    steps: pd.DataFrame | None = None  # set on demand by Sweep.steps_of
     fronts: pd.DataFrame | None = None
     group: dict[str, str] = field(default_factory=dict)
     overrides: dict[str, str] = field(default_factory=dict)
+    files: frozenset[str] = frozenset()  # names in the run directory
+    step_rows: tuple[int, int] | None = None  # rows of Sweep.steps, if steps.csv was read
 
     @property
     def finished(self) -> bool:
@@ -91,6 +93,13 @@ class Sweep:
 
     def group_of(self, r: Run) -> tuple[str, ...]:
         return (r.arena or "", *(r.group.get(k, "?") for k in self.extra_keys()))
+
+    def steps_of(self, r: Run) -> pd.DataFrame | None:
+        """The run's rows of steps.csv (None if it was not read)."""
+        if r.steps is None and r.step_rows is not None and self.steps is not None:
+            a, b = r.step_rows
+            r.steps = self.steps.iloc[a:b]
+        return r.steps
 
 
 # ---------------------------------------------------------------------------- small readers
@@ -141,9 +150,16 @@ def _identity(name: str, found: dict[str, str]) -> tuple[str | None, str | None,
             int(seed) if seed is not None and seed.isdigit() else None)
 
 
-def _looks_like_run(d: Path) -> bool:
-    return ((d / rf.SUMMARY).exists() or (d / ".hydra").is_dir()
-            or any((d / m).exists() for m in RUN_MARKERS) or any(d.glob("*.tmp")))
+def _listing(d: Path) -> frozenset[str] | None:
+    """The names in a directory that looks like a run directory, else None."""
+    try:
+        names = frozenset(os.listdir(d))
+    except OSError:
+        return None
+    if (rf.SUMMARY in names or ".hydra" in names or any(m in names for m in RUN_MARKERS)
+            or any(n.endswith(".tmp") for n in names)):
+        return names
+    return None
 
 
 def read_jobs(root: Path, warn: list[str]) -> tuple[list[dict[str, Any]] | None, str | None]:
@@ -168,7 +184,7 @@ def read_jobs(root: Path, warn: list[str]) -> tuple[list[dict[str, Any]] | None,
 # ---------------------------------------------------------------------------- steps.csv
 
 def read_steps(runs: list[Run], root: Path, warn: list[str]) -> pd.DataFrame | None:
-    """Parse the finished runs' steps.csv in one batch; sets ``run.steps`` (a slice)."""
+    """Parse the finished runs' steps.csv in one batch; sets ``run.step_rows``."""
     header = ",".join(rf.STEPS_COLUMNS)
     texts: list[str] = []
     owners: list[int] = []
@@ -177,12 +193,13 @@ def read_steps(runs: list[Run], root: Path, warn: list[str]) -> pd.DataFrame | N
         if not r.finished:
             continue
         path = root / r.name / rf.STEPS
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
+        if rf.STEPS not in r.files:
             warn.append(f"{path}: missing in a complete run (left out of the step table and "
                         "trajectories)")
             continue
+        try:
+            with open(path, encoding="utf-8") as fh:
+                text = fh.read()
         except (OSError, UnicodeDecodeError):
             singles.append(i)  # the single reader says why
             continue
@@ -193,66 +210,73 @@ def read_steps(runs: list[Run], root: Path, warn: list[str]) -> pd.DataFrame | N
         else:
             singles.append(i)
     frames: list[pd.DataFrame] = []
+    counts: list[int] = []
+    order: list[int] = []
     if texts:
-        counts = np.array([t.count("\n") for t in texts])
+        n_rows = [t.count("\n") for t in texts]
         try:
             big = pd.read_csv(io.StringIO(header + "\n" + "".join(texts)), **rf.csv_float_kw())
-            if len(big) != counts.sum():
+            if len(big) != sum(n_rows):
                 raise ValueError("row count")
             rf.check_table(big, STEPS_REQUIRED)
         except (ValueError, pd.errors.ParserError, rf.RunFileError):
             singles = sorted(singles + owners)  # a damaged file in the batch: one by one
         else:
-            big["_run"] = np.repeat(np.array(owners), counts)
-            ends = np.cumsum(counts)
-            for i, a, b in zip(owners, ends - counts, ends, strict=True):
-                runs[i].steps = big.iloc[a:b]
             frames.append(big)
+            counts += n_rows
+            order += owners
     for i in singles:
-        r = runs[i]
-        path = root / r.name / rf.STEPS
+        path = root / runs[i].name / rf.STEPS
         try:
             df = rf.load_table(path, STEPS_REQUIRED)
         except rf.RunFileError as exc:
             warn.append(f"{path}: {exc} (left out of the step table and trajectories)")
             continue
-        df["_run"] = i
-        r.steps = df
-        frames.append(df)
+        frames.append(df[list(rf.STEPS_COLUMNS)] if set(rf.STEPS_COLUMNS) <= set(df.columns)
+                      else df)
+        counts.append(len(df))
+        order.append(i)
     if not frames:
         return None
     steps = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
-    _check_totals(runs, steps, root, warn)
+    cnt = np.asarray(counts, dtype=int)
+    steps["_run"] = np.repeat(np.asarray(order, dtype=int), cnt)
+    ends = np.cumsum(cnt)
+    for i, a, b in zip(order, (ends - cnt).tolist(), ends.tolist(), strict=True):
+        runs[i].step_rows = (a, b)
+    _check_totals(runs, steps, order, root, warn)
     return steps
 
 
-def _check_totals(runs: list[Run], steps: pd.DataFrame, root: Path, warn: list[str]) -> None:
+def _check_totals(runs: list[Run], steps: pd.DataFrame, order: list[int], root: Path,
+                  warn: list[str]) -> None:
     """Cross-check summary.json against steps.csv; disagreement is a warning, not an error."""
+    run = steps["_run"]
     g = steps.groupby("_run", sort=True)
+    idx = np.asarray(sorted(order), dtype=int)
     sums = pd.DataFrame({
         "steps": g.size().astype(float), "total_energy_J": g["f2"].sum(),
         "total_time_s": g["f1"].sum(),
-        "physical_energy_J": (steps["e1"] + steps["e2"]).groupby(steps["_run"]).sum(),
-        "physical_time_s": (steps["t1"] + steps["t2"]).groupby(steps["_run"]).sum()})
-    in_order = (steps["step"].to_numpy() == g.cumcount().to_numpy() + 1)
-    ordered = pd.Series(in_order).groupby(steps["_run"].to_numpy()).all()
-    have = {i for i, r in enumerate(runs) if r.steps is not None}
-    for i in sorted(have):
+        "physical_energy_J": (steps["e1"] + steps["e2"]).groupby(run).sum(),
+        "physical_time_s": (steps["t1"] + steps["t2"]).groupby(run).sum()}).reindex(idx)
+    sums = sums.fillna(0.0)  # a run with an empty steps.csv
+    keys = list(sums.columns)
+    want = np.array([[float(runs[i].summary[k]) for k in keys] for i in idx]).reshape(-1,
+                                                                                      len(keys))
+    got = sums.to_numpy(dtype=float)
+    close = np.isclose(want, got, rtol=1e-9, atol=1e-9)
+    in_order = steps["step"].to_numpy() == g.cumcount().to_numpy() + 1
+    ordered = pd.Series(in_order).groupby(run.to_numpy()).all().reindex(idx, fill_value=True)
+    for j in np.flatnonzero(~close.all(axis=1) | ~ordered.to_numpy()):
+        i = int(idx[j])
         r = runs[i]
-        s = r.summary
-        assert s is not None
-        n = len(r.steps)
-        row = sums.loc[i] if n else None
-        checks = [(k, float(s[k]), float(row[k]) if row is not None else 0.0)
-                  for k in ("steps", "total_energy_J", "total_time_s", "physical_energy_J",
-                            "physical_time_s")]
         bad = [f"{k}={(int(a) if k == 'steps' else a)!r} vs {(int(b) if k == 'steps' else b)!r}"
-               for k, a, b in checks
-               if not np.isclose(a, b, rtol=1e-9, atol=1e-9)]
+               for k, a, b, ok in zip(keys, want[j], got[j], close[j], strict=True) if not ok]
         if bad:
             warn.append(f"{root / r.name}: summary.json disagrees with steps.csv "
                         f"({'; '.join(bad)})")
-        if n and not ordered.loc[i]:
+        if not ordered.iloc[j]:
+            n = int(got[j][0])
             warn.append(f"{root / r.name}: steps.csv step numbers are not 1..{n} in order")
 
 
@@ -262,7 +286,7 @@ def read_fronts(sweep: Sweep, runs: list[Run]) -> None:
         if r.fronts is not None or not r.finished:
             continue
         path = sweep.root / r.name / rf.FRONTS
-        if not path.is_file():
+        if rf.FRONTS not in r.files:
             continue  # counted once in read_sweep
         try:
             r.fronts = rf.load_table(path, FRONTS_REQUIRED)
@@ -284,6 +308,9 @@ def group_keys(runs: list[Run]) -> list[str]:
     sections = sorted({k for c in configs for k in c} - set(NOT_GROUPED))
     for sec in sections:
         # most sections are equal in every run: compare them whole before flattening
+        first = configs[0].get(sec, NOT_SET)
+        if all(c.get(sec, NOT_SET) == first for c in configs):
+            continue
         texts = {json.dumps(c.get(sec, NOT_SET), sort_keys=True) for c in configs}
         if len(texts) < 2:
             continue
@@ -326,24 +353,25 @@ def _config_value(config: Any, key: str) -> str:
 
 # ---------------------------------------------------------------------------- the sweep
 
-def _load_run(d: Path, warn: list[str]) -> Run:
+def _load_run(d: Path, names: frozenset[str], warn: list[str]) -> Run:
     summary_path = d / rf.SUMMARY
     problem = ""
-    if summary_path.exists():
+    if rf.SUMMARY in names:
         try:
             summary = rf.load_summary(summary_path)
         except rf.RunFileError as exc:
             problem = f"summary.json damaged: {exc}"
             warn.append(f"{summary_path}: {exc}")
         else:
-            leftovers = sorted(p.name for p in d.glob("*.tmp"))
+            leftovers = sorted(n for n in names if n.endswith(".tmp"))
             if leftovers:
                 warn.append(f"{d}: leftover temporary file(s) {', '.join(leftovers)} "
                             "beside a complete summary.json")
             return Run(name=d.name, arena=summary["arena"], algorithm=summary["algorithm"],
-                       seed=summary["seed"], status=summary["status"], summary=summary)
+                       seed=summary["seed"], status=summary["status"], summary=summary,
+                       files=names)
     else:
-        present = sorted(p.name + ("/" if p.is_dir() else "") for p in d.iterdir())
+        present = sorted(n + ("/" if (d / n).is_dir() else "") for n in names)
         problem = ("no summary.json (the run did not finish; present: "
                    f"{', '.join(present) or 'nothing'})")
     overrides = _overrides(d)
@@ -352,7 +380,7 @@ def _load_run(d: Path, warn: list[str]) -> Run:
         warn.append(f"{d}: incomplete run whose arena/algorithm/seed cannot be told from "
                     ".hydra/overrides.yaml or the directory name")
     return Run(name=d.name, arena=arena, algorithm=algorithm, seed=seed,
-               status="incomplete", problem=problem, overrides=overrides)
+               status="incomplete", problem=problem, overrides=overrides, files=names)
 
 
 def _identity_key(r: Run, extra: list[str]) -> tuple[Any, ...]:
@@ -367,15 +395,15 @@ def read_sweep(sweep_dir: str | os.PathLike[str], *, steps: bool = True) -> Swee
     root = Path(sweep_dir)
     if not root.is_dir():
         raise ReportError(f"sweep directory {str(root)!r}: does not exist or is not a directory")
-    dirs = sorted((d for d in root.iterdir()
-                   if d.is_dir() and not d.name.startswith(".") and _looks_like_run(d)),
-                  key=lambda d: d.name)
+    with os.scandir(root) as it:
+        subdirs = sorted(e.name for e in it if e.is_dir() and not e.name.startswith("."))
+    dirs = [(root / n, names) for n in subdirs if (names := _listing(root / n)) is not None]
     if not dirs:
         raise ReportError(f"sweep directory {str(root)!r}: contains no run directories "
                           "(subdirectories with summary.json, .hydra/, steps.csv, fronts.csv "
                           "or recording.rrd)")
     warn: list[str] = []
-    runs = [_load_run(d, warn) for d in dirs]
+    runs = [_load_run(d, names, warn) for d, names in dirs]
     jobs, command = read_jobs(root, warn)
     # duplicates: a second complete directory of the same config (complete runs win)
     seen_hash: dict[Any, Run] = {}
@@ -400,7 +428,7 @@ def read_sweep(sweep_dir: str | os.PathLike[str], *, steps: bool = True) -> Swee
     # fronts.csv absent from every complete run (a committed reference keeps fronts out of
     # git): one warning, not one per run
     done = [r for r in runs if r.finished]
-    no_fronts = [r for r in done if not (root / r.name / rf.FRONTS).is_file()]
+    no_fronts = [r for r in done if rf.FRONTS not in r.files]
     if len(done) > 1 and len(no_fronts) == len(done):
         warn.append(f"fronts.csv is missing in all {len(done)} complete runs (as in a "
                     "committed reference, where fronts stay out of git): no front figures")
