@@ -237,22 +237,28 @@ def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     return lines > 0
 
 
-def plot_cd(ranks: Ranks, path: Path, baseline: str) -> bool:
-    """Critical-difference diagram of one metric (scikit-posthocs, Nemenyi at ALPHA)."""
+def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
+    """Critical-difference diagrams, one panel per metric (scikit-posthocs, Nemenyi)."""
     import scikit_posthocs as sp
     from matplotlib.figure import Figure
 
-    names = {a: method_name(a) for a in ranks.mean_ranks.index}
-    mean = ranks.mean_ranks.rename(index=names)
-    sig = ranks.pairwise.rename(index=names, columns=names)
-    order = sorted(ranks.mean_ranks.index, key=lambda a: method_key(a, baseline))
-    palette = {names[a]: c for a, c in colours(order).items()}
-    fig = Figure(figsize=(7.0, 0.6 + 0.35 * len(mean)))
-    ax = fig.add_axes((0.25, 0.2, 0.5, 0.6))
-    sp.critical_difference_diagram(mean, sig, ax=ax, alpha=ALPHA, color_palette=palette,
-                                   label_fmt_left="{label} ({rank:.2f})",
-                                   label_fmt_right="({rank:.2f}) {label}")
-    ax.set_title(f"{ranks.metric}: mean rank over {ranks.blocks} blocks (1 = best); "
-                 f"bars join ranks not different at alpha {ALPHA} (Nemenyi)", fontsize=8)
+    if not all_ranks:
+        return False
+    k = max(len(r.mean_ranks) for r in all_ranks)
+    panel = 0.9 + 0.3 * k
+    fig = Figure(figsize=(8.0, panel * len(all_ranks)))
+    for j, ranks in enumerate(all_ranks):
+        names = {a: method_name(a) for a in ranks.mean_ranks.index}
+        mean = ranks.mean_ranks.rename(index=names)
+        sig = ranks.pairwise.rename(index=names, columns=names)
+        order = sorted(ranks.mean_ranks.index, key=lambda a: method_key(a, baseline))
+        palette = {names[a]: c for a, c in colours(order).items()}
+        top = 1 - j / len(all_ranks)
+        ax = fig.add_axes((0.25, top - 0.75 / len(all_ranks), 0.5, 0.45 / len(all_ranks)))
+        sp.critical_difference_diagram(mean, sig, ax=ax, alpha=ALPHA, color_palette=palette,
+                                       label_fmt_left="{label} ({rank:.2f})",
+                                       label_fmt_right="({rank:.2f}) {label}")
+        ax.set_title(f"{ranks.metric}: mean rank over {ranks.blocks} blocks (1 = best); bars "
+                     f"join ranks not different at alpha {ALPHA} (Nemenyi)", fontsize=8)
     _save(fig, path)
     return True

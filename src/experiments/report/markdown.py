@@ -210,9 +210,10 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
               "Friedman's test over blocks (one block: one group and seed, where every "
               "algorithm has a value; for the continuous metrics only runs that reached the "
               "goal), then the Nemenyi post-hoc test (scikit-posthocs); mean rank 1 is the "
-              f"best. CD: the Nemenyi critical difference at alpha = {ALPHA}. The diagrams "
-              "(fig_cd_<metric>.png) join algorithms whose ranks do not differ "
-              "significantly. Pairwise p values in [ranks.csv](ranks.csv).", ""]
+              f"best. CD: the Nemenyi critical difference at alpha = {ALPHA}. The "
+              "critical-difference diagrams join algorithms whose ranks do not differ "
+              "significantly. Pairwise p values in [ranks.csv](ranks.csv).", "",
+              "![Critical-difference diagrams](fig_cd.png)", ""]
         for r in ranks:
             view = pd.DataFrame({
                 "Method": [method_name(a) for a in r.mean_ranks.index],
@@ -221,8 +222,7 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
                                               for a in r.mean_ranks.index]
                    for b in r.mean_ranks.index}})
             p += [f"### {r.metric}: {r.blocks} blocks, Friedman chi2 = {_num(r.statistic)}, "
-                  f"p = {_p(r.p)}, CD = {r.cd:.3f}", "", md(view), "",
-                  f"![Critical difference, {r.metric}](fig_cd_{r.metric}.png)", ""]
+                  f"p = {_p(r.p)}, CD = {r.cd:.3f}", "", md(view), ""]
     return "\n".join(p).rstrip("\n") + "\n"
 
 
@@ -394,7 +394,8 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
                 p += [f"![Success rate and total energy against the budget, {arena}]"
                       f"({fname})", ""]
     for fname in figures.get("", []):
-        p += [f"![Critical difference]({fname})", ""]
+        p += ["### All arenas: rank comparison", "",
+              f"![Critical-difference diagrams (see stats.md)]({fname})", ""]
     return "\n".join(p).rstrip("\n") + "\n"
 
 

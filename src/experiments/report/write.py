@@ -161,11 +161,10 @@ def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
         if fg.plot_budget(frame, keys, arena, path, baseline):
             figures.setdefault(arena, []).append(path.name)
             result.files.append(path)
-    for r in ranks:
-        path = root / f"fig_cd_{r.metric}.png"
-        if fg.plot_cd(r, path, baseline):
-            figures.setdefault("", []).append(path.name)
-            result.files.append(path)
+    path = root / "fig_cd.png"
+    if fg.plot_cd(ranks, path, baseline):
+        figures.setdefault("", []).append(path.name)
+        result.files.append(path)
     report = root / "report.md"
     _write_text(report, mdown.report_markdown(sweep, baseline, t3_md, steps_md, figures,
                                               partial=partial, stats_note=note))
