@@ -14,12 +14,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..runfiles import first_line
+from ..runfiles import FRONTS, first_line
 from .naming import colours, method_key, method_name, value_key
 from .runs import Run, Sweep, read_fronts
 from .stats import ALPHA, Ranks
 
-MAX_DRAWN = 50  # runs per algorithm and arena drawn in the trajectory and front figures
+MAX_DRAWN = 20  # runs per algorithm and arena drawn in the trajectory and front figures
+
+
+def _spread(runs: list[Run]) -> list[Run]:
+    """At most MAX_DRAWN runs, evenly spread over the list (so over every group)."""
+    if len(runs) <= MAX_DRAWN:
+        return runs
+    return [runs[i] for i in np.linspace(0, len(runs) - 1, MAX_DRAWN).round().astype(int)]
 BUDGET_KEY = "budget.evaluations"
 
 
@@ -79,7 +86,7 @@ def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bo
     handles = []
     params_cache: dict[str, Any] = {}
     for g in algorithms:
-        mine = [r for r in done if r.algorithm == g and r.step_rows is not None][:MAX_DRAWN]
+        mine = _spread([r for r in done if r.algorithm == g and r.step_rows is not None])
         for r in mine:
             d = sweep.steps_of(r)
             if d is None or not len(d):
@@ -137,8 +144,8 @@ def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
     algorithms = _algorithms(sweep, arena, baseline)
     chosen_runs: list[Run] = []
     for g in algorithms:
-        chosen_runs += [r for r in sweep.runs if r.arena == arena and r.algorithm == g
-                        and r.finished][:MAX_DRAWN]
+        chosen_runs += _spread([r for r in sweep.runs if r.arena == arena and r.algorithm == g
+                                and r.finished and FRONTS in r.files])
     read_fronts(sweep, chosen_runs)
     done = [r for r in chosen_runs if r.fronts is not None]
     if not done:

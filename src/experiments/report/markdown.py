@@ -230,21 +230,39 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
 
 def _values(summaries: list[dict[str, Any]], key: str) -> dict[str, list[str]]:
     """Flattened sub-dict ``key`` of the summaries -> sorted distinct JSON-encoded values."""
-    # most summaries share the same sub-dict: flatten each distinct one once
-    uniq = {json.dumps(s.get(key), sort_keys=True) for s in summaries
-            if isinstance(s.get(key), dict)}
-    flats = [flatten("", json.loads(t)) for t in sorted(uniq)]
-    if any(not isinstance(s.get(key), dict) for s in summaries):
-        flats.append({})  # a summary without the sub-dict: every key is "not set" there
+    # each section (config.model, config.seed, ...) is encoded once per distinct value:
+    # linear in the runs, and cheap when most runs share a section
+    dicts = [s.get(key) for s in summaries]
+    present = [d for d in dicts if isinstance(d, dict)]
+    if not present:
+        return {}
+    some_lack = len(present) < len(dicts)
+    sections = sorted({k for d in present for k in d}, key=str)
     seen: dict[str, set[str]] = {}
-    for flat in flats:
-        for k, v in flat.items():
-            # strings as they are, anything else as JSON (numbers keep their repr)
-            seen.setdefault(k, set()).add(v if isinstance(v, str)
-                                          else json.dumps(v, sort_keys=True))
-    for flat in flats:  # a key only some runs have (an algorithm's own option) varies
-        for k in seen.keys() - flat.keys():
-            seen[k].add(NOT_SET)
+    for sec in sections:
+        texts: set[str] = set()
+        last: Any = object()
+        lacking = some_lack
+        for d in present:
+            if sec not in d:
+                lacking = True
+                continue
+            v = d[sec]
+            if v is last or v == last:
+                continue
+            last = v
+            texts.add(json.dumps(v, sort_keys=True))
+        flats = [flatten(str(sec), json.loads(t)) for t in sorted(texts)]
+        if lacking:
+            flats.append({})
+        keys = {k for f in flats for k in f}
+        for f in flats:
+            for k, v in f.items():
+                # strings as they are, anything else as JSON (numbers keep their repr)
+                seen.setdefault(k, set()).add(v if isinstance(v, str)
+                                              else json.dumps(v, sort_keys=True))
+            for k in keys - f.keys():  # a key only some runs have varies
+                seen.setdefault(k, set()).add(NOT_SET)
     return {k: sorted(seen[k], key=natural) for k in sorted(seen)}
 
 
