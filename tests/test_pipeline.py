@@ -47,6 +47,7 @@ def test_single_run_writes_every_file(tmp_path, algorithm):
     assert summary["status"] in ("reached", "max_steps", "stuck")
     assert 1 <= summary["steps"] <= 3
     assert summary["budget_evaluations"] == 300
+    assert isinstance(summary["planning_cpu_s"], float) and summary["planning_cpu_s"] > 0
     assert summary["evaluations"] >= 300 * summary["steps"] * 0.9
     assert summary["config"]["algorithm"]["pop_size"] == 20
     assert set(summary["model"]) >= {"mass_kg", "epsilon_m", "k_penalty", "d_max_m"}

@@ -313,3 +313,36 @@ def test_compare_is_exported_and_reports_still_raise_report_error(tmp_path):
     assert math.isnan(compare(df, metrics=["m"], group_keys=[], baseline="a")["p"][0]) is False
     with pytest.raises(ReportError):
         write_report(tmp_path / "nope")
+
+
+def test_report_settings_do_not_change_the_config_hash():
+    config = {"seed": 0, "algorithm": {"name": "nsga2"}}
+    with_report = {**config, "report": {"baseline": "mopso"}}
+    # a report setting must not make complete runs look like another config on resume
+    assert rf.config_hash(with_report) == rf.config_hash(config)
+    assert rf.config_hash({**config, "seed": 1}) != rf.config_hash(config)
+
+
+def test_summary_dict_carries_planning_cpu_after_the_required_keys():
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from boxpush import plan
+
+    arena = load_arena("map1")
+    traj = plan(arena, NSGA2(pop_size=10), 0, evaluations=20, max_steps=1)
+    s = rf.summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
+                        budget_evaluations=20, wall_clock_s=0.1, model=MODEL,
+                        arena_geometry=MAP1, config={"seed": 0}, planning_cpu_s=1.25)
+    assert tuple(s)[:len(rf.SUMMARY_KEYS)] == rf.SUMMARY_KEYS
+    assert s["planning_cpu_s"] == 1.25 and rf.check_summary(s) is s
+    bad = {**s, "planning_cpu_s": -1.0}
+    with pytest.raises(rf.RunFileError, match="planning_cpu_s"):
+        rf.check_summary(bad)
+
+
+def test_run_command_refuses_a_baseline_that_is_not_swept(capsys):
+    code = cli.main(["run", "-m", "seed=0", "arena=map1", "algorithm=mopso",
+                     "report.baseline=nsga2"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err == "error: report.baseline=nsga2: must be one of the sweep's algorithms: mopso\n"

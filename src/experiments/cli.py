@@ -219,6 +219,8 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
         except Exception as exc:  # noqa: BLE001
             raise UsageError(explain_hydra_error(exc, overrides)) from None
         seen: set[tuple[str, ...]] = set()
+        algorithms: set[str] = set()
+        baselines: set[str] = set()
         for job in jobs:
             for ov in job:
                 key, _, value = ov.partition("=")
@@ -228,9 +230,25 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             if rest in seen:
                 continue
             seen.add(rest)
-            _check_composed(_compose(job, config_name))
+            composed = _compose(job, config_name)
+            _check_composed(composed)
+            algorithms.add(str(composed.algorithm.name))
+            baselines.add(str(composed.report.baseline))
     GlobalHydra.instance().clear()
+    _check_baseline(overrides, algorithms, baselines)
     return len(jobs)
+
+
+def _check_baseline(overrides: Sequence[str], algorithms: set[str], baselines: set[str]) -> None:
+    """A report.baseline the user set must be one of the sweep's algorithms (the default,
+    nsga2, may be absent: the report then skips the statistics and says so)."""
+    from boxpush.errors import InputError, Typed
+
+    if not any(ov.lstrip("+~").partition("=")[0] == "report.baseline" for ov in overrides):
+        return
+    for b in sorted(baselines - algorithms):
+        raise UsageError(InputError("report.baseline", Typed(b), "must be one of the sweep's "
+                                    f"algorithms: {', '.join(sorted(algorithms))}").line())
 
 
 # ----------------------------------------------------------------------------- commands
