@@ -218,3 +218,12 @@ def test_rank_comparison_needs_three_algorithms_and_complete_blocks():
     gaps = pd.DataFrame({"algorithm": ["a", "b", "c", "a", "b"], "seed": [0, 0, 0, 1, 1],
                          "e": [1.0, 2.0, 3.0, 1.0, 2.0]})
     assert rank_comparison(gaps, metric="e", block_keys=["seed"]) is None  # one full block
+
+
+def test_rank_comparison_of_full_ties_is_no_difference():
+    df = pd.DataFrame({"algorithm": ["a", "b", "c"] * 2, "seed": [0, 0, 0, 1, 1, 1],
+                       "steps": [10.0] * 6})
+    r = rank_comparison(df, metric="steps", block_keys=["seed"])
+    assert r.mean_ranks.tolist() == [2.0, 2.0, 2.0]  # each algorithm the average rank
+    assert (r.statistic, r.p) == (0.0, 1.0)
+    assert (r.pairwise.to_numpy() == 1.0).all()

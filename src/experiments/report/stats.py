@@ -226,10 +226,15 @@ def rank_comparison(df: pd.DataFrame, *, metric: str, block_keys: Sequence[str],
     ranked = pd.DataFrame(values if not higher_is_better else -values,
                           columns=algorithms).rank(axis=1)
     mean_ranks = ranked.mean()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        stat, p = friedmanchisquare(*(values[:, j] for j in range(k)))
-        pair = sp.posthoc_nemenyi_friedman(values)
+    if (ranked.nunique(axis=1) == 1).all():
+        # every block a full tie: no evidence of any difference (scipy gives 0/0 here)
+        stat, p = 0.0, 1.0
+        pair = pd.DataFrame(1.0, index=algorithms, columns=algorithms)
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            stat, p = friedmanchisquare(*(values[:, j] for j in range(k)))
+            pair = sp.posthoc_nemenyi_friedman(values)
     pair.index = pair.columns = algorithms
     q = float(studentized_range.ppf(1 - alpha, k, np.inf)) / math.sqrt(2)
     cd = q * math.sqrt(k * (k + 1) / (6 * n))
