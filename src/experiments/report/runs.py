@@ -311,20 +311,18 @@ def group_keys(runs: list[Run]) -> list[str]:
         first = configs[0].get(sec, NOT_SET)
         if all(c.get(sec, NOT_SET) == first for c in configs):
             continue
-        texts = {json.dumps(c.get(sec, NOT_SET), sort_keys=True) for c in configs}
-        if len(texts) < 2:
-            continue
+        texts = _distinct_texts(c.get(sec, NOT_SET) for c in configs)
         uniq = [json.loads(t) for t in texts]
         flats = [flatten(sec, u) if isinstance(u, dict) else {sec: u} for u in uniq]
         leaves = {k for f in flats for k in f}
         if sec == "arena":
-            by_name: dict[str, set[str]] = {}
+            by_arena: dict[str, list[Any]] = {}
             for c in configs:
                 a = c.get("arena")
                 name = a.get("name") if isinstance(a, dict) else a
-                by_name.setdefault(str(name), set()).add(json.dumps(a, sort_keys=True))
-            varying = [json.loads(t) for ts in by_name.values() if len(ts) > 1 for t in ts]
-            if not varying:
+                by_arena.setdefault(str(name), []).append(a)
+            by_name = {n: _distinct_texts(v) for n, v in by_arena.items()}
+            if not any(len(ts) > 1 for ts in by_name.values()):
                 continue
             leaves = set()
             for ts in by_name.values():
@@ -340,6 +338,19 @@ def group_keys(runs: list[Run]) -> list[str]:
             if len({value_text(f.get(k, NOT_SET)) for f in flats}) > 1:
                 keys.add(k)
     return ["arena", *sorted(keys, key=natural)]
+
+
+def _distinct_texts(values: Any) -> set[str]:
+    """The distinct JSON texts of the values; a value equal to the one before is not encoded
+    again (runs come sorted by name, so equal sections mostly follow each other)."""
+    out: set[str] = set()
+    last: Any = object()
+    for v in values:
+        if v is last or v == last:
+            continue
+        last = v
+        out.add(json.dumps(v, sort_keys=True))
+    return out
 
 
 def _config_value(config: Any, key: str) -> str:

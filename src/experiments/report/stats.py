@@ -226,7 +226,7 @@ def rank_comparison(df: pd.DataFrame, *, metric: str, block_keys: Sequence[str],
     ranked = pd.DataFrame(values if not higher_is_better else -values,
                           columns=algorithms).rank(axis=1)
     mean_ranks = ranked.mean()
-    if (ranked.nunique(axis=1) == 1).all():
+    if (values == values[:, :1]).all():
         # every block a full tie: no evidence of any difference (scipy gives 0/0 here)
         stat, p = 0.0, 1.0
         pair = pd.DataFrame(1.0, index=algorithms, columns=algorithms)

@@ -144,6 +144,9 @@ def runs_table(sweep: Sweep) -> pd.DataFrame:
             "min_clearance_m", "evaluations", "wall_clock_s", "distance", "budget_evaluations",
             "config_hash"]
     rows = []
+    # the sub-dicts (model, versions, arena_geometry) are mostly equal between runs: each
+    # distinct one is flattened or encoded once
+    memo: dict[str, tuple[Any, dict[str, Any]]] = {}
     for r in sweep.runs:
         row: dict[str, Any] = {"run_dir": r.name, "arena": r.arena, "algorithm": r.algorithm,
                                "method": method_name(r.algorithm) if r.algorithm else None,
@@ -151,14 +154,23 @@ def runs_table(sweep: Sweep) -> pd.DataFrame:
         for key, value in (r.summary or {}).items():
             if key in ("arena", "algorithm", "seed", "status"):
                 continue
-            if key in ("arena_geometry", "config") or (isinstance(value, (dict, list))
-                                                       and key not in ("model", "versions")):
-                row[key] = json.dumps(value, sort_keys=True)
-            elif isinstance(value, dict):
-                row.update({k: (json.dumps(v, sort_keys=True) if isinstance(v, list) else v)
-                            for k, v in flatten(key, value).items()})
-            else:
+            if not isinstance(value, (dict, list)):
                 row[key] = value
+                continue
+            last = memo.get(key)
+            if last is not None and last[0] == value:
+                row.update(last[1])
+                continue
+            if key in ("arena_geometry", "config") or key not in ("model", "versions"):
+                cells = {key: json.dumps(value, sort_keys=True)}
+            elif isinstance(value, dict):
+                cells = {k: (json.dumps(v, sort_keys=True) if isinstance(v, list) else v)
+                         for k, v in flatten(key, value).items()}
+            else:
+                cells = {key: json.dumps(value, sort_keys=True)}
+            if key != "config":  # a config differs in every run (its seed)
+                memo[key] = (value, cells)
+            row.update(cells)
         rows.append(row)
     extra = sorted({k for row in rows for k in row} - set(lead))
     df = pd.DataFrame(rows, columns=lead + extra)
