@@ -245,10 +245,12 @@ def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
 
 
 def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
-    """Critical-difference diagrams, one panel per metric (scikit-posthocs, Nemenyi)."""
+    """Critical-difference diagrams, one panel per metric (scikit-posthocs, Nemenyi); a
+    metric on which every algorithm has the same mean rank (all ties) gets no panel."""
     import scikit_posthocs as sp
     from matplotlib.figure import Figure
 
+    all_ranks = [r for r in all_ranks if r.mean_ranks.nunique() > 1]
     if not all_ranks:
         return False
     k = max(len(r.mean_ranks) for r in all_ranks)

@@ -212,7 +212,8 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
               "goal), then the Nemenyi post-hoc test (scikit-posthocs); mean rank 1 is the "
               f"best. CD: the Nemenyi critical difference at alpha = {ALPHA}. The "
               "critical-difference diagrams join algorithms whose ranks do not differ "
-              "significantly. Pairwise p values in [ranks.csv](ranks.csv).", "",
+              "significantly (no panel for a metric where every mean rank is the same). "
+              "Pairwise p values in [ranks.csv](ranks.csv).", "",
               "![Critical-difference diagrams](fig_cd.png)", ""]
         for r in ranks:
             view = pd.DataFrame({
