@@ -173,7 +173,7 @@ def verdict(row: Mapping[str, Any], higher_is_better: bool = False,
     """A short verdict of one compare() row: "worse, large, p_holm 0.003"."""
     p = row["p_holm"]
     if p is None or not math.isfinite(p):
-        return "n/a (too few runs)"
+        return "n/a (no reached runs to compare)"
     if row["metric"] == SUCCESS:
         label = ""
         higher = row["median"] > row["median_baseline"]
