@@ -421,7 +421,8 @@ def read_sweep(sweep_dir: str | os.PathLike[str], *, steps: bool = True) -> Swee
     for r in sorted(runs, key=lambda r: (not r.finished, r.name)):
         if r.summary is None:
             continue
-        h = r.summary.get("config_hash") or (r.arena, r.algorithm, r.seed)
+        # same config (its hash) and the same identity in the summary
+        h = (r.summary.get("config_hash"), r.arena, r.algorithm, r.seed)
         if h in seen_hash:
             msg = f"same config as {seen_hash[h].name} (left out of the tables)"
             warn.append(f"{root / r.name}: {msg}")
