@@ -71,7 +71,8 @@ def test_unknown_subcommand(capsys):
 # command: the run is refused before the Hydra app starts). key: what the line must start with.
 BAD = [
     (["arena=map9"], "error: arena=map9: unknown (available: map1"),
-    (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_tuned, nsga2)"),
+    (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_tuned, nsga2, "
+                        "smsemoa)"),
     (["seed=abc"], "error: seed=abc: must be an integer"),
     (["model.mass_kg=heavy"], "error: model.mass_kg=heavy: must be a number"),
     (["model.mas_kg=1"], "error: model.mas_kg=1: unknown key (allowed under model: "),
@@ -80,13 +81,14 @@ BAD = [
     (["model.mass_kg=-1"], "error: model.mass_kg=-1.0: must be > 0"),
     (["model.f_trans_min_n=-2"], "error: model.f_trans_min_n=-2.0: must be > 0"),
     (["model.f_rot_min_n=50", "model.f_rot_max_n=10"],
-     "error: model.f_rot_min_n=50.0 > model.f_rot_max_n=10.0: lower bound"),
+     "error: model.f_rot_min_n=50.0: lower bound must not exceed upper bound "
+     "model.f_rot_max_n=10.0"),
     (["budget.evaluations=0"], "error: budget.evaluations=0: must be a positive integer"),
     (["budget.evaluations=-10"], "error: budget.evaluations=-10: must be a positive integer"),
     (["-m", "seed=5..2"], "error: seed=5..2: malformed range"),
     (["-m", "seed=0..x"], "error: seed=0..x: malformed range"),
-    (["arena.start=[7.0,4.0,0.0]"], "error: arena.start=[7.0, 4.0, 0.0] is inside an obstacle"),
-    (["arena.goal=[12.0,7.0]"], "error: arena.goal=[12.0, 7.0] is inside an obstacle"),
+    (["arena.start=[7.0,4.0,0.0]"], "error: arena.start=[7.0, 4.0, 0.0]: inside an obstacle"),
+    (["arena.goal=[12.0,7.0]"], "error: arena.goal=[12.0, 7.0]: inside an obstacle"),
     (["seed=0,1"], "error: seed=0,1: a sweep needs -m"),
     (["-m", "arena=map1", "algorithm=nsga2", "seed=0,x"], "error: seed=x: must be"),
     (["algorithm=nsga2", "algorithm.w=0.3"], "error: algorithm.w=0.3: unknown key"),

@@ -249,7 +249,7 @@ def test_partial_report_is_marked_at_the_top(tmp_path, budget_report):
     root = budget_sweep(tmp_path / "s", seeds=2, algorithms=("nsga2", "mopso"))
     write_report(root, partial=True)
     first = (root / "report.md").read_text().splitlines()[0]
-    assert first.startswith("**Partial report") and "interrupted" in first
+    assert first.startswith("**PARTIAL report") and "interrupted" in first
     assert (budget_report[0] / "report.md").read_text().startswith("# Sweep report")
 
 

@@ -331,7 +331,7 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
         shown = root
     p: list[str] = []
     if partial:
-        p += ["**Partial report: the sweep did not finish (interrupted); only the runs that "
+        p += ["**PARTIAL report: the sweep did not finish (interrupted); only the runs that "
               "were complete are counted below.**", ""]
     p += [
         f"# Sweep report: {root.name}", "",
