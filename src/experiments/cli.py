@@ -30,6 +30,7 @@ commands:
              python -m experiments fronts -m seed=0..9     map1, map2 x mopso, nsga2
   report   (re)write the report of a sweep directory
              python -m experiments report results/sweeps/2026-01-31_12-00-00
+             python -m experiments report DIR --baseline mopso   compare with mopso
   view     open a run, or one arena's runs side by side, in rerun (view --help; --web)
 
 A=B..C in a run argument means the integers B to C inclusive (Hydra's range(B,C+1)).
@@ -249,6 +250,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             except Exception as exc:  # noqa: BLE001
                 raise UsageError(error_line(exc, typed)) from None
             names: dict[tuple[str, ...], tuple[str, str]] = {}
+            baselines: set[str] = set()
             launch: list[tuple[str, list[str]]] = []
             owner: dict[str, list[str]] = {}
             for job in jobs:
@@ -257,6 +259,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 if rest not in names:
                     cfg = _compose(job, config_name, typed)
                     names[rest] = _validated(cfg, [as_typed.get(o, o) for o in job])
+                    baselines.add(str(cfg.report.baseline))
                     seed = seed if seed is not None else str(cfg.seed)
                 arena, algorithm = names[rest]
                 task = [ov for ov in job if not ov.startswith("hydra.")]
@@ -267,6 +270,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                         f"run directory {name}: give them different values")
                 owner[name] = task
                 launch.append((name, task))
+            _check_baseline(overrides, {alg for _, alg in names.values()}, baselines)
     finally:
         GlobalHydra.instance().clear()
     return Launch(jobs=launch, output_dir=_absolute(output_dir, key), searchpath=searchpath)
@@ -295,6 +299,18 @@ def quote_value(text: str) -> str:
     if re.fullmatch(r"[\w./:@%+-]+", text):
         return text
     return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def _check_baseline(overrides: Sequence[str], algorithms: set[str], baselines: set[str]) -> None:
+    """A report.baseline the user set must be one of the sweep's algorithms (the default,
+    nsga2, may be absent: the report then skips the statistics and says so)."""
+    from boxpush.errors import InputError, Typed
+
+    if not any(ov.lstrip("+~").partition("=")[0] == "report.baseline" for ov in overrides):
+        return
+    for b in sorted(baselines - algorithms):
+        raise UsageError(InputError("report.baseline", Typed(b), "must be one of the sweep's "
+                                    f"algorithms: {', '.join(sorted(algorithms))}").line())
 
 
 # ----------------------------------------------------------------------------- commands
@@ -406,27 +422,47 @@ def cmd_run(argv: Sequence[str]) -> int:
     return _after_sweep(launch, command) if multirun else 0
 
 
+REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME]"
+
+
 def cmd_report(argv: Sequence[str]) -> int:
     from pathlib import Path
 
-    if len(argv) != 1 or argv[0].startswith("-"):
-        if argv and argv[0] in ("-h", "--help"):
-            print("usage: python -m experiments report SWEEP_DIR")
-            return 0
+    from boxpush.errors import InputError
+
+    args = list(argv)
+    if any(a in ("-h", "--help") for a in args):
+        print(f"{REPORT_USAGE}\n\n  --baseline NAME  algorithm.name every other algorithm is "
+              "compared with\n                   (default: the runs' report.baseline, nsga2)")
+        return 0
+    baseline = None
+    for i, a in enumerate(args):
+        if a == "--baseline" or a.startswith("--baseline="):
+            value = a.partition("=")[2] if "=" in a else (args[i + 1] if i + 1 < len(args)
+                                                           else "")
+            if not value or value.startswith("-"):
+                raise UsageError(f"--baseline: needs an algorithm name ({REPORT_USAGE})")
+            baseline = value
+            del args[i:i + (1 if "=" in a else 2)]
+            break
+    if len(args) != 1 or args[0].startswith("-"):
         raise UsageError(f"report {' '.join(argv)}: needs exactly one sweep directory "
-                         "(usage: python -m experiments report SWEEP_DIR)")
-    sweep = Path(argv[0])
+                         f"({REPORT_USAGE})")
+    sweep = Path(args[0])
     if not sweep.is_dir():
-        raise UsageError(f"DIR={argv[0]}: no such directory (give a sweep directory, e.g. "
+        raise UsageError(f"DIR={args[0]}: no such directory (give a sweep directory, e.g. "
                          "results/sweeps/<date>_<time>)")
     try:
         from .report import ReportError, write_report
     except ImportError as exc:
         raise UsageError(f"report: experiments.report is not available ({exc})") from None
     try:
-        result = write_report(sweep)
+        result = write_report(sweep, baseline=baseline)
     except ReportError as exc:
         raise UsageError(str(exc).splitlines()[0] if str(exc) else "report failed") from None
+    except InputError as exc:  # the option the user typed, from the error's fields
+        key = "--baseline" if baseline is not None and exc.key == "report.baseline" else exc.key
+        raise UsageError(InputError(key, exc.value, exc.rule, exc.source).line()) from None
     for f in result.files:
         print(f"wrote {f}")
     for w in result.warnings:

@@ -68,6 +68,13 @@ class OutputConfig:
 
 
 @dataclass
+class ReportConfig:
+    """How the sweep's report compares the algorithms (not part of the runs' config hash)."""
+
+    baseline: str = "nsga2"  # algorithm.name every other algorithm is compared with
+
+
+@dataclass
 class ArenaConfig:
     name: str = MISSING
     bounds: list[float] = MISSING  # xmin, ymin, xmax, ymax [m]
@@ -157,6 +164,7 @@ class Config:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     noise: NoiseConfig = field(default_factory=NoiseConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    report: ReportConfig = field(default_factory=ReportConfig)
     arena: ArenaConfig = MISSING
     # Any, not AlgorithmConfig: a one-YAML algorithm may add keys without a schema; a YAML
     # that starts from its schema (/<name>_schema@_here_) stays typed
