@@ -89,3 +89,173 @@ def test_a_free_motion_is_executed_whole():
     ex = execute(truth, x)
     assert not ex.contact and np.array_equal(ex.decision, x)
     assert ex.swept_clearance > CONTACT_GAP_M
+
+
+class NoisyZDT1:
+    """ZDT1 whose every evaluation is multiplied by (1 + N(0, sigma)), per objective."""
+
+    @staticmethod
+    def make(sigma: float, seed: int):
+        from pymoo.core.problem import Problem
+        from pymoo.problems import get_problem
+
+        base = get_problem("zdt1", n_var=10)
+        rng = np.random.default_rng(seed)
+
+        class _P(Problem):
+            def __init__(self):
+                super().__init__(n_var=10, n_obj=2, xl=0.0, xu=1.0)
+                self.n_evals = 0
+
+            def _evaluate(self, X, out, *args, **kwargs):
+                self.n_evals += len(X)
+                F = base.evaluate(X)
+                out["F"] = F * (1.0 + sigma * rng.standard_normal(F.shape))
+
+        return _P(), base
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_resampling_stays_in_budget_and_shrinks_the_perceived_vs_true_gap(seed):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+    from pymoo.optimize import minimize
+
+    from boxpush.resampling import resample_front
+
+    budget, reserve = 6000, 2000
+    gaps = {}
+    for scheme in ("none", "resample"):
+        problem, truth = NoisyZDT1.make(0.2, seed)
+        run_budget = budget - (reserve if scheme == "resample" else 0)
+        res = minimize(problem, NSGA2(pop_size=50), ("n_eval", run_budget), seed=seed,
+                       verbose=False)
+        X, F = res.X, res.F
+        if scheme == "resample":
+            rs = resample_front(problem, X, F, reserve)
+            assert rs.samples >= 1 and rs.evaluations <= reserve
+            F = rs.F
+        assert problem.n_evals <= budget  # the scheme is paid from the same budget
+        gaps[scheme] = float(np.mean(np.abs(F - truth.evaluate(X))))
+    assert gaps["resample"] < 0.75 * gaps["none"], gaps
+
+
+def test_resampling_with_too_small_a_reserve_changes_nothing():
+    from boxpush.resampling import resample_front
+
+    problem, _ = NoisyZDT1.make(0.2, 0)
+    X = np.full((5, 10), 0.5)
+    F = np.ones((5, 2))
+    rs = resample_front(problem, X, F, reserve=4)
+    assert rs.samples == 0 and np.array_equal(rs.F, F) and problem.n_evals == 0
+
+
+HEAVY = NoiseParams(pose_xy_m=0.05, pose_heading_rad=0.05, clearance_m=0.05,
+                    objective_rel=0.05, alpha_rel=0.8, d_rel=0.8, max_collisions=2)
+
+
+def _noisy_run(seed, noise=HEAVY, resample=0):
+    from pymoo.algorithms.moo.nsga2 import NSGA2
+
+    from boxpush import load_arena, plan
+
+    return plan(load_arena("map1"), NSGA2(pop_size=20), seed, evaluations=400,
+                max_steps=12, noise=noise, resample_evaluations=resample)
+
+
+def test_noisy_runs_are_deterministic_per_seed():
+    from experiments.runfiles import NOISE_COLUMNS, steps_csv
+
+    a, b, c = (steps_csv(_noisy_run(s)) for s in (0, 0, 1))
+    assert a == b and a != c
+    assert a.splitlines()[0].endswith(",".join(NOISE_COLUMNS))
+
+
+def test_noise_free_runs_keep_the_paper_columns_and_values():
+    from experiments.runfiles import STEPS_COLUMNS, steps_csv
+
+    off, zero = _noisy_run(0, NoiseParams()), _noisy_run(0, NoiseParams(margin_k=3.0))
+    assert steps_csv(off) == steps_csv(zero)
+    assert steps_csv(off).splitlines()[0] == ",".join(STEPS_COLUMNS)
+
+
+def test_true_motion_rebuilt_from_steps_csv_agrees_with_shapely(tmp_path):
+    """Independent check: from steps.csv alone, redo each executed motion and sample it."""
+    import csv
+    import io
+
+    from experiments.runfiles import steps_csv
+
+    contacts = 0
+    for seed in range(4):
+        traj = _noisy_run(seed)
+        rows = list(csv.DictReader(io.StringIO(steps_csv(traj))))
+        for r in rows:
+            f = {k: float(v) for k, v in r.items()}
+            pose = np.array([f["x"], f["y"], f["heading"]])
+            x = np.array([f["alpha_executed"], f["d1"], f["f_rot"], f["f_trans"],
+                          f["d_executed"]])
+            s = np.linspace(0, 2, 121)
+            X = np.repeat(x[None], len(s), axis=0)
+            X[:, 0] = x[0] * np.clip(s, 0, 1)
+            X[:, 4] = x[4] * np.clip(s - 1, 0, 1)
+            _, _, ends = step_poses(pose, X, P)
+            assert np.allclose(ends[-1], [f["x_next"], f["y_next"], f["heading_next"]],
+                               atol=1e-9)
+            arena = _map1()
+            dense = min(_clearance_in(arena, e) for e in ends)
+            # the motion never overlaps an obstacle, and the recorded swept clearance is
+            # the least clearance of the motion (dense samples can only be farther)
+            assert dense >= 0.0
+            assert dense >= f["swept_clearance"] - 1e-6
+            if int(f["contact"]):
+                contacts += 1
+                assert f["swept_clearance"] >= CONTACT_GAP_M - 1e-6
+                assert dense < CONTACT_GAP_M + 0.05  # it did stop next to something
+        if traj.collisions >= HEAVY.max_collisions:
+            assert traj.status == "collided" and "contact number" in traj.message
+    assert contacts > 0  # the heavy noise does make contacts: the check above ran
+
+
+def _map1():
+    from boxpush import load_arena
+
+    return load_arena("map1")
+
+
+def _clearance_in(arena, pose):
+    fp = footprint(pose)
+    walls = box(*arena.bounds).exterior
+    return min(fp.distance(walls), *(fp.distance(Polygon(o)) for o in arena.obstacles))
+
+
+def test_resampling_inside_the_planner_stays_in_the_budget():
+    traj = _noisy_run(0, resample=100)
+    assert all(s.evaluations <= 400 for s in traj.steps)
+    assert all(s.noisy.resampled > 0 for s in traj.steps)
+
+
+@pytest.mark.parametrize("level", ["low", "high"])
+def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_path, level):
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from experiments.app import run
+    from experiments.config import CONF_DIR
+    from experiments.runfiles import NOISE_COLUMNS
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        cfg = compose("config", overrides=[f"noise={level}", "budget.evaluations=400",
+                                           "algorithm.pop_size=20", "planner.max_steps=4",
+                                           "output.recording=false",
+                                           "noise.resample_evaluations=100"],
+                      return_hydra_config=True)
+    GlobalHydra.instance().clear()
+    choices = dict(cfg.hydra.runtime.choices)
+    a = run(cfg, output_dir=tmp_path / "a", choices=choices)
+    run(cfg, output_dir=tmp_path / "b", choices=choices)
+    text = (tmp_path / "a" / "steps.csv").read_text()
+    assert text == (tmp_path / "b" / "steps.csv").read_text()
+    assert text.splitlines()[0].endswith(",".join(NOISE_COLUMNS))
+    assert a["collisions"] >= 0 and a["status"] in ("reached", "max_steps", "stuck", "collided")
+    assert a["perceived_energy_J"] != a["total_energy_J"]  # noise separates belief and truth

@@ -14,7 +14,9 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from boxpush import plan
+from boxpush.distance import make_distance
 from boxpush.errors import InputError
+from boxpush.noise import NoiseParams
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
@@ -90,25 +92,33 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
 
     planner = config["planner"]
     evaluations = config["budget"]["evaluations"]
+    noise_cfg = dict(config["noise"])
+    resample = int(noise_cfg.pop("resample_evaluations"))
+    noise = NoiseParams.from_mapping(noise_cfg)
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
                 evaluations=evaluations, max_steps=planner["max_steps"],
                 distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
                 geodesic_max_cells=planner["geodesic_max_cells"],
                 progress_tol_m=planner["progress_tol_m"],
-                stall_patience=planner["stall_patience"], keep_history=True)
-    wall = time.perf_counter() - t0
+                stall_patience=planner["stall_patience"], keep_history=True,
+                noise=noise, resample_evaluations=resample)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],
         seed=config["seed"], distance=planner["distance"], budget_evaluations=evaluations,
         wall_clock_s=wall, model=checked.model.to_dict(),
-        arena_geometry=checked.arena.geometry(), config=config)
+        arena_geometry=checked.arena.geometry(), config=config, planning_cpu_s=cpu)
     recording = None
     if writer is not None:
         def recording(path: Path) -> None:
-            writer(path, checked.arena, traj, checked.model, recording_id=rid)
+            dist = make_distance(planner["distance"], checked.arena, checked.model,
+                                 planner["geodesic_cell_m"])
+            cost_map = dist.cost_map() if hasattr(dist, "cost_map") else None
+            writer(path, checked.arena, traj, checked.model, recording_id=rid,
+                   summary=summary, cost_map=cost_map)
     old = complete_summary(out, digest, recording=False)
     if old is None and (out / "summary.json").is_file():
         log.warning("%s: replacing the incomplete or different-config run in %s", rid, out)
