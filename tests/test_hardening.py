@@ -374,3 +374,12 @@ def test_errors_carry_their_parts():
         ModelParams(mass_kg=-1.0)
     assert (info.value.key, info.value.value, info.value.rule) == ("model.mass_kg", -1.0,
                                                                    "must be > 0")
+
+
+@pytest.mark.parametrize("text", ["/tmp/a b,c", "back\\slash", "end\\", "it's", "q\\'x",
+                                  "/plain/path-1.2", "${x}"])
+def test_quoted_output_dir_reads_back_as_typed(text):
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_override("k=" + cli.quote_value(text))
+    assert parsed.value() == text

@@ -295,10 +295,15 @@ def check_writable(path: Path, key: str) -> None:
 
 
 def quote_value(text: str) -> str:
-    """A Hydra override value that stays one plain string (paths with spaces, commas...)."""
+    """A Hydra override value that stays one plain string (paths with spaces, commas...).
+
+    In Hydra's single-quoted strings a backslash is literal unless it precedes a quote or
+    ends the string: only those runs are doubled, and quotes are escaped.
+    """
     if re.fullmatch(r"[\w./:@%+-]+", text):
         return text
-    return "'" + text.replace("\\", "\\\\").replace("'", "\\'") + "'"
+    body = re.sub(r"(\\+)(?='|$)", lambda m: m.group(1) * 2, text).replace("'", "\\'")
+    return f"'{body}'"
 
 
 def _check_baseline(overrides: Sequence[str], algorithms: set[str], baselines: set[str]) -> None:
