@@ -83,12 +83,20 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None) -> pd
         for m in VERDICT_METRICS:
             row[f"verdict_{m}"] = ("baseline" if alg == baseline
                                    else verdicts.get((m, alg, group), ""))
+        # noise (boxpush.noise): runs with a contact, and how far belief was from truth
+        fin = [r.summary for r in done if r.summary is not None]
+        row["collision_rate"] = (sum(1 for s in fin if (s.get("collisions") or 0) > 0)
+                                 / len(fin) if fin else math.nan)
+        gaps = [100.0 * (s["perceived_energy_J"] - s["total_energy_J"]) / s["total_energy_J"]
+                for s in ok if s.get("perceived_energy_J") is not None and s["total_energy_J"]]
+        row["perceived_energy_gap_pct_mean"] = (sum(gaps) / len(gaps)) if gaps else math.nan
         rows.append(row)
     stems = [f"{c}_{s}" for c, _, _ in TOTALS for s in ("mean", "std")]
     cols = [*keys, "algorithm", "method", "runs", "reached", "success_rate", "incomplete",
             "missing", *stems]
     extra = ["planning_cpu_s_per_step_mean", "planning_cpu_s_per_step_std",
-             *(f"verdict_{m}" for m in VERDICT_METRICS)]
+             *(f"verdict_{m}" for m in VERDICT_METRICS), "collision_rate",
+             "perceived_energy_gap_pct_mean"]
     df = pd.DataFrame(rows, columns=cols + extra)
     base_of = {tuple(r[k] for k in keys): r for r in rows if r["algorithm"] == baseline}
     for col in ("energy_kJ", "time_s", "steps"):
