@@ -1,6 +1,8 @@
-"""Distance to the goal S: straight-line (the paper's eq. 12) or geodesic around obstacles."""
+"""Distance to the goal S: straight-line (eq. 12), geodesic around obstacles, or a pose lattice."""
 
 from __future__ import annotations
+
+from typing import Union
 
 import numpy as np
 from scipy import ndimage
@@ -8,9 +10,12 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .arena import Arena
+from .lattice import LatticeDistance, LatticeSettings
 from .params import ModelParams
 
-DISTANCES = ("euclidean", "geodesic")
+DISTANCES = ("euclidean", "geodesic", "lattice")
+
+Distance = Union["EuclideanDistance", "GeodesicDistance", LatticeDistance]
 
 
 class EuclideanDistance:
@@ -82,6 +87,7 @@ class GeodesicDistance:
         gap, (ni, nj) = ndimage.distance_transform_edt(~known, sampling=cell_m,
                                                        return_indices=True)
         self.field = np.where(known, field, field[ni, nj] + gap)
+        self.known = known
         self.reachable = bool(np.isfinite(self.field).all())
         self.shape = (nx, ny)
 
@@ -98,10 +104,22 @@ class GeodesicDistance:
                 + (1 - fx) * fy * f[i, j + 1] + fx * fy * f[i + 1, j + 1])
 
 
-def make_distance(kind: str, arena: Arena, params: ModelParams,
-                  cell_m: float = 0.1) -> EuclideanDistance | GeodesicDistance:
+    def cost_map(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """(values (nx, ny) [m], (xmin, ymin, xmax, ymax)) at the grid nodes, inf where
+        blocked or unreachable (the recording's heat map)."""
+        nx, ny = self.shape
+        xmin, ymin = (float(v) for v in self.origin)
+        extent = (xmin, ymin, xmin + self.cell * (nx - 1), ymin + self.cell * (ny - 1))
+        return np.where(self.known, self.field, np.inf), extent
+
+
+def make_distance(kind: str, arena: Arena, params: ModelParams, cell_m: float = 0.1,
+                  lattice: LatticeSettings | None = None) -> Distance:
+    """The distance ``kind`` (one of DISTANCES) for an arena; ``lattice`` only for 'lattice'."""
     if kind == "euclidean":
         return EuclideanDistance(arena)
     if kind == "geodesic":
         return GeodesicDistance(arena, params, cell_m=cell_m)
+    if kind == "lattice":
+        return LatticeDistance(arena, params, lattice)
     raise ValueError(f"planner.distance={kind!r}: must be one of {', '.join(DISTANCES)}")

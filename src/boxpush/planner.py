@@ -14,7 +14,8 @@ from pymoo.optimize import minimize
 from .arena import Arena, ArenaError
 from .clearance import pose_clearance
 from .decision import choose, hypervolume_2d
-from .distance import EuclideanDistance, GeodesicDistance, make_distance
+from .distance import Distance, EuclideanDistance, make_distance
+from .lattice import LatticeSettings
 from .params import ModelParams
 from .problem import StepProblem
 from .trajectory import COMPONENT_NAMES, StepRecord, Trajectory
@@ -65,6 +66,7 @@ def step_seeds(seed: int, n: int) -> np.ndarray:
 def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
          model: ModelParams | None = None, evaluations: int = 10_000, max_steps: int = 30,
          distance: str = "euclidean", geodesic_cell_m: float = 0.1,
+         lattice: LatticeSettings | None = None,
          progress_tol_m: float = 1e-3, stall_patience: int = 3, keep_history: bool = True,
          on_step: Callable[[StepRecord], Any] | None = None) -> Trajectory:
     """Plan a whole run from ``arena.start`` to ``arena.goal``.
@@ -83,8 +85,9 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     if max_steps < 1:
         raise ValueError(f"planner.max_steps={max_steps!r}: must be a positive integer")
     check_start_clearance(arena, model)
-    dist: EuclideanDistance | GeodesicDistance = make_distance(distance, arena, model,
-                                                               geodesic_cell_m)
+    dist: Distance = make_distance(distance, arena, model, geodesic_cell_m, lattice)
+    # S of a pose: the lattice reads the heading, the other distances the centre only
+    pose_s = bool(getattr(dist, "uses_heading", False))
     goal_metric = EuclideanDistance(arena)
     factory: AlgorithmFactory = (algorithm if callable(algorithm)
                                  and not isinstance(algorithm, Algorithm)
@@ -93,7 +96,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     pose = arena.start_pose
     steps: list[StepRecord] = []
     status, message, stalled = "max_steps", f"max_steps={max_steps} reached", 0
-    best = float(dist(pose[:2]))  # least distance to goal so far
+    best = float(dist(pose if pose_s else pose[:2]))  # least distance to goal so far
     # the goal is checked on the start pose and after every step, before the stall test
     at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
     for k in range(0 if at_goal else max_steps):

@@ -9,7 +9,7 @@ from pymoo.core.problem import Problem
 
 from .arena import Arena
 from .clearance import StepSweep
-from .distance import EuclideanDistance, GeodesicDistance
+from .distance import Distance, EuclideanDistance
 from .kinematics import step_poses
 from .params import ModelParams
 from .trajectory import COMPONENT_NAMES
@@ -27,12 +27,14 @@ class StepProblem(Problem):
     """
 
     def __init__(self, arena: Arena, pose: np.ndarray, model: ModelParams | None = None,
-                 distance: EuclideanDistance | GeodesicDistance | None = None,
+                 distance: Distance | None = None,
                  **kwargs: Any) -> None:
         self.arena = arena
         self.model = model or ModelParams()
         self.pose = np.asarray(pose, dtype=float)
         self.distance = distance or EuclideanDistance(arena)
+        # the lattice reads the heading too; the others only the centre
+        self._pose_s = bool(getattr(self.distance, "uses_heading", False))
         self.sweep = StepSweep(arena, self.pose, self.model)
         super().__init__(n_var=5, n_obj=2, n_ieq_constr=1, xl=np.array(self.model.xl),
                          xu=np.array(self.model.xu), vtype=float, **kwargs)
@@ -54,7 +56,7 @@ class StepProblem(Problem):
                                                   + (m.contact_offset_m - d1) ** 2)
         t1 = np.sqrt(2.0 * abs_alpha * j_pivot / torque)
         t2 = np.sqrt(2.0 * m.mass_kg * d / (2.0 * f_trans))
-        s = self.distance(end[:, :2])
+        s = self.distance(end if self._pose_s else end[:, :2])
         t3 = m.k_time * np.sqrt(s)
         e1 = torque * abs_alpha
         e2 = 2.0 * f_trans * d
