@@ -36,8 +36,18 @@ model:
 
 planner:
   max_steps: 30            # steps before a run ends with status max_steps
-  distance: euclidean      # distance to goal S: euclidean (paper's eq. 12) or geodesic
+  distance: euclidean      # distance to goal S: euclidean (paper's eq. 12), geodesic or lattice
   geodesic_cell_m: 0.1     # [m] grid cell of the geodesic distance
+  # lattice: a cost-to-go over the box's pose (x, y, heading), built once per arena and
+  # model and cached on disk (docs/model.md); these keys are read only by distance=lattice
+  lattice_cell_m: 0.2      # [m] position cell of the lattice
+  lattice_headings: 32     # heading bins over a full turn (a multiple of 4)
+  lattice_turn_bins: 2     # turn primitives of 1..this many heading bins, either way
+  lattice_push_cells: 4    # primitives push the box at most this many cells
+  lattice_margin_m: 0.05   # [m] the lattice's motions keep model.min_clearance_m + this
+  lattice_dead_end_m: 20.0 # [m] added to S where the box has no collision-free way on
+  lattice_max_nodes: 4000000  # memory bound: cells in x * cells in y * headings
+  lattice_cache_dir: null  # null: $BOXPUSH_LATTICE_CACHE, else ~/.cache/boxpush/lattice
   progress_tol_m: 0.001    # [m] a step gaining less than this towards the goal stalls
   stall_patience: 3        # this many stalled steps in a row end the run as stuck
 

@@ -40,8 +40,9 @@ from .geometry import point_segment_distance
 from .kinematics import body_points
 from .params import ModelParams
 
-LATTICE_VERSION = 2  # bump when the construction changes: old cache files are not reused
+LATTICE_VERSION = 4  # bump when the construction changes: old cache files are not reused
 CACHE_ENV = "BOXPUSH_LATTICE_CACHE"
+SAMPLE_M = 0.1  # [m] samples along a primitive: footprint points move at most ~this between them
 SNAP = 0.25  # a primitive's end lies within this many cells of the node it is rounded to
 
 
@@ -52,7 +53,8 @@ class LatticeSettings:
     cell_m: float = 0.2  # position cell [m] in x and y
     headings: int = 32  # heading bins over a full turn (11.25 deg each)
     turn_bins: int = 2  # turn primitives: 1..turn_bins heading bins, either way
-    push_cells: int = 6  # primitives push at most this many cells
+    push_cells: int = 4  # primitives push at most this many cells
+    margin_m: float = 0.05  # [m] the lattice's motions keep min_clearance_m + this
     dead_end_m: float = 20.0  # [m] added to S at a node with no collision-free way on
     max_nodes: int = 4_000_000  # memory bound: nodes = nx * ny * headings
     cache_dir: str | None = None  # None: $BOXPUSH_LATTICE_CACHE or ~/.cache/boxpush/lattice
@@ -62,6 +64,13 @@ class LatticeSettings:
         d = asdict(self)
         del d["max_nodes"], d["cache_dir"]
         return d
+
+
+def lattice_settings(planner: Any) -> LatticeSettings:
+    """LatticeSettings from a planner config mapping (its ``lattice_*`` keys; missing keys
+    take the defaults)."""
+    keys = {f"lattice_{f}": f for f in LatticeSettings.__dataclass_fields__}
+    return LatticeSettings(**{f: planner[k] for k, f in keys.items() if k in planner})
 
 
 def _grid_shape(arena: Arena, settings: LatticeSettings) -> tuple[int, int, int]:
@@ -90,6 +99,8 @@ def lattice_size_check(arena: Arena, model: ModelParams, settings: LatticeSettin
         raise InputError("planner.lattice_turn_bins", s.turn_bins,
                          f"turns of {s.turn_bins} x 2 pi / {s.headings} rad exceed "
                          f"model.alpha_max_rad={model.alpha_max_rad}")
+    if not (math.isfinite(s.margin_m) and s.margin_m >= 0):
+        raise InputError("planner.lattice_margin_m", s.margin_m, "must be a number >= 0")
     if not (math.isfinite(s.dead_end_m) and s.dead_end_m > 0):
         raise InputError("planner.lattice_dead_end_m", s.dead_end_m, "must be a number > 0")
     nx, ny, nh = _grid_shape(arena, s)
@@ -120,47 +131,65 @@ def cache_dir(settings: LatticeSettings) -> Path:
     return Path(base) / "boxpush" / "lattice"
 
 
-def _free_nodes(arena: Arena, model: ModelParams, xs: np.ndarray, ys: np.ndarray,
-                thetas: np.ndarray) -> np.ndarray:
-    """Boolean (nx, ny, nh): the footprint at the node keeps min_clearance_m."""
+def _near_clearance(arena: Arena, poses: np.ndarray, model: ModelParams, reach: float,
+                    need: float) -> np.ndarray:
+    """pose_clearance of poses (P, 3), each against only the obstacles within reach of it.
+
+    Exact wherever the result is below ``need``: an obstacle farther than the footprint's
+    reach plus ``need`` from the centre cannot come closer than that.
+    """
+    out = np.empty(len(poses))
+    if not len(poses):
+        return out
+    mc = need
+    near = np.zeros((len(arena.obstacles), len(poses)), dtype=bool)
+    for o, poly in enumerate(arena.obstacles):
+        d = point_segment_distance(poses[:, None, :2], poly, np.roll(poly, -1, axis=0)).min(-1)
+        near[o] = d < reach + mc + 1e-9
+    codes = (np.packbits(near, axis=0).T if len(arena.obstacles)
+             else np.zeros((len(poses), 1), np.uint8))
+    _, group = np.unique(codes, axis=0, return_inverse=True)
+    group = group.ravel()
+    for g in range(int(group.max()) + 1):
+        idx = np.nonzero(group == g)[0]
+        obs = tuple(arena.obstacles[o] for o in np.nonzero(near[:, idx[0]])[0])
+        sub = Arena(name=arena.name, bounds=arena.bounds, obstacles=obs, start=arena.start,
+                    goal=arena.goal, source=arena.source)
+        for c0 in range(0, len(idx), 20_000):
+            cc = idx[c0:c0 + 20_000]
+            out[cc] = pose_clearance(sub, poses[cc], model)
+    return out
+
+
+def _node_clearance(arena: Arena, model: ModelParams, xs: np.ndarray, ys: np.ndarray,
+                    thetas: np.ndarray, need: float) -> tuple[np.ndarray, np.ndarray]:
+    """Footprint clearance at every node (nx, ny, nh), and the centres' clearance (nx, ny).
+
+    Exact (pose_clearance) where the centre is between the box's inner radius and the
+    footprint's reach from the nearest obstacle or wall; elsewhere a lower bound: the
+    centre's clearance minus the reach far from everything, 0 close to it (blocked).
+    """
     body, radii = body_points(model)
     reach = float(np.max(np.hypot(*body.T) + radii))  # every footprint point within this
     inner = min(model.box_length_m, model.box_width_m) / 2  # the box holds this disc
-    mc = model.min_clearance_m
+    mc = need
     pts = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1)
     pc = arena.point_clearance(pts)  # (nx, ny)
-    free = np.zeros(pc.shape + (len(thetas),), dtype=bool)
-    free[pc >= reach + mc + 1e-9] = True  # far from everything: free at every heading
-    band = (pc >= inner + mc - 1e-9) & (pc < reach + mc + 1e-9)
+    clear = np.zeros(pc.shape + (len(thetas),))
+    far = pc >= reach + mc + 1e-9  # free at every heading
+    clear[far] = (pc[far] - reach)[:, None]
+    band = (pc >= inner + mc - 1e-9) & ~far
     bi, bj = np.nonzero(band)
     if not len(bi):
-        return free
-    cx, cy = xs[bi], ys[bj]
-    # which obstacles can touch the footprint of each band cell: group cells by that set
-    near = np.zeros((len(arena.obstacles), len(bi)), dtype=bool)
-    for o, poly in enumerate(arena.obstacles):
-        d = point_segment_distance(np.column_stack([cx, cy])[:, None, :], poly,
-                                   np.roll(poly, -1, axis=0)).min(-1)
-        near[o] = d < reach + mc + 1e-9  # (inside a polygon: blocked, not in the band)
-    codes = np.packbits(near, axis=0).T if len(arena.obstacles) else np.zeros((len(bi), 1),
-                                                                                np.uint8)
-    _, group = np.unique(codes, axis=0, return_inverse=True)
-    group = group.ravel()
+        return clear, pc
     nh = len(thetas)
-    for g in range(int(group.max()) + 1):
-        cells = np.nonzero(group == g)[0]
-        obs = tuple(arena.obstacles[o] for o in np.nonzero(near[:, cells[0]])[0])
-        sub = Arena(name=arena.name, bounds=arena.bounds, obstacles=obs, start=arena.start,
-                    goal=arena.goal, source=arena.source)
-        for c0 in range(0, len(cells), max(1, 20_000 // nh)):
-            cc = cells[c0:c0 + max(1, 20_000 // nh)]
-            poses = np.empty((len(cc), nh, 3))
-            poses[..., 0] = cx[cc, None]
-            poses[..., 1] = cy[cc, None]
-            poses[..., 2] = thetas[None, :]
-            ok = pose_clearance(sub, poses, model) >= mc
-            free[bi[cc], bj[cc]] = ok
-    return free
+    poses = np.empty((len(bi), nh, 3))
+    poses[..., 0] = xs[bi, None]
+    poses[..., 1] = ys[bj, None]
+    poses[..., 2] = thetas[None, :]
+    clear[bi, bj] = _near_clearance(arena, poses.reshape(-1, 3), model, reach,
+                                    need).reshape(len(bi), nh)
+    return clear, pc
 
 
 def _primitives(theta: float, model: ModelParams, settings: LatticeSettings, hx: float,
@@ -238,27 +267,58 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
     hx, hy = xs[1] - xs[0], ys[1] - ys[0]
     dth = 2 * math.pi / nh
     thetas = dth * np.arange(nh)
-    free = _free_nodes(arena, model, xs, ys, thetas)
+    # the lattice keeps a margin over the hard constraint: a pose the box can leave only by
+    # one exact, marginal move counts as a dead end (an optimiser would rarely find it)
+    mc = model.min_clearance_m + settings.margin_m
+    clear, pc = _node_clearance(arena, model, xs, ys, thetas, mc)
+    free = clear >= mc
+    body, radii = body_points(model)
+    reach = float(np.max(np.hypot(*body.T) + radii))
     n = nx * ny * nh
     node = np.arange(n, dtype=np.int64).reshape(nx, ny, nh)
     frm, to, wts = [], [], []  # the box can move from node frm to node to
     for k in range(nh):
         for prim in _primitives(float(thetas[k]), model, settings, hx, hy):
-            samples, length = _motion_samples(float(thetas[k]), prim, model,
-                                              0.5 * min(hx, hy))
-            offs = set()
-            for x, y, th in samples:
-                t = (th - thetas[k]) / dth + k
-                for kk in {math.floor(t + 1e-9), math.ceil(t - 1e-9)}:
-                    offs.add((int(round(x / hx)), int(round(y / hy)), kk % nh))
+            samples, length = _motion_samples(float(thetas[k]), prim, model, SAMPLE_M)
             x, y, th = samples[-1]
-            end = (int(round(x / hx)), int(round(y / hy)), int(round((th - thetas[k]) / dth
-                                                                      + k)) % nh)
-            if end == (0, 0, k):
-                continue
-            ok = free[:, :, k].copy()
-            for di, dj, kk in offs:
-                ok &= _shifted(free[:, :, kk], di, dj)
+            end = (int(round(x / hx)), int(round(y / hy)),
+                   int(round((th - thetas[k]) / dth + k)) % nh)
+            # each sample's nearest node and how far any footprint point is from its place
+            # there (a bound: |shift| + reach |turn|): the node's clearance minus that bound
+            # certifies the sample without computing it
+            si_ = np.rint(samples[:, 0] / hx).astype(int)
+            sj_ = np.rint(samples[:, 1] / hy).astype(int)
+            sk_ = np.rint((samples[:, 2] - thetas[k]) / dth).astype(int) + k
+            shift = (np.hypot(samples[:, 0] - si_ * hx, samples[:, 1] - sj_ * hy)
+                     + reach * np.abs(samples[:, 2] - thetas[k] - (sk_ - k) * dth))
+            sk_ %= nh
+            ok = free[:, :, k] & _shifted(free[:, :, end[2]], end[0], end[1])
+            # far from everything every sample is free: only the others are checked
+            extent = float(np.max(np.hypot(samples[:, 0], samples[:, 1])
+                                  + reach * np.abs(samples[:, 2] - thetas[k])))
+            ei, ej = np.nonzero(ok & (pc < 2 * reach + extent + mc))
+            if len(ei):
+                good = np.ones(len(ei), dtype=bool)
+                pend_e, pend_s = [], []
+                for q in range(len(samples)):
+                    ii, jj = ei + si_[q], ej + sj_[q]
+                    inside = (ii >= 0) & (ii < nx) & (jj >= 0) & (jj < ny)
+                    c = np.where(inside, clear[np.clip(ii, 0, nx - 1), np.clip(jj, 0, ny - 1),
+                                               sk_[q]], -1.0)
+                    unsure = good & inside & (c < mc + shift[q])
+                    good &= inside
+                    idx = np.nonzero(unsure)[0]
+                    pend_e.append(idx)
+                    pend_s.append(np.full(len(idx), q))
+                pe, ps = np.concatenate(pend_e), np.concatenate(pend_s)
+                if len(pe):
+                    # the exact kernel at the samples the bound cannot certify
+                    poses = samples[ps].copy()
+                    poses[:, 0] += xs[ei[pe]]
+                    poses[:, 1] += ys[ej[pe]]
+                    bad = _near_clearance(arena, poses, model, reach, mc) < mc
+                    good[pe[bad]] = False
+                ok[ei[~good], ej[~good]] = False
             si, sj = np.nonzero(ok)
             # the centre's path, never less than the nodes' distance (so S >= straight line)
             cost = max(length, math.hypot(end[0] * hx, end[1] * hy), 1e-6)

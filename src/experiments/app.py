@@ -19,6 +19,8 @@ from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ArenaError, ModelParams, ParameterError, arena_from_mapping, plan
 from boxpush.distance import DISTANCES
+from boxpush.errors import InputError
+from boxpush.lattice import lattice_settings, lattice_size_check
 from boxpush.planner import check_start_clearance
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
@@ -125,6 +127,11 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
         check_start_clearance(arena, model)
     except ArenaError as exc:
         raise ConfigError(_arena_message(str(exc))) from None
+    if planner["distance"] == "lattice":
+        try:  # cheap: counts the nodes, allocates nothing
+            lattice_size_check(arena, model, lattice_settings(planner))
+        except InputError as exc:
+            raise ConfigError(str(exc)) from None
     try:
         factory = algorithm_factory(alg)
     except ValueError as exc:
@@ -171,6 +178,7 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
                 evaluations=evaluations, max_steps=planner["max_steps"],
                 distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
+                lattice=lattice_settings(planner),
                 progress_tol_m=planner["progress_tol_m"],
                 stall_patience=planner["stall_patience"], keep_history=True)
     wall = time.perf_counter() - t0

@@ -41,8 +41,17 @@ ModelConfig.__doc__ = "Mirror of boxpush.ModelParams: every model constant, SI u
 @dataclass
 class PlannerConfig:
     max_steps: int = 30  # steps before a run ends with status max_steps
-    distance: str = "euclidean"  # distance to goal S: euclidean (paper) or geodesic
+    distance: str = "euclidean"  # distance to goal S: euclidean (paper), geodesic or lattice
     geodesic_cell_m: float = 0.1  # grid cell of the geodesic distance [m]
+    # the lattice distance (boxpush.lattice.LatticeSettings; ignored by the other two)
+    lattice_cell_m: float = 0.2  # position cell [m]
+    lattice_headings: int = 32  # heading bins over a full turn
+    lattice_turn_bins: int = 2  # turn primitives of 1..this many heading bins
+    lattice_push_cells: int = 4  # primitives push at most this many cells
+    lattice_margin_m: float = 0.05  # [m] the lattice's motions keep min_clearance_m + this
+    lattice_dead_end_m: float = 20.0  # [m] added to S at poses with no way on
+    lattice_max_nodes: int = 4_000_000  # memory bound on cells x cells x headings
+    lattice_cache_dir: str | None = None  # None: $BOXPUSH_LATTICE_CACHE or ~/.cache/boxpush
     progress_tol_m: float = 0.001  # a step gaining less than this towards the goal stalls [m]
     stall_patience: int = 3  # this many stalled steps in a row end the run as stuck
 
