@@ -40,9 +40,11 @@ from .geometry import point_segment_distance
 from .kinematics import body_points
 from .params import ModelParams
 
-LATTICE_VERSION = 4  # bump when the construction changes: old cache files are not reused
+LATTICE_VERSION = 5  # bump when the construction changes: old cache files are not reused
 CACHE_ENV = "BOXPUSH_LATTICE_CACHE"
 SAMPLE_M = 0.1  # [m] samples along a primitive: footprint points move at most ~this between them
+TURN_ROOM_M = 0.5  # [m] a turn with less clearance than this costs more ...
+TURN_K = 3.0  # ... up to (1 + TURN_K) times its length, at no room to spare
 SNAP = 0.25  # a primitive's end lies within this many cells of the node it is rounded to
 
 
@@ -297,6 +299,7 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
             extent = float(np.max(np.hypot(samples[:, 0], samples[:, 1])
                                   + reach * np.abs(samples[:, 2] - thetas[k])))
             ei, ej = np.nonzero(ok & (pc < 2 * reach + extent + mc))
+            room = np.full(len(ei), np.inf)  # lower bound of each near edge's clearance
             if len(ei):
                 good = np.ones(len(ei), dtype=bool)
                 pend_e, pend_s = [], []
@@ -307,6 +310,7 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
                                                sk_[q]], -1.0)
                     unsure = good & inside & (c < mc + shift[q])
                     good &= inside
+                    room = np.minimum(room, np.where(unsure, np.inf, c - shift[q]))
                     idx = np.nonzero(unsure)[0]
                     pend_e.append(idx)
                     pend_s.append(np.full(len(idx), q))
@@ -316,15 +320,21 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
                     poses = samples[ps].copy()
                     poses[:, 0] += xs[ei[pe]]
                     poses[:, 1] += ys[ej[pe]]
-                    bad = _near_clearance(arena, poses, model, reach, mc) < mc
-                    good[pe[bad]] = False
+                    exact = _near_clearance(arena, poses, model, reach, mc)
+                    good[pe[exact < mc]] = False
+                    np.minimum.at(room, pe, exact)
                 ok[ei[~good], ej[~good]] = False
-            si, sj = np.nonzero(ok)
             # the centre's path, never less than the nodes' distance (so S >= straight line)
-            cost = max(length, math.hypot(end[0] * hx, end[1] * hy), 1e-6)
+            base = max(length, math.hypot(end[0] * hx, end[1] * hy), 1e-6)
+            cost = np.full(ok.shape, base)
+            if prim[0] != 0 and len(ei):
+                # a turn with little room is one an optimiser rarely finds (alpha and the
+                # pivot must both be just right): dearer, so the box turns where it can
+                cost[ei, ej] *= 1 + TURN_K * np.clip((TURN_ROOM_M - room) / TURN_ROOM_M, 0, 1)
+            si, sj = np.nonzero(ok)
             frm.append(node[si, sj, k])
             to.append(node[si + end[0], sj + end[1], end[2]])
-            wts.append(np.full(len(si), cost))
+            wts.append(cost[si, sj])
     # a super-source (index n) linked to the free nodes within epsilon of the goal
     gx, gy = arena.goal
     dx, dy = xs[:, None] - gx, ys[None, :] - gy
