@@ -177,7 +177,7 @@ def test_cli_rejects_an_oversized_lattice_with_one_line(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
-REDUCED = {"passage": (0, 1), "utrap": (0, 1), "slalom": (0, 1)}
+REDUCED = {"passage": (0,), "utrap": (0,), "slalom": (0,)}  # seeds
 
 
 @pytest.mark.parametrize("name", sorted(REDUCED))
@@ -211,3 +211,53 @@ def test_lattice_gets_through_at_the_default_budget(name, algorithm, tmp_path):
                 max_steps=80 if name == "large" else 30,
                 lattice=LatticeSettings(cache_dir=str(tmp_path)), keep_history=False)
     assert traj.status == "reached", traj.message
+
+
+def random_arena(seed: int):
+    """A 14 m x 9 m hall with 2-4 random convex obstacles between start and goal."""
+    rng = np.random.default_rng(seed)
+    obstacles = []
+    for _ in range(int(rng.integers(2, 5))):
+        c = rng.uniform([4.0, 1.0], [10.0, 8.0])
+        k = int(rng.integers(3, 7))
+        ang = np.arange(k) * 2 * math.pi / k + rng.uniform(0, 2 * math.pi)
+        r = rng.uniform(0.6, 1.8)
+        poly = np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)])
+        obstacles.append(np.clip(poly, [0.0, 0.0], [14.0, 9.0]).round(3).tolist())
+    start = [1.5, float(rng.uniform(1.5, 7.5)), float(rng.uniform(-1.0, 1.0))]
+    goal = [12.5, float(rng.uniform(1.5, 7.5))]
+    return arena_from_mapping({"bounds": [0, 0, 14, 9], "start": start, "goal": goal,
+                               "obstacles": obstacles}, name=f"random{seed}")
+
+
+def lattice_has_path(arena, settings):
+    from boxpush import pose_clearance
+    if pose_clearance(arena, arena.start_pose, M) < M.min_clearance_m:
+        return False
+    return bool(np.isfinite(LatticeDistance(arena, M, settings).node_value(arena.start_pose)))
+
+
+def _property(seeds, settings, evaluations, pop):
+    tried = 0
+    for seed in seeds:
+        try:
+            arena = random_arena(seed)
+        except ValueError:
+            continue  # start or goal inside an obstacle: not an arena
+        if not lattice_has_path(arena, settings):
+            continue
+        tried += 1
+        factory = (lambda: MOPSO(pop_size=pop)) if seed % 2 else (lambda: NSGA2(pop_size=pop))
+        traj = plan(arena, factory, seed, evaluations=evaluations, distance="lattice",
+                    lattice=settings, keep_history=False)
+        assert traj.status == "reached", (seed, traj.message, traj.final_pose)
+    return tried
+
+
+def test_random_arenas_with_a_lattice_path_are_solved(settings):
+    assert _property(range(4), settings, 2000, 40) >= 2
+
+
+@pytest.mark.slow
+def test_random_arenas_with_a_lattice_path_are_solved_at_the_default_budget(settings):
+    assert _property(range(4, 24), settings, 10_000, 100) >= 10

@@ -78,6 +78,9 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     (by the chosen metric) below the least distance reached so far by less than
     ``progress_tol_m``, or the optimiser finds no collision-free move,
     and ``max_steps`` otherwise. ``on_step`` is called with every finished StepRecord.
+    ``distance`` is one of boxpush.distance.DISTANCES; ``geodesic_cell_m`` is read by
+    'geodesic', ``lattice`` (boxpush.lattice.LatticeSettings, default settings if None) by
+    'lattice', whose cost-to-go is built or loaded from its disk cache here.
     """
     model = model or ModelParams()
     if evaluations < 1:
