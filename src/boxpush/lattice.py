@@ -146,14 +146,21 @@ def _near_clearance(arena: Arena, poses: np.ndarray, model: ModelParams, reach: 
     mc = need
     near = np.zeros((len(arena.obstacles), len(poses)), dtype=bool)
     for o, poly in enumerate(arena.obstacles):
-        d = point_segment_distance(poses[:, None, :2], poly, np.roll(poly, -1, axis=0)).min(-1)
-        near[o] = d < reach + mc + 1e-9
-    codes = (np.packbits(near, axis=0).T if len(arena.obstacles)
-             else np.zeros((len(poses), 1), np.uint8))
-    _, group = np.unique(codes, axis=0, return_inverse=True)
-    group = group.ravel()
-    for g in range(int(group.max()) + 1):
-        idx = np.nonzero(group == g)[0]
+        # a bounding circle first: the exact distance only for the poses it cannot rule out
+        centre = poly.mean(axis=0)
+        radius = float(np.max(np.hypot(*(poly - centre).T)))
+        cand = np.flatnonzero(np.hypot(poses[:, 0] - centre[0], poses[:, 1] - centre[1])
+                              < radius + reach + mc + 1e-9)
+        d = point_segment_distance(poses[cand, None, :2], poly,
+                                   np.roll(poly, -1, axis=0)).min(-1)
+        near[o, cand] = d < reach + mc + 1e-9
+    if len(arena.obstacles) <= 62:
+        codes = (near.T.astype(np.int64) << np.arange(len(arena.obstacles))).sum(axis=1)
+    else:
+        codes = np.unique(np.packbits(near, axis=0).T, axis=0, return_inverse=True)[1].ravel()
+    order = np.argsort(codes, kind="stable")
+    starts = np.flatnonzero(np.diff(codes[order], prepend=-1))
+    for idx in np.split(order, starts[1:]):
         obs = tuple(arena.obstacles[o] for o in np.nonzero(near[:, idx[0]])[0])
         sub = Arena(name=arena.name, bounds=arena.bounds, obstacles=obs, start=arena.start,
                     goal=arena.goal, source=arena.source)
@@ -316,11 +323,17 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
                     pend_s.append(np.full(len(idx), q))
                 pe, ps = np.concatenate(pend_e), np.concatenate(pend_s)
                 if len(pe):
-                    # the exact kernel at the samples the bound cannot certify
+                    # the exact kernel at the samples the bound cannot certify; neighbouring
+                    # nodes' motions share many sample poses: each is computed once
                     poses = samples[ps].copy()
                     poses[:, 0] += xs[ei[pe]]
                     poses[:, 1] += ys[ej[pe]]
-                    exact = _near_clearance(arena, poses, model, reach, mc)
+                    keys = np.round(poses * 1e6).astype(np.int64)
+                    uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+                    first = np.zeros(len(uniq), dtype=np.intp)
+                    first[inv.ravel()[::-1]] = np.arange(len(inv))[::-1]
+                    exact = _near_clearance(arena, poses[first], model, reach,
+                                            mc)[inv.ravel()]
                     good[pe[exact < mc]] = False
                     np.minimum.at(room, pe, exact)
                 ok[ei[~good], ej[~good]] = False
