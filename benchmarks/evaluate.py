@@ -1,7 +1,8 @@
 """Benchmark: StepProblem evaluation throughput on map1 and its share of an optimiser step.
 
 Prints candidates per second in batches of 100 and 10,000 (from the start pose and from a
-pose next to an obstacle), and the fraction of one NSGA-II step (and one MOPSO step)
+pose next to an obstacle, with the default euclidean distance and with the lattice), and the
+fraction of one NSGA-II step (and one MOPSO step)
 spent inside evaluation, all measured in this run on one core. Usage:
     python benchmarks/evaluate.py [--repeats N]
 """
@@ -9,13 +10,15 @@ spent inside evaluation, all measured in this run on one core. Usage:
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 
 import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
-from boxpush import StepProblem, load_arena, plan
+from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
+from boxpush.lattice import LatticeSettings
 from boxpush.mopso import MOPSO
 
 
@@ -70,6 +73,16 @@ def main() -> None:
         b100 = throughput(problem, 100, 200_000, rng)
         b10k = throughput(problem, 10_000, 200_000, rng)
         print(f"| {label} | {n_obs} | {b100:,.0f} | {b10k:,.0f} |")
+    # the same poses with the lattice distance (its build, or cache hit, is not timed)
+    with tempfile.TemporaryDirectory() as tmp:
+        lattice = make_distance("lattice", arena, ModelParams(),
+                                lattice=LatticeSettings(cache_dir=tmp))
+    for label, pose in poses.items():
+        problem = StepProblem(arena, pose, distance=lattice)
+        b100 = throughput(problem, 100, 200_000, rng)
+        b10k = throughput(problem, 10_000, 200_000, rng)
+        print(f"| {label}, distance=lattice | {problem.sweep.sweep_edges.size} | {b100:,.0f} | "
+              f"{b10k:,.0f} |")
     # the poses a real run visits: harmonic mean = total candidates / total time
     path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
     rates = {b: [] for b in (100, 10_000)}

@@ -261,3 +261,22 @@ def test_random_arenas_with_a_lattice_path_are_solved(settings):
 @pytest.mark.slow
 def test_random_arenas_with_a_lattice_path_are_solved_at_the_default_budget(settings):
     assert _property(range(4, 24), settings, 10_000, 100) >= 10
+
+
+def test_geodesic_cost_map_follows_the_same_interface():
+    from boxpush.distance import GeodesicDistance
+    arena = load_arena("utrap")
+    g = GeodesicDistance(arena, M)
+    values, (xmin, ymin, xmax, ymax) = g.cost_map()
+    nx, ny = values.shape
+    assert (xmin, ymin) == arena.bounds[:2] and xmax >= arena.bounds[2] - 1e-9
+    step_x, step_y = (xmax - xmin) / (nx - 1), (ymax - ymin) / (ny - 1)
+    assert step_x == pytest.approx(0.1) and step_y == pytest.approx(0.1)
+    # inside the U's base: blocked; elsewhere the field's own values
+    assert values[round((12.2 - xmin) / step_x), round(6.0 / step_y)] == np.inf
+    finite = np.isfinite(values)
+    np.testing.assert_array_equal(values[finite], g.field[finite])
+    # at a free node the value is the geodesic distance the planner reads there
+    i, j = round((4.0 - xmin) / step_x), round((6.0 - ymin) / step_y)
+    assert values[i, j] == pytest.approx(float(g(np.array([xmin + i * step_x,
+                                                           ymin + j * step_y]))))
