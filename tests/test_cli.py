@@ -70,7 +70,7 @@ def test_unknown_subcommand(capsys):
 # Every kind of bad input of the issue, checked in-process (the same code path as the
 # command: the run is refused before the Hydra app starts). key: what the line must start with.
 BAD = [
-    (["arena=map9"], "error: arena=map9: unknown (available: map1"),
+    (["arena=map9"], "error: arena=map9: unknown (available: large, map1, map2, passage,"),
     (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_tuned, nsga2)"),
     (["seed=abc"], "error: seed=abc: must be an integer"),
     (["model.mass_kg=heavy"], "error: model.mass_kg=heavy: must be a number"),
@@ -135,7 +135,8 @@ def test_hydra_flags_pass_through(tmp_path):
     assert "name: nsga2" in res.stdout and "mass_kg: 40.0" in res.stdout
     assert "seed: 3" in res.stdout
     res = _python_m("run", "--help", cwd=tmp_path)
-    assert res.returncode == 0 and "arena: map1, map2" in res.stdout, res.stdout
+    assert res.returncode == 0 and "arena: large, map1, map2, passage, slalom, utrap" in \
+        res.stdout, res.stdout
     assert not list(tmp_path.rglob("summary.json"))
 
 

@@ -11,6 +11,7 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 import boxpush
+import boxpush.lattice
 from boxpush.mopso import MOPSO
 from experiments.algorithms import REGISTRY, build_algorithm
 from experiments.app import ConfigError, plain_config, validate
@@ -49,7 +50,13 @@ def test_model_node_mirrors_every_model_param(cfg_of):
 def test_planner_node_defaults_equal_plan_defaults(cfg_of):
     planner = OmegaConf.to_container(cfg_of().planner)
     sig = inspect.signature(boxpush.plan).parameters
+    # the lattice_* keys are the fields of the settings plan() takes as ``lattice``
+    lattice = {k: v for k, v in planner.items() if k.startswith("lattice_")}
+    planner = {k: v for k, v in planner.items() if not k.startswith("lattice_")}
     assert planner == {k: sig[k].default for k in planner}
+    assert sig["lattice"].default is None
+    assert lattice == {f"lattice_{k}": v for k, v in
+                       dataclasses.asdict(boxpush.lattice.LatticeSettings()).items()}
 
 
 def test_mopso_node_defaults_equal_the_constructor_defaults(cfg_of):
