@@ -1,8 +1,8 @@
 # Large: a 60 m x 40 m hall with 30 convex obstacles (a jittered 6 x 5 grid, 3-6 sides,
-# 1.5-2.4 m radius), corridors of about 4-6 m between them. Tests the lattice's build time
-# and memory on a big arena (1.9 million nodes at the default resolution) and long runs
-# (about 70 m from corner to corner: use planner.max_steps=80).
-# Generated once with numpy default_rng(9) (the script is in the commit message); edit freely.
+# 1.5-2.4 m radius, centres on a 9 m x 7.5 m grid jittered by up to 1 m). Tests the lattice's
+# build time and memory on a big arena (1,936,032 nodes at the default resolution) and long
+# runs (about 65 m from corner to corner, 34 steps: use planner.max_steps=80).
+# Generated once by a throw-away script (numpy default_rng(9)); edit freely.
 name: large
 bounds: [0.0, 0.0, 60.0, 40.0]   # xmin, ymin, xmax, ymax [m]
 start: [2.5, 2.5, 0.0]           # x [m], y [m], heading [rad]
