@@ -15,8 +15,9 @@ from pymoo.optimize import minimize
 
 from .arena import Arena
 from .decision import choose, hypervolume_2d
-from .distance import EuclideanDistance, GeodesicDistance, make_distance
+from .distance import Distance, EuclideanDistance, make_distance
 from .feasibility import check_grid_size, check_start_clearance
+from .lattice import LatticeSettings
 from .noise import NoiseParams, NoisyStepProblem, act, execute, noise_rng, perceive
 from .params import ModelParams
 from .problem import StepProblem
@@ -87,8 +88,9 @@ def step_seeds(seed: int, n: int) -> np.ndarray:
 
 def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
          model: ModelParams | None = None, evaluations: int = 10_000, max_steps: int = 30,
-         distance: str = "euclidean", geodesic_cell_m: float = 0.1,
+         distance: str | Distance = "euclidean", geodesic_cell_m: float = 0.1,
          geodesic_max_cells: int = 4_000_000,
+         lattice: LatticeSettings | None = None,
          progress_tol_m: float = 1e-3, stall_patience: int = 3, keep_history: bool = True,
          on_step: Callable[[StepRecord], Any] | None = None,
          noise: NoiseParams | None = None, resample_evaluations: int = 0) -> Trajectory:
@@ -108,6 +110,10 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     step's budget are kept back to resample the final front before the decision
     (boxpush.resampling); the optimiser runs on the rest. Without noise and resampling
     the run is exactly the paper's.
+    ``distance`` is one of boxpush.distance.DISTANCES, or a distance object already built
+    for this arena and model (boxpush.distance.make_distance); ``geodesic_cell_m`` is read by
+    'geodesic', ``lattice`` (boxpush.lattice.LatticeSettings, default settings if None) by
+    'lattice', whose cost-to-go is built or loaded from its disk cache here.
     """
     model = model or ModelParams()
     if evaluations < 1:
@@ -115,10 +121,14 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     if max_steps < 1:
         raise ValueError(f"planner.max_steps={max_steps!r}: must be a positive integer")
     check_start_clearance(arena, model)
-    if distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
-        check_grid_size(arena, geodesic_cell_m, geodesic_max_cells)
-    dist: EuclideanDistance | GeodesicDistance = make_distance(distance, arena, model,
-                                                               geodesic_cell_m)
+    if isinstance(distance, str):
+        if distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
+            check_grid_size(arena, geodesic_cell_m, geodesic_max_cells)
+        dist: Distance = make_distance(distance, arena, model, geodesic_cell_m, lattice)
+    else:  # a distance object built by the caller (e.g. to draw its cost map)
+        dist = distance
+    # S of a pose: the lattice reads the heading, the other distances the centre only
+    pose_s = bool(getattr(dist, "uses_heading", False))
     goal_metric = EuclideanDistance(arena)
     factory: AlgorithmFactory = (algorithm if callable(algorithm)
                                  and not isinstance(algorithm, Algorithm)
@@ -134,7 +144,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     pose = arena.start_pose
     steps: list[StepRecord] = []
     status, message, stalled = "max_steps", f"max_steps={max_steps} reached", 0
-    best = float(dist(pose[:2]))  # least distance to goal so far
+    best = float(dist(pose if pose_s else pose[:2]))  # least distance to goal so far
     # the goal is checked on the start pose and after every step, before the stall test
     at_goal = float(goal_metric(pose[:2])) <= model.epsilon_m
     for k in range(0 if at_goal else max_steps):

@@ -16,6 +16,7 @@ from omegaconf import DictConfig
 from boxpush import plan
 from boxpush.distance import make_distance
 from boxpush.errors import InputError
+from boxpush.lattice import lattice_settings
 from boxpush.noise import NoiseParams
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
@@ -97,11 +98,13 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     noise = NoiseParams.from_mapping(noise_cfg)
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
+    # built once: the planner uses it and the recording draws its cost map (validation has
+    # already refused a grid or lattice too large for memory)
+    dist = make_distance(planner["distance"], checked.arena, checked.model,
+                         planner["geodesic_cell_m"], lattice_settings(planner))
     t0, cpu0 = time.perf_counter(), time.process_time()
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
-                evaluations=evaluations, max_steps=planner["max_steps"],
-                distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
-                geodesic_max_cells=planner["geodesic_max_cells"],
+                evaluations=evaluations, max_steps=planner["max_steps"], distance=dist,
                 progress_tol_m=planner["progress_tol_m"],
                 stall_patience=planner["stall_patience"], keep_history=True,
                 noise=noise, resample_evaluations=resample)
@@ -114,8 +117,6 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     recording = None
     if writer is not None:
         def recording(path: Path) -> None:
-            dist = make_distance(planner["distance"], checked.arena, checked.model,
-                                 planner["geodesic_cell_m"])
             cost_map = dist.cost_map() if hasattr(dist, "cost_map") else None
             writer(path, checked.arena, traj, checked.model, recording_id=rid,
                    summary=summary, cost_map=cost_map)

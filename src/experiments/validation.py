@@ -14,6 +14,7 @@ from boxpush import Arena, ModelParams, arena_from_mapping
 from boxpush.distance import DISTANCES
 from boxpush.errors import InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
+from boxpush.lattice import lattice_settings, lattice_size_check
 from boxpush.noise import NoiseParams
 
 from .algorithms import algorithm_factory
@@ -124,6 +125,8 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     check_start_clearance(arena, model)
     if planner["distance"] == "geodesic":  # before anything that costs time on a huge arena
         check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"])
+    if planner["distance"] == "lattice":  # cheap: counts the nodes, allocates nothing
+        lattice_size_check(arena, model, lattice_settings(planner))
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
     return Checked(arena=arena, model=model, algorithm=factory)
