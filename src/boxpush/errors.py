@@ -41,3 +41,12 @@ class InputError(ValueError):
 
     def __reduce__(self) -> tuple[Any, ...]:  # picklable across launcher processes
         return (type(self), (self.key, self.value, self.rule, self.source))
+
+
+def reject_unknown_keys(prefix: str, values: dict[str, Any], known: set[str],
+                        error: type[InputError] = InputError) -> None:
+    """Raise ``error`` for the first key of ``values`` (sorted) that is not in ``known``."""
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise error(f"{prefix}.{unknown[0]}", values[unknown[0]],
+                    f"unknown key (allowed: {', '.join(sorted(known))})")

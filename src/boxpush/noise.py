@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InputError
+from .errors import InputError, reject_unknown_keys
 from .problem import StepProblem
 
 # A motion stops this far before the first contact: the box never overlaps an obstacle,
@@ -65,11 +65,7 @@ class NoiseParams:
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> NoiseParams:
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise InputError(f"noise.{unknown[0]}", values[unknown[0]],
-                             f"unknown key (allowed: {', '.join(sorted(known))})")
+        reject_unknown_keys("noise", values, {f.name for f in fields(cls)})
         return cls(**values)
 
 

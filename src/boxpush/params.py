@@ -6,7 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from .errors import InputError
+from .errors import InputError, reject_unknown_keys
 
 # Every constant is at most this in magnitude: products of the largest ones (energy of a
 # 1e9 N push over 1e9 m) stay far inside float64, so no evaluation overflows.
@@ -115,11 +115,7 @@ class ModelParams:
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> ModelParams:
         """Build from a mapping, rejecting unknown keys with a clear message."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ParameterError(f"model.{unknown[0]}", values[unknown[0]],
-                                 f"unknown key (allowed: {', '.join(sorted(known))})")
+        reject_unknown_keys("model", values, {f.name for f in fields(cls)}, ParameterError)
         return cls(**{k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
                       for k, v in values.items()})
 
