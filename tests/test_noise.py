@@ -259,3 +259,21 @@ def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_pat
     assert text.splitlines()[0].endswith(",".join(NOISE_COLUMNS))
     assert a["collisions"] >= 0 and a["status"] in ("reached", "max_steps", "stuck", "collided")
     assert a["perceived_energy_J"] != a["total_energy_J"]  # noise separates belief and truth
+
+
+def test_the_recording_shows_the_perceived_box_and_the_contacts(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from boxpush import ModelParams as MP
+    from experiments.recording import write_recording
+
+    traj = None
+    for seed in range(4):
+        traj = _noisy_run(seed)
+        if traj.collisions:
+            break
+    assert traj is not None and traj.collisions
+    path = tmp_path / "noisy.rrd"
+    write_recording(path, _map1(), traj, MP(), recording_id="noisy")
+    entities = {c.entity_path for c in RrdReader(path).stream().to_chunks()}
+    assert "/world/perceived_box" in entities and "/world/contacts" in entities

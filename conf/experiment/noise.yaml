@@ -2,7 +2,11 @@
 # The paper's future work: noisy sensing and acting (boxpush.noise), with and without the
 # noise handling that resamples the final front inside the same budget (2,000 of 10,000).
 #   python -m experiments run -m +experiment=noise seed=0..9      (360 runs)
-# Noise levels are the config group conf/noise/ (none, low, high).
+# Noise levels are the config group conf/noise/ (none, low, high). The distance is the
+# heading-aware lattice for every arena, so that the harder arena (utrap, which the
+# straight-line distance cannot solve) is comparable with the paper's two.
+planner:
+  distance: lattice
 hydra:
   sweeper:
     params:

@@ -41,6 +41,7 @@ _ROBOT = (240, 150, 20)
 _PUSH_TURN = (220, 60, 200)
 _PUSH_TRANS = (20, 190, 210)
 _PATH = (230, 200, 30)
+_GHOST = (150, 150, 255)  # the perceived box of a noisy run
 _FRONT = (60, 110, 220)
 _CHOSEN = (230, 30, 30)
 _PROGRESS = (250, 160, 60)
@@ -336,6 +337,25 @@ def _log_footprint(rec: rr.RecordingStream, pose: np.ndarray, model: boxpush.Mod
                                         colors=_ROBOT, labels=["R1", "R2"], show_labels=False))
 
 
+def _log_perceived(rec: rr.RecordingStream, step: boxpush.StepRecord,
+                   model: boxpush.ModelParams) -> None:
+    """A noisy step: the perceived box as a thin ghost outline, and a mark at a contact."""
+    n = step.noisy
+    assert n is not None
+    seen = n.perceived_pose
+    rec.log("world/perceived_box", rr.LineStrips3D(
+        [_z(_closed(box_corners(seen, model)), _Z_BOX)], colors=_GHOST, radii=0.015,
+        labels=[f"perceived box ({seen[0]:.2f}, {seen[1]:.2f}) m, "
+                f"{math.degrees(seen[2]):.1f} deg"], show_labels=False))
+    if n.contact:
+        rec.log("world/contacts", rr.Points3D(
+            [_z(step.next_pose[:2], _Z_FORCE)], radii=0.12, colors=_CHOSEN,
+            labels=[f"step {step.index + 1}: contact, motion stopped "
+                    f"(swept clearance {n.swept_clearance:.3f} m)"], show_labels=False))
+    else:
+        rec.log("world/contacts", rr.Clear(recursive=False))
+
+
 def _log_path(rec: rr.RecordingStream, path_so_far: np.ndarray, final: bool = False) -> None:
     pts = np.asarray(path_so_far, dtype=float).reshape(len(path_so_far), -1)[:, :2]
     rec.log("world/path", rr.LineStrips3D([_z(pts, _Z_PATH)], colors=_PATH, radii=0.03))
@@ -358,6 +378,8 @@ def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.M
     _log_footprint(rec, step.pose, model, f"step {step.index + 1}: box at ({x:.2f}, {y:.2f}) "
                                           f"m, {math.degrees(th):.1f} deg")
     _log_path(rec, path_so_far)
+    if step.noisy is not None:  # boxpush.noise: where the robots believed the box was
+        _log_perceived(rec, step, model)
     origins, dirs, newtons, labels, colors = forces(step, model)
     vectors = dirs * arrow_length(newtons, arena, model)[:, None]
     rec.log("world/forces", rr.Arrows3D(origins=_z(origins, _Z_FORCE).reshape(-1, 3),
