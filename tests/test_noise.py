@@ -277,3 +277,20 @@ def test_the_recording_shows_the_perceived_box_and_the_contacts(tmp_path):
     write_recording(path, _map1(), traj, MP(), recording_id="noisy")
     entities = {c.entity_path for c in RrdReader(path).stream().to_chunks()}
     assert "/world/perceived_box" in entities and "/world/contacts" in entities
+
+
+def test_the_noise_figure_needs_two_levels(tmp_path):
+    import pandas as pd
+
+    from experiments.report.figures import plot_noise
+
+    rows = [{"arena": "map1", "algorithm": a, "noise.pose_xy_m": lvl,
+             "noise.resample_evaluations": r, "success": int(s), "collided": int(not s)}
+            for a in ("mopso", "nsga2") for lvl in ("0.0", "0.05") for r in ("0", "2000")
+            for s in (True, lvl == "0.0")]
+    frame = pd.DataFrame(rows)
+    keys = ["arena", "noise.pose_xy_m", "noise.resample_evaluations"]
+    assert plot_noise(frame, keys, "map1", tmp_path / "n.png", "nsga2")
+    assert (tmp_path / "n.png").stat().st_size > 0
+    one = frame[frame["noise.pose_xy_m"] == "0.0"]
+    assert not plot_noise(one, keys, "map1", tmp_path / "m.png", "nsga2")

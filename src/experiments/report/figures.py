@@ -244,6 +244,52 @@ def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     return lines > 0
 
 
+NOISE_LEVEL_KEY = "noise.pose_xy_m"  # the x axis of the noise figure (conf/noise levels)
+
+
+def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
+               baseline: str) -> bool:
+    """Success rate and collision rate against the noise level (``noise.pose_xy_m``; the
+    levels of conf/noise/ raise every noise key together), one line per algorithm and per
+    value of every other group key that is not a noise key (e.g. resampling)."""
+    from matplotlib.figure import Figure
+
+    sub = frame[frame["arena"] == arena]
+    if NOISE_LEVEL_KEY not in keys or sub[NOISE_LEVEL_KEY].nunique() < 2:
+        return False
+    others = [k for k in keys if k not in ("arena",) and not k.startswith("noise.")
+              or k == "noise.resample_evaluations"]
+    algorithms = sorted(set(sub["algorithm"]), key=lambda a: method_key(a, baseline))
+    colour = colours(algorithms)
+    styles = ("-", "--", ":", "-.")
+    fig = Figure(figsize=(10.0, 4.2))
+    fig.subplots_adjust(left=0.07, right=0.74, bottom=0.14, top=0.88, wspace=0.25)
+    axes = fig.subplots(1, 2)
+    combos = sorted({tuple(v) for v in sub[others].itertuples(index=False)},
+                    key=lambda c: tuple(value_key(x) for x in c)) if others else [()]
+    lines = 0
+    for (alg, *rest), g in sub.groupby(["algorithm", *others], sort=False):
+        per = sorted((float(level), gl["success"].mean(), gl["collided"].mean())
+                     for level, gl in g.groupby(NOISE_LEVEL_KEY, sort=False))
+        a = np.array(per, dtype=float)
+        label = method_name(alg) + "".join(f", {k}={v}" for k, v in zip(others, rest,
+                                                                         strict=True))
+        kw = {"color": colour[alg], "ls": styles[combos.index(tuple(rest)) % len(styles)],
+              "marker": "o", "ms": 4}
+        axes[0].plot(a[:, 0], 100 * a[:, 1], label=label, **kw)
+        axes[1].plot(a[:, 0], 100 * a[:, 2], **kw)
+        lines += 1
+    for ax, what in zip(axes, ("success rate (%)", "runs with a collision (%)"), strict=True):
+        ax.set_xlabel(f"noise level: {NOISE_LEVEL_KEY} [m]")
+        ax.set_ylabel(what)
+        ax.set_ylim(-5, 105)
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"{arena}: success and collision rate against the noise", fontsize=10)
+    axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(2.25, 1.0))
+    _save(fig, path)
+    return lines > 0
+
+
 def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
     """Critical-difference diagrams, one panel per metric (scikit-posthocs, Nemenyi); a
     metric on which every algorithm has the same mean rank (all ties) gets no panel."""

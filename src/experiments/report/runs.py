@@ -520,8 +520,9 @@ def runs_frame(sweep: Sweep) -> pd.DataFrame:
         row = [r.algorithm, r.seed, *sweep.group_of(r), int(r.reached),
                *(float(s[m]) for m in rf.SUMMARY_METRICS),
                float(cpu) if cpu is not None else np.nan,
-               float(cpu) / s["steps"] if cpu is not None and s["steps"] else np.nan]
+               float(cpu) / s["steps"] if cpu is not None and s["steps"] else np.nan,
+               int((s.get("collisions") or 0) > 0)]
         rows.append(row)
     return pd.DataFrame(rows, columns=["algorithm", "seed", *sweep.group_keys, "success",
                                        *rf.SUMMARY_METRICS, "planning_cpu_s",
-                                       "planning_cpu_s_per_step"])
+                                       "planning_cpu_s_per_step", "collided"])

@@ -157,10 +157,11 @@ def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
             if plot(sweep, arena, path, baseline):
                 figures.setdefault(arena, []).append(path.name)
                 result.files.append(path)
-        path = root / f"fig_budget_{safe}.png"
-        if fg.plot_budget(frame, keys, arena, path, baseline):
-            figures.setdefault(arena, []).append(path.name)
-            result.files.append(path)
+        for kind, plot in (("budget", fg.plot_budget), ("noise", fg.plot_noise)):
+            path = root / f"fig_{kind}_{safe}.png"
+            if plot(frame, keys, arena, path, baseline):
+                figures.setdefault(arena, []).append(path.name)
+                result.files.append(path)
     path = root / "fig_cd.png"
     if fg.plot_cd(ranks, path, baseline):
         figures.setdefault("", []).append(path.name)
