@@ -294,3 +294,9 @@ def test_the_noise_figure_needs_two_levels(tmp_path):
     assert (tmp_path / "n.png").stat().st_size > 0
     one = frame[frame["noise.pose_xy_m"] == "0.0"]
     assert not plot_noise(one, keys, "map1", tmp_path / "m.png", "nsga2")
+
+
+def test_a_collided_run_counts_as_finished_in_the_report():
+    from experiments.report.runs import FINISHED
+
+    assert "collided" in FINISHED

@@ -19,10 +19,11 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from boxpush.trajectory import STATUSES as FINISHED  # the planner's statuses, collided too
+
 from .. import runfiles as rf
 from .naming import method_key, natural, value_key
 
-FINISHED = ("reached", "max_steps", "stuck")  # planner statuses (boxpush.STATUSES)
 STEPS_REQUIRED: tuple[str, ...] = (
     "step", "x", "y", "heading", "x_next", "y_next", "heading_next",
     "t1", "t2", "f1", "e1", "e2", "f2",
