@@ -14,6 +14,8 @@ from omegaconf import DictConfig
 
 log = logging.getLogger(__name__)
 
+_ATTEMPTS = 3  # submissions of a job whose local controller died before the task started
+
 
 class CappedLocalLauncher(Launcher):
     """submitit_local, but a sliding window of ``max_parallel`` jobs instead of all at once.
@@ -56,8 +58,22 @@ class CappedLocalLauncher(Launcher):
         jobs = list(job_overrides)
         log.info("submitit local: %d jobs, at most %d at once", len(jobs), self.max_parallel)
 
+        from submitit.core.utils import UncompletedJobError
+
         def one(i: int) -> JobReturn:
-            return self.inner.launch([jobs[i]], initial_job_idx + i)[0]
+            # submitit's local controller can race its parent on a loaded machine: it opens
+            # .submitit/<pid>/..._log.out before the parent has made that folder, and dies
+            # before the task starts ("has not produced any output"). Nothing of the run
+            # was written then, so the job is simply submitted again.
+            for attempt in range(1, _ATTEMPTS + 1):
+                try:
+                    return self.inner.launch([jobs[i]], initial_job_idx + i)[0]
+                except UncompletedJobError as exc:
+                    if attempt == _ATTEMPTS or "has not produced any output" not in str(exc):
+                        raise
+                    log.warning("submitit local: job #%d did not start (attempt %d of %d); "
+                                "submitting it again", initial_job_idx + i, attempt, _ATTEMPTS)
+            raise AssertionError("unreachable")
 
         with ThreadPoolExecutor(max_workers=self.max_parallel) as pool:
             return list(pool.map(one, range(len(jobs))))
