@@ -142,12 +142,19 @@ def test_capped_launcher_rejects_a_bad_cap(bad):
     assert info.value.key == "hydra.launcher.max_parallel" and info.value.value == bad
 
 
+def _ran(sweep: Path) -> set[str]:
+    """submitit job folders whose task ran to a result (a resubmitted job leaves one more
+    folder without one: capped_local resubmits when submitit's controller dies first)."""
+    return {p.name for p in (sweep / ".submitit").iterdir()
+            if p.name != "%j" and list(p.glob("*_result.pkl"))}
+
+
 def test_local_submitit_matches_joblib(tmp_path, joblib_sweep):
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
     sweep = tmp_path / "sweep"
     _assert_same_runs(sweep, joblib_sweep)
-    assert len([p for p in (sweep / ".submitit").iterdir() if p.name != "%j"]) == 2
+    assert len(_ran(sweep)) == 2
     assert "submitit local: 2 jobs, at most 2 at once" in res.stdout + res.stderr
     # the [k/N] progress is counted in the shared folder; submitit prints it in the job logs
     logs = "".join(p.read_text() for p in (sweep / ".submitit").glob("*/*_log.out"))
@@ -164,21 +171,21 @@ def test_local_submitit_resumes(tmp_path, joblib_sweep):
     # a run that died before summary.json is redone, the complete one is skipped
     runs = _runs(sweep)
     stamp = (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns
-    jobs = {p.name for p in (sweep / ".submitit").iterdir()}
+    jobs = _ran(sweep)
     (sweep / runs[1] / rf.SUMMARY).unlink()
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
     assert (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns == stamp
     _assert_same_runs(sweep, joblib_sweep)
     # only the missing run was sent: one new submitit job, none for the complete run
-    assert len({p.name for p in (sweep / ".submitit").iterdir()} - jobs) == 1
+    assert len(_ran(sweep) - jobs) == 1
     assert "resume: 1 of 2 runs are complete" in res.stdout + res.stderr
 
     # all complete: nothing is sent, the report is rewritten, exit 0
-    jobs = {p.name for p in (sweep / ".submitit").iterdir()}
+    jobs = _ran(sweep)
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
-    assert {p.name for p in (sweep / ".submitit").iterdir()} == jobs
+    assert _ran(sweep) == jobs
     _assert_same_runs(sweep, joblib_sweep)
 
 
