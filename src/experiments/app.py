@@ -17,7 +17,6 @@ from boxpush import plan
 from boxpush.distance import make_distance
 from boxpush.errors import InputError
 from boxpush.lattice import lattice_settings
-from boxpush.noise import NoiseParams
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
@@ -93,9 +92,6 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
 
     planner = config["planner"]
     evaluations = config["budget"]["evaluations"]
-    noise_cfg = dict(config["noise"])
-    resample = int(noise_cfg.pop("resample_evaluations"))
-    noise = NoiseParams.from_mapping(noise_cfg)
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
     # built once: the planner uses it and the recording draws its cost map (validation has
@@ -107,7 +103,7 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
                 evaluations=evaluations, max_steps=planner["max_steps"], distance=dist,
                 progress_tol_m=planner["progress_tol_m"],
                 stall_patience=planner["stall_patience"], keep_history=True,
-                noise=noise, resample_evaluations=resample)
+                noise=checked.noise, resample_evaluations=checked.resample_evaluations)
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],

@@ -237,12 +237,11 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             base = _compose(fixed, config_name, typed)
-            key = "hydra.sweep.dir" if multirun else "hydra.run.dir"
             output_dir = Path(str(base.hydra.sweep.dir if multirun else base.hydra.run.dir))
             if not multirun:
                 arena, algorithm = _validated(base, typed)
                 return Launch(jobs=[(run_name(arena, algorithm, base.seed), overrides)],
-                              output_dir=_absolute(output_dir, key), searchpath=searchpath)
+                              output_dir=_absolute(output_dir), searchpath=searchpath)
             try:
                 jobs = sweep_jobs([o for o in overrides
                                    if not o.startswith("hydra.searchpath=")] + extra,
@@ -273,10 +272,10 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             _check_baseline(overrides, {alg for _, alg in names.values()}, baselines)
     finally:
         GlobalHydra.instance().clear()
-    return Launch(jobs=launch, output_dir=_absolute(output_dir, key), searchpath=searchpath)
+    return Launch(jobs=launch, output_dir=_absolute(output_dir), searchpath=searchpath)
 
 
-def _absolute(path: Path, key: str) -> Path:
+def _absolute(path: Path) -> Path:
     """The output directory, absolute and resolved once here (workers may run elsewhere)."""
     return path if path.is_absolute() else Path.cwd() / path
 

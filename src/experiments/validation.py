@@ -31,6 +31,8 @@ class Checked:
     arena: Arena
     model: ModelParams
     algorithm: Callable[[], Algorithm]  # a fresh optimiser per step
+    noise: NoiseParams  # all zero: the paper's noise-free model
+    resample_evaluations: int  # of each step's budget, kept back to resample the front
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
@@ -102,7 +104,7 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     model = ModelParams.from_mapping(dict(config["model"]))
     noise_cfg = dict(config.get("noise") or {})
     resample = noise_cfg.pop("resample_evaluations", 0)
-    NoiseParams.from_mapping(noise_cfg)
+    noise = NoiseParams.from_mapping(noise_cfg)
     if isinstance(resample, bool) or not isinstance(resample, int) or resample < 0 \
             or resample >= evaluations:
         raise ConfigError("noise.resample_evaluations", resample,
@@ -129,4 +131,5 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
         lattice_size_check(arena, model, lattice_settings(planner))
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
-    return Checked(arena=arena, model=model, algorithm=factory)
+    return Checked(arena=arena, model=model, algorithm=factory, noise=noise,
+                   resample_evaluations=resample)
