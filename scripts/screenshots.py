@@ -40,6 +40,7 @@ from experiments import recording, view
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = "1600x1000"
+SHOT_ATTEMPTS = 3  # tries per screenshot (see screenshot())
 
 
 def plan_runs(out: Path) -> Path:
@@ -90,6 +91,7 @@ def cut(src: Path, dst: Path, until: int | None, blueprint: object) -> Path:
 
 
 def screenshot(rrd: Path, png: Path) -> None:
+    """Take one screenshot of the native viewer into png; check() says whether it worked."""
     png.unlink(missing_ok=True)
     env = {**os.environ, "RUST_LOG": "error"}  # no warning toasts over the views
     viewer = [sys.executable, "-m", "rerun", "--new", "--window-size", WINDOW,
@@ -98,9 +100,16 @@ def screenshot(rrd: Path, png: Path) -> None:
     # the menu bar first (xdotool, when installed)
     script = ('command -v xdotool >/dev/null && (sleep 2; xdotool mousemove 1200 4; sleep 2; '
               'xdotool mousemove 1201 4) & exec "$@"')
-    subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", "sh", "-c", script, "sh",
-                    *viewer], check=True, env=env, timeout=300, stdout=subprocess.DEVNULL,
-                   stderr=subprocess.DEVNULL)
+    # the software-rendered viewer crashed once in CI (exit 245) on a recording that other
+    # runs render fine, so a shot that leaves no file is retried
+    for attempt in range(1, SHOT_ATTEMPTS + 1):
+        proc = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 1600x1000x24", "sh", "-c",
+                               script, "sh", *viewer], env=env, timeout=300,
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        if proc.returncode == 0 and png.is_file():
+            return
+        print(f"{png.name}: viewer exited {proc.returncode} (attempt {attempt} of "
+              f"{SHOT_ATTEMPTS})", file=sys.stderr)
 
 
 def check(png: Path) -> str | None:
