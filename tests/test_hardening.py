@@ -220,6 +220,35 @@ def test_the_reachability_check_is_never_wrong_on_reachable_goals():
     assert "connects" in goal_unreachable_reason(arena_from_mapping(closed), ModelParams())
 
 
+def test_the_reachability_answer_is_shared_by_jobs_of_one_geometry_only(monkeypatch):
+    # a sweep checks every job: one geometry is computed once, and any change of the
+    # geometry, the box or epsilon is computed again (never an answer from another arena)
+    from boxpush import arena_from_mapping, feasibility
+    from boxpush.arena import ArenaError
+
+    calls = []
+    real = feasibility.goal_unreachable_reason
+    monkeypatch.setattr(feasibility, "goal_unreachable_reason",
+                        lambda a, m: calls.append(a.goal) or real(a, m))
+    monkeypatch.setattr(feasibility, "_REASONS", {})
+    wall = {"bounds": [0, 0, 20, 12], "start": [2, 6, 0], "goal": [18, 6],
+            "obstacles": [[[10, 0], [10.5, 0], [10.5, 5], [10, 5]],
+                          [[10, 7], [10.5, 7], [10.5, 12], [10, 12]]]}
+    for _ in range(3):
+        feasibility.check_goal_reachable(arena_from_mapping(wall), ModelParams())
+    assert len(calls) == 1
+    closed = dict(wall, obstacles=[[[10, 0], [10.5, 0], [10.5, 12], [10, 12]]])
+    with pytest.raises(ArenaError):
+        feasibility.check_goal_reachable(arena_from_mapping(closed), ModelParams())
+    near_wall = dict(wall, goal=[19.9, 6])
+    with pytest.raises(ArenaError):
+        feasibility.check_goal_reachable(arena_from_mapping(near_wall), ModelParams())
+    wide = ModelParams(min_clearance_m=1.2)  # the disc (radius 1.6 m) no longer passes the 2 m gap
+    with pytest.raises(ArenaError):
+        feasibility.check_goal_reachable(arena_from_mapping(wall), wide)
+    assert len(calls) == 4
+
+
 @pytest.mark.parametrize("make, why", [
     (lambda t: Path("/proc/boxpush-test/x"), "cannot be created"),
     (lambda t: (t / "file").write_text("x") and t / "file" / "sub", "cannot be created "

@@ -116,9 +116,27 @@ def goal_unreachable_reason(arena: Arena, model: ModelParams) -> str | None:
     return None
 
 
+def _reach_key(arena: Arena, model: ModelParams) -> tuple:
+    """Everything goal_unreachable_reason reads: the geometry, the disc radius and epsilon."""
+    return (tuple(map(float, arena.bounds)), tuple(o.tobytes() for o in arena.obstacles),
+            tuple(map(float, arena.start)), tuple(map(float, arena.goal)),
+            reach_radius(model), float(model.epsilon_m))
+
+
+# a sweep validates every job before it starts: the jobs of one arena (different algorithms,
+# budgets, seeds) share one answer, so it is computed once per geometry in a process
+_REASONS: dict[tuple, str | None] = {}
+_REASONS_MAX = 256
+
+
 def check_goal_reachable(arena: Arena, model: ModelParams) -> None:
     """Raise ArenaError (key ``arena.goal``) if the goal is unreachable for certain."""
-    reason = goal_unreachable_reason(arena, model)
+    key = _reach_key(arena, model)
+    if key not in _REASONS:
+        if len(_REASONS) >= _REASONS_MAX:
+            _REASONS.clear()
+        _REASONS[key] = goal_unreachable_reason(arena, model)
+    reason = _REASONS[key]
     if reason is not None:
         raise ArenaError("arena.goal", list(arena.goal),
                          f"arena {arena.name} cannot be solved from start="
