@@ -126,10 +126,14 @@ def test_extended_overlay_sweeps_every_arena_algorithm_budget_and_distance():
     assert params["arena"] == ["map1", "map2", "passage", "utrap", "slalom", "large"]
     assert params["algorithm"] == ["mopso", "mopso_tuned", "nsga2", "smsemoa"]
     assert len(params["budget.evaluations"]) >= 3
-    assert params["planner.distance"] == ["euclidean", "geodesic"]
+    assert params["planner.distance"] == ["euclidean", "geodesic", "lattice"]
     for name in params["algorithm"]:
         assert (CONF_DIR / "algorithm" / f"{name}.yaml").is_file()
-    assert plain_config(ext) == plain_config(_compose(CONF_DIR))  # the overlay only sweeps
+    # the overlay only sweeps, and lets the large arena's runs (about 34 steps) finish
+    ext_cfg, base_cfg = plain_config(ext), plain_config(_compose(CONF_DIR))
+    assert ext_cfg["planner"].pop("max_steps") == 80
+    base_cfg["planner"].pop("max_steps")
+    assert ext_cfg == base_cfg
 
 
 def test_paper_overlay_passes_the_cli_validation():
