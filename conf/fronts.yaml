@@ -15,7 +15,7 @@ seed: 0                    # job seed; the optimiser seed of state i is drawn fr
 budget:
   evaluations: 10000       # problem evaluations at every state, the same for every algorithm
 planner:
-  distance: euclidean      # distance to goal S in the objectives: euclidean or geodesic
+  distance: euclidean      # distance to goal S in the objectives: euclidean, geodesic or lattice
 output:
   recording: false         # no recordings in this benchmark
 

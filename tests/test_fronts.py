@@ -211,3 +211,15 @@ def test_fronts_bad_input_subprocess(tmp_path):
     assert res.returncode == 2, res.stderr
     assert res.stderr == "error: algorithm.n_div=0: must be > 0\n"
     assert not out.exists()
+
+
+def test_fronts_with_the_lattice_uses_the_configured_lattice(tmp_path):
+    # the benchmark builds the lattice the run config names (here: its cache folder), not a
+    # default one
+    out, cache = tmp_path / "out", tmp_path / "cache"
+    code = cli.main(["fronts", "arena=passage", "algorithm=mopso", "planner.distance=lattice",
+                     f"planner.lattice_cache_dir={cache}", "budget.evaluations=200",
+                     "fronts.checkpoints=2", f"hydra.run.dir={out}"])
+    assert code == 0
+    assert (out / JOB_FILE).is_file()
+    assert any(p.is_file() for p in cache.rglob("*")), "no lattice in the configured cache"

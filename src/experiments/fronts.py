@@ -41,6 +41,7 @@ from pymoo.optimize import minimize
 
 from boxpush import StepProblem, make_distance
 from boxpush.errors import InputError
+from boxpush.lattice import lattice_settings
 from boxpush.planner import step_seeds
 
 from .app import plain_config, validate
@@ -140,7 +141,7 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
     grid = checkpoint_grid(evaluations, pop, int(opts.get("checkpoints", 10)))
     planner = config["planner"]
     dist = make_distance(planner["distance"], checked.arena, checked.model,
-                         planner["geodesic_cell_m"])
+                         planner["geodesic_cell_m"], lattice_settings(planner))
     states = arena_states(checked.arena, checked.model)
     seeds = step_seeds(int(config["seed"]), len(states))
     front_rows: list[dict[str, Any]] = []
