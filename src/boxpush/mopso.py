@@ -9,7 +9,7 @@ import numbers
 import numpy as np
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.evaluator import Evaluator
-from pymoo.core.individual import Individual
+from pymoo.core.individual import Individual, calc_cv
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.termination import Termination
@@ -27,15 +27,19 @@ __all__ = [
     "dominance_matrix",
     "grid_cells",
     "hypercube_fitness",
+    "max_evals_from_termination",
     "max_iter_from_termination",
     "merge_nondominated",
     "mutation_probability",
     "nondominated_mask",
     "pbest_replace_mask",
     "polynomial_mutation",
+    "reevaluation_choice",
+    "running_mean",
     "select_leaders",
     "total_violation",
     "truncate_crowded",
+    "swarm_generations",
     "update_repository",
 ]
 
@@ -287,6 +291,39 @@ def pbest_replace_mask(
     return new_wins | (~pb_wins & coin)
 
 
+def reevaluation_choice(samples: np.ndarray, r: int, rng: np.random.Generator) -> np.ndarray:
+    """Which repository members to re-evaluate: the r with the fewest samples, ties at random.
+
+    samples: (k,) samples behind each member's running mean -> (min(r, k),) distinct row
+    indices. A member that entered on one (likely lucky) evaluation is averaged first.
+    """
+    order = np.lexsort((rng.random(len(samples)), samples))
+    return order[: max(0, min(int(r), len(samples)))]
+
+
+def running_mean(mean: np.ndarray, samples: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The mean after one more sample. mean: (k, p), samples: (k,) behind it, new: (k, p).
+
+    Returns (k, p) = mean + (new - mean) / (samples + 1): the mean of all samples so far.
+    """
+    return mean + (new - mean) / (samples[:, None] + 1.0)
+
+
+def swarm_generations(budget: int, pop_size: int, reevaluate: int) -> int:
+    """Generations in which the swarm moves (the initial swarm counts) under the dynamic scheme.
+
+    Each generation evaluates pop_size new positions plus up to ``reevaluate`` repository
+    members, within ``budget`` evaluations; once fewer than pop_size are left, the rest go to
+    re-evaluations only. Assumes the repository holds ``reevaluate`` members (at most as
+    many generations otherwise); used for the mutation schedule.
+    """
+    left, moves = budget - pop_size, 1
+    while left >= pop_size:
+        left -= pop_size + min(reevaluate, left - pop_size)
+        moves += 1
+    return moves
+
+
 def mutation_probability(it: float, max_it: float, exponent: float) -> float:
     """Coello's decaying rate (1 - it / max_it) ** exponent, clipped to [0, 1]."""
     return float(np.clip(1.0 - it / max_it, 0.0, 1.0) ** exponent)
@@ -386,6 +423,25 @@ def max_iter_from_termination(termination: Termination | None, pop_size: int) ->
     walk(termination)
     finite = [f for f in found if math.isfinite(f)]
     return max(int(min(finite)), 1) if finite else None
+
+
+def max_evals_from_termination(termination: Termination | None) -> int | None:
+    """The evaluation budget a termination imposes: the smallest ("n_eval", N), else None."""
+    found: list[float] = []
+
+    def walk(t: object, depth: int = 0) -> None:
+        if t is None or depth > 5:
+            return
+        if isinstance(t, MaximumFunctionCallTermination) and t.n_max_evals is not None:
+            found.append(float(t.n_max_evals))
+        for name in ("terminations", "criteria"):
+            for sub in getattr(t, name, ()) or ():
+                walk(sub, depth + 1)
+        walk(getattr(t, "termination", None), depth + 1)
+
+    walk(termination)
+    finite = [f for f in found if math.isfinite(f)]
+    return int(min(finite)) if finite else None
 
 
 # =========================================================================================
@@ -530,6 +586,17 @@ class MOPSO(Algorithm):
         pm_eta: Distribution index of the polynomial mutation.
         pm_prob: Per-variable probability of the polynomial mutation (None -> 1 / n_var).
         pm_fraction: Fraction of particles the polynomial mutation is applied to.
+        reevaluate: Noise handling, off (0) by default: the "dynamic" MOPSO. Each
+            generation re-evaluates up to this many repository members (those with the
+            fewest samples first, ties at random), keeps per member the running mean of all
+            its samples of F, G and H (the violation is recomputed from the mean G and H),
+            and re-applies non-dominance and the grid to the means. The re-evaluations are
+            evaluated in the same batch as the swarm, through the evaluator, so they count
+            in ``n_eval`` and a ("n_eval", N) termination is never exceeded: a generation
+            re-evaluates fewer when the budget is short, and once less than a swarm is left
+            the rest goes to re-evaluations only. ``opt`` holds the means (the member's
+            ``data["samples"]`` tells how many). With 0 the algorithm is exactly the plain
+            MOPSO.
     """
 
     def __init__(
@@ -550,6 +617,7 @@ class MOPSO(Algorithm):
         pm_eta: float = 20.0,
         pm_prob: float | None = None,
         pm_fraction: float = 0.15,
+        reevaluate: int = 0,
         output=None,
         evaluator: Evaluator | None = None,
         **kwargs,
@@ -579,6 +647,10 @@ class MOPSO(Algorithm):
         ):
             if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
                 raise InputError(f"algorithm.{name}", value, "must be > 0")
+        if isinstance(reevaluate, bool) or not isinstance(reevaluate, numbers.Integral) \
+                or not 0 <= reevaluate <= archive_size:
+            raise InputError("algorithm.reevaluate", reevaluate,
+                             f"must be an integer in [0, archive_size={int(archive_size)}]")
         self.pop_size = int(pop_size)
         self.archive_size = int(archive_size)
         self.n_div = int(n_div)
@@ -595,6 +667,7 @@ class MOPSO(Algorithm):
         self.pm_eta = float(pm_eta)
         self.pm_prob = pm_prob
         self.pm_fraction = float(pm_fraction)
+        self.reevaluate = int(reevaluate)
         # swarm state, all plain arrays (n = pop_size, d = n_var, m = n_obj)
         self.X: np.ndarray | None = None  # (n, d) positions
         self.V: np.ndarray | None = None  # (n, d) velocities
@@ -607,6 +680,12 @@ class MOPSO(Algorithm):
         self.rep_F: np.ndarray | None = None  # (k, m)
         self.rep_CV: np.ndarray | None = None  # (k,)
         self.rep_cell: np.ndarray | None = None  # (k,) hypercube ids
+        # dynamic scheme (reevaluate > 0) only: running means of G, H and the sample counts
+        self.rep_G: np.ndarray | None = None  # (k, p)
+        self.rep_H: np.ndarray | None = None  # (k, q)
+        self.rep_samples: np.ndarray | None = None  # (k,) int
+        self._budget: int | None = None  # the termination's evaluation budget, if any
+        self._batch: tuple[int, np.ndarray] | None = None  # (swarm rows, re-evaluated rows)
         self.n_max_iter: int = self.max_iter
         self._proposed: Population | None = None
         self._proposed_X: np.ndarray | None = None
@@ -623,6 +702,11 @@ class MOPSO(Algorithm):
         self.xu = np.asarray(problem.xu, dtype=float) * np.ones(problem.n_var)
         self._constrained = problem.n_ieq_constr + problem.n_eq_constr > 0
         derived = max_iter_from_termination(self.termination, self.pop_size)
+        if self.reevaluate:
+            self._budget = max_evals_from_termination(self.termination)
+            if self._budget is not None:
+                moves = swarm_generations(self._budget, self.pop_size, self.reevaluate)
+                derived = moves if derived is None else min(derived, moves)
         self.n_max_iter = self.max_iter if derived is None else derived
         self._exponent = (
             5.0 / self.mutation_rate if self.mutation_exponent is None else self.mutation_exponent
@@ -647,9 +731,21 @@ class MOPSO(Algorithm):
         self.rep_X = np.empty((0, X.shape[1]))
         self.rep_F = np.empty((0, F.shape[1]))
         self.rep_CV = np.empty(0)
+        if self.reevaluate:
+            G, H = self._constraint_arrays(infills)
+            self.rep_G, self.rep_H = G[:0], H[:0]
+            self.rep_samples = np.zeros(0, dtype=np.int64)
+            self._update_repository(infills, X, F, CV, G, H)
+            return
         self._update_repository(infills, X, F, CV)
 
     def _infill(self) -> Population:
+        if self.reevaluate:
+            return self._dynamic_infill()
+        return self._propose(self._move())
+
+    def _move(self) -> np.ndarray:
+        """The swarm's next positions (n, d); updates the velocities."""
         rng = self.random_state
         n, d = self.X.shape
         X, V = self.X, self.V
@@ -672,16 +768,94 @@ class MOPSO(Algorithm):
         X, V = self._repair(X, V, rng)
         X = self._mutate(X, rng)
         self.V = V
-        return self._propose(X)
+        return X
 
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
+        if self.reevaluate:
+            self._dynamic_advance(infills)
+            return
         X, F, CV = self._arrays(infills)
         self.X = X
         self._update_repository(infills, X, F, CV)
+        self._update_pbest(X, F, CV)
+
+    def _update_pbest(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
         replace = pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV, self.random_state)
         self.pbest_X[replace] = X[replace]
         self.pbest_F[replace] = F[replace]
         self.pbest_CV[replace] = CV[replace]
+
+    # ------------------------------------------------------------------ dynamic scheme
+
+    def _dynamic_infill(self) -> Population:
+        """One batch: the moved swarm (if a whole swarm fits the budget) + re-evaluations."""
+        n = self.pop_size
+        left = None if self._budget is None else self._budget - self.evaluator.n_eval
+        move = left is None or left >= n
+        room = self.reevaluate if left is None else left - (n if move else 0)
+        idx = reevaluation_choice(self.rep_samples, min(self.reevaluate, room),
+                                  self.random_state)
+        if not move and len(idx) == 0:  # cannot happen with left > 0; move rather than stall
+            move = True
+        X = self._move() if move else np.empty((0, self.problem.n_var))
+        self._batch = (len(X), idx)
+        return self._propose(np.concatenate([X, self.rep_X[idx]]))
+
+    def _dynamic_advance(self, infills: Population) -> None:
+        X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        s, idx = self._batch
+        if len(idx):
+            self._average(idx, F[s:], G[s:], H[s:])
+        if s:
+            self.X = X[:s]
+            self._update_repository(infills[:s], X[:s], F[:s], CV[:s], G[:s], H[:s])
+            self._update_pbest(X[:s], F[:s], CV[:s])
+
+    def _average(self, idx: np.ndarray, F: np.ndarray, G: np.ndarray, H: np.ndarray) -> None:
+        """Fold new samples of members idx (r,) into their means; re-filter; rebuild the grid."""
+        count = self.rep_samples[idx]
+        self.rep_F[idx] = running_mean(self.rep_F[idx], count, F)
+        self.rep_G[idx] = running_mean(self.rep_G[idx], count, G)
+        self.rep_H[idx] = running_mean(self.rep_H[idx], count, H)
+        self.rep_samples[idx] = count + 1
+        self.rep_CV[idx] = self._violation(self.rep_G[idx], self.rep_H[idx])
+        rep = np.asarray(self.repository, dtype=object)
+        for i in idx:  # fresh Individuals: an evaluated one never changes (readers cache them)
+            old = rep[i]
+            ind = Individual(X=self.rep_X[i].copy(), F=self.rep_F[i].copy(),
+                             G=self.rep_G[i].copy(), H=self.rep_H[i].copy())
+            ind.CV = np.array([self.rep_CV[i]])
+            ind.evaluated = set(old.evaluated) | {"CV"}
+            ind.data = {**old.data, "samples": int(self.rep_samples[i])}
+            rep[i] = ind
+        keep = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV))
+        self.repository = rep[keep].view(Population)
+        for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
+            setattr(self, name, getattr(self, name)[keep])
+        _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
+
+    def _violation(self, G: np.ndarray, H: np.ndarray) -> np.ndarray:
+        """Total violation (k,) of mean constraint values G (k, p), H (k, q), as pymoo's."""
+        if not self._constrained:
+            return np.zeros(len(G))
+        if _DEFAULT_CV:
+            return total_violation(G, H, _DEFAULT_CV["cv_ieq"]["eps"], _DEFAULT_CV["cv_eq"]["eps"])
+        return np.array([calc_cv(G=g, H=h, config=_TEMPLATE.config) for g, h in zip(G, H,
+                                                                                    strict=True)])
+
+    def _constraint_arrays(self, pop: Population) -> tuple[np.ndarray, np.ndarray]:
+        """G (n, p) and H (n, q) of an evaluated population; (n, 0) when unconstrained."""
+        n = len(pop)
+        if not self._constrained:
+            return np.zeros((n, 0)), np.zeros((n, 0))
+        if self._fast:
+            G = np.array([ind.G for ind in pop], dtype=float).reshape(n, -1)
+            H = np.array([ind.H for ind in pop], dtype=float).reshape(n, -1)
+        else:
+            G = np.asarray(pop.get("G"), dtype=float).reshape(n, -1)
+            H = np.asarray(pop.get("H"), dtype=float).reshape(n, -1)
+        return G, H
 
     def _set_optimum(self) -> None:
         # the repository is the result; it is already non-dominated under Deb's rules
@@ -723,7 +897,8 @@ class MOPSO(Algorithm):
         return self._proposed
 
     def _update_repository(
-        self, infills: Population, X: np.ndarray, F: np.ndarray, CV: np.ndarray
+        self, infills: Population, X: np.ndarray, F: np.ndarray, CV: np.ndarray,
+        G: np.ndarray | None = None, H: np.ndarray | None = None,
     ) -> None:
         keep, cell = update_repository(
             self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
@@ -736,6 +911,11 @@ class MOPSO(Algorithm):
         self.rep_F = cand_F[keep]
         self.rep_CV = cand_CV[keep]
         self.rep_cell = cell
+        if G is not None:  # dynamic scheme: a newcomer's mean is its one sample
+            self.rep_G = np.concatenate([self.rep_G, G])[keep]
+            self.rep_H = np.concatenate([self.rep_H, H])[keep]
+            self.rep_samples = np.concatenate(
+                [self.rep_samples, np.ones(len(F), dtype=np.int64)])[keep]
 
     def _repair(
         self, X: np.ndarray, V: np.ndarray, rng: np.random.Generator

@@ -169,10 +169,14 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         front_X = np.atleast_2d(res.X)
         order = np.lexsort((front_F[:, 1], front_F[:, 0]))  # stable, comparable fronts
         front_F, front_X = front_F[order], front_X[order]
+        # samples behind each member's values (more than one: already a mean, e.g. the
+        # dynamic MOPSO's repository), so that resampling weights them right
+        samples = np.array([ind.data.get("samples", 1) for ind in res.algorithm.opt])[order]
         used = int(res.algorithm.evaluator.n_eval)
         decide_F, resampled = front_F, 0
         if resample_evaluations:
-            rs = resample_front(problem, front_X, front_F, resample_evaluations)
+            rs = resample_front(problem, front_X, front_F, resample_evaluations,
+                                samples=samples)
             decide_F, resampled = rs.F, rs.evaluations
             used += resampled
         i = choose(decide_F)

@@ -26,12 +26,14 @@ class Resampled:
 
 
 def resample_front(problem: Problem, X: np.ndarray, F: np.ndarray, reserve: int,
-                   G: np.ndarray | None = None) -> Resampled:
+                   G: np.ndarray | None = None, samples: np.ndarray | None = None) -> Resampled:
     """Re-evaluate each of the k members X (k, n) ``reserve // k`` times and average.
 
     ``F`` (k, n_obj) and ``G`` are the values the optimiser already has for them; they
-    count as one sample. With ``reserve < k`` nothing is resampled. All members' samples
-    are evaluated in one batch, so the problem sees one population.
+    count as ``samples`` (k,) samples each (default one; more when they are already means,
+    e.g. the dynamic MOPSO's ``data["samples"]``). With ``reserve < k`` nothing is
+    resampled. All members' samples are evaluated in one batch, so the problem sees one
+    population.
     """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     F = np.atleast_2d(np.asarray(F, dtype=float))
@@ -40,13 +42,14 @@ def resample_front(problem: Problem, X: np.ndarray, F: np.ndarray, reserve: int,
     r = int(reserve) // k if k else 0
     if r < 1:
         return Resampled(F=F.copy(), G=G0.copy(), samples=0, evaluations=0)
+    c = np.ones((k, 1)) if samples is None else np.asarray(samples, dtype=float).reshape(k, 1)
     batch = np.repeat(X, r, axis=0)
     out = problem.evaluate(batch, return_as_dictionary=True)
     Fs = np.asarray(out["F"], dtype=float).reshape(k, r, -1)
-    mean_F = (F + Fs.sum(axis=1)) / (r + 1)
+    mean_F = (F * c + Fs.sum(axis=1)) / (c + r)
     if G0.shape[1] and out.get("G") is not None:
         Gs = np.asarray(out["G"], dtype=float).reshape(k, r, -1)
-        mean_G = (G0 + Gs.sum(axis=1)) / (r + 1)
+        mean_G = (G0 * c + Gs.sum(axis=1)) / (c + r)
     else:
         mean_G = G0.copy()
     return Resampled(F=mean_F, G=mean_G, samples=r, evaluations=r * k)

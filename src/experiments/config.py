@@ -123,6 +123,7 @@ class MopsoConfig(AlgorithmConfig):
     pm_eta: float = 20.0
     pm_prob: float | None = None
     pm_fraction: float = 0.15
+    reevaluate: int = 0  # dynamic MOPSO: repository members re-evaluated per generation
 
 
 @dataclass
