@@ -71,8 +71,8 @@ def test_unknown_subcommand(capsys):
 # command: the run is refused before the Hydra app starts). key: what the line must start with.
 BAD = [
     (["arena=map9"], "error: arena=map9: unknown (available: large, map1, map2, passage,"),
-    (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_tuned, nsga2, "
-                        "smsemoa)"),
+    (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_dynamic, "
+                        "mopso_tuned, nsga2, smsemoa)"),
     (["seed=abc"], "error: seed=abc: must be an integer"),
     (["model.mass_kg=heavy"], "error: model.mass_kg=heavy: must be a number"),
     (["model.mas_kg=1"], "error: model.mas_kg=1: unknown key (allowed under model: "),
