@@ -30,6 +30,10 @@ from .kinematics import body_points, to_world
 from .params import ModelParams
 
 _WALL_DIRS = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
+# [m] a term is skipped only when its lower bound exceeds the running minimum by this:
+# far above the rounding of any term (1e-14 m in a 60 m arena), so none that could be the
+# minimum is ever skipped
+_PRUNE_TOL = 1e-6
 
 
 def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.ndarray:
@@ -235,10 +239,18 @@ class StepSweep:
         sweep = np.abs(alpha)[:, None]
         wrap = sweep - 2 * np.pi
         pxk, pyk = px[:, None], py[:, None]
-        for theta, extreme in ((np.pi, xmin - (pxk - rho)), (0.0, (pxk + rho) - xmax),
-                               (-np.pi / 2, ymin - (pyk - rho)), (np.pi / 2, (pyk + rho) - ymax)):
+        turn_reach = (rho + r).max(-1)  # the turn keeps the footprint within this of the pivot
+        for theta, room, extreme in (
+                (np.pi, lambda: px - turn_reach - xmin, lambda: xmin - (pxk - rho)),
+                (0.0, lambda: xmax - (px + turn_reach), lambda: (pxk + rho) - xmax),
+                (-np.pi / 2, lambda: py - turn_reach - ymin, lambda: ymin - (pyk - rho)),
+                (np.pi / 2, lambda: ymax - (py + turn_reach), lambda: (pyk + rho) - ymax)):
+            # a wall farther than every move's running minimum cannot lower it: skipped
+            # (the margin dwarfs rounding), so the minimum is the same as with the term
+            if np.all(room() > swept + _PRUNE_TOL):
+                continue
             hit = _inside(theta, th0, sign, sweep, wrap)
-            swept = np.minimum(swept, np.where(hit, -extreme - r, np.inf).min(-1))
+            swept = np.minimum(swept, np.where(hit, -extreme() - r, np.inf).min(-1))
 
         es = self.sweep_edges
         if not es.size:
@@ -250,8 +262,9 @@ class StepSweep:
             # the turn keeps the footprint within max(rho + r) of the pivot, the translation
             # within body_reach + d of the centre after the turn
             thr = p.min_clearance_m + 1e-9
-            near_turn = self._edge_distance(px, py) - (rho + r).max(-1) <= thr
-            near_push = self._edge_distance(cx, cy) - (self._body_reach + d) <= thr
+            dist = self._edge_distance(np.concatenate([px, cx]), np.concatenate([py, cy]))
+            near_turn = dist[:, :n] - turn_reach <= thr
+            near_push = dist[:, n:] - (self._body_reach + d) <= thr
         else:
             near_turn = near_push = np.ones((es.size, n), dtype=bool)
 

@@ -50,7 +50,9 @@ def point_segment_sq(wx: np.ndarray, wy: np.ndarray, ex: np.ndarray, ey: np.ndar
     inv_len2 = 1 / |e|^2; all broadcast. The sweep kernels use this form so every operation
     runs on contiguous arrays.
     """
-    t = np.clip((wx * ex + wy * ey) * inv_len2, 0.0, 1.0)
+    # clamped to [0, 1] as np.clip does, without its call overhead (a hot path): the two
+    # differ at most in the sign of a zero t, which the squares below do not see
+    t = np.minimum(np.maximum((wx * ex + wy * ey) * inv_len2, 0.0), 1.0)
     dx, dy = wx - t * ex, wy - t * ey
     return dx * dx + dy * dy
 
