@@ -36,6 +36,25 @@ _WALL_DIRS = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
 _PRUNE_TOL = 1e-6
 
 
+def _row_min(a: np.ndarray) -> np.ndarray:
+    """a.min(-1) for a short last axis (K <= 6 here), as a chain of np.minimum over its
+    columns, in order: numpy's reduction along a short last axis costs several times more.
+    The values are the same, zeros' signs included (both run the same sequence of pairwise
+    minima; tests/test_clearance_equivalence.py checks every pattern of signed zeros)."""
+    out = np.minimum(a[..., 0], a[..., 1])
+    for k in range(2, a.shape[-1]):
+        np.minimum(out, a[..., k], out=out)
+    return out
+
+
+def _row_max(a: np.ndarray) -> np.ndarray:
+    """a.max(-1) for a short last axis, like _row_min."""
+    out = np.maximum(a[..., 0], a[..., 1])
+    for k in range(2, a.shape[-1]):
+        np.maximum(out, a[..., k], out=out)
+    return out
+
+
 def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.ndarray:
     """Exact clearance of the footprint at poses (..., 3) -> (...), 0 where it touches.
 
@@ -85,8 +104,12 @@ def _inside(theta: np.ndarray, theta0: np.ndarray, sign: np.ndarray, sweep: np.n
     sweep = |turn| <= pi/2 and sweep_wrap = sweep - 2 pi; angles are atan2 values, so the
     signed difference lies in (-2 pi, 2 pi) and one wrap-around test suffices.
     """
-    x = sign * (theta - theta0)
-    return ((x >= 0) & (x <= sweep)) | (x <= sweep_wrap)
+    x = theta - theta0
+    x *= sign
+    out = x >= 0
+    out &= x <= sweep
+    out |= x <= sweep_wrap
+    return out
 
 
 def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.ndarray,
@@ -102,23 +125,36 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
     closest approach is interior to both, inf otherwise.
     """
     h, tau, thf, orient = seg["h"], seg["tau"], seg["th_foot"], seg["orient"]
+    # in place on its own temporaries, the same operations in the same order as written in
+    # the comments (each temporary has the broadcast shape)
     far = h >= rho
     # position of the foot along the arc's turn, in [0, 2 pi): on the arc iff <= sweep
-    xf = sign * (thf - th0)
-    xf = np.where(xf < 0, xf + 2 * np.pi, xf)
+    xf = thf - th0
+    xf *= sign  # xf = sign (thf - th0)
+    np.add(xf, 2 * np.pi, out=xf, where=xf < 0)  # xf += 2 pi where xf < 0
     gap = np.where(far & seg["on_seg"] & (xf <= sweep), h - rho, np.inf)
     # the crossing points sit at +-ang from the foot: positions in [-pi, 3 pi), on the arc
     # iff in [0, sweep] or [2 pi, 2 pi + sweep]
-    ang = (sign * orient) * np.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
-    half = np.sqrt(np.maximum(rho * rho - h * h, 0.0)) * seg["inv_len"]
-    x_hi, x_lo = xf + ang, xf - ang
-    t_hi, t_lo = tau + half, tau - half
+    ang = h / np.maximum(rho, 1e-300)
+    np.minimum(ang, 1.0, out=ang)
+    np.arccos(ang, out=ang)
+    ang *= sign * orient  # ang = (sign orient) arccos(min(h / max(rho, 1e-300), 1))
+    half = rho * rho - h * h
+    np.maximum(half, 0.0, out=half)
+    np.sqrt(half, out=half)
+    half *= seg["inv_len"]  # half = sqrt(max(rho^2 - h^2, 0)) inv_len
+    x_hi = xf + ang
+    x_lo = np.subtract(xf, ang, out=xf)
+    t_hi = tau + half
+    t_lo = np.subtract(tau, half, out=half)
     top = sweep + 2 * np.pi
     hit = (((t_hi >= 0) & (t_hi <= 1)
             & (((x_hi >= 0) & (x_hi <= sweep)) | ((x_hi >= 2 * np.pi) & (x_hi <= top))))
            | ((t_lo >= 0) & (t_lo <= 1)
               & (((x_lo >= 0) & (x_lo <= sweep)) | ((x_lo >= 2 * np.pi) & (x_lo <= top)))))
-    return np.where(~far & hit, 0.0, gap)
+    hit &= ~far
+    np.copyto(gap, 0.0, where=hit)  # 0 where ~far & hit, else gap
+    return gap
 
 
 def _segment_data(cx: np.ndarray, cy: np.ndarray, ax: np.ndarray, ay: np.ndarray,
@@ -128,10 +164,21 @@ def _segment_data(cx: np.ndarray, cy: np.ndarray, ax: np.ndarray, ay: np.ndarray
 
     All arguments broadcast together; every returned array has the broadcast shape.
     """
-    tau = ((cx - ax) * ex + (cy - ay) * ey) * inv_len2
-    fx = ax + tau * ex - cx
-    fy = ay + tau * ey - cy
-    h = np.sqrt(fx * fx + fy * fy)
+    tau = cx - ax
+    tau *= ex
+    ty = cy - ay
+    ty *= ey
+    tau += ty
+    tau *= inv_len2  # tau = ((cx - ax) ex + (cy - ay) ey) inv_len2
+    fx = tau * ex
+    fx += ax
+    fx -= cx  # fx = ax + tau ex - cx
+    fy = np.multiply(tau, ey, out=ty)
+    fy += ay
+    fy -= cy  # fy = ay + tau ey - cy
+    h = fx * fx
+    h += fy * fy
+    np.sqrt(h, out=h)
     # centre on the segment's line: the foot direction is the left normal of the segment
     on_line = h <= 1e-12
     fx = np.where(on_line, -ey, fx)
@@ -193,16 +240,29 @@ class StepSweep:
         sin s).
         """
         r = self.radii
-        d = (wall_distance(x, y, self.arena.bounds) - r).min(-1)
+        d = _row_min(wall_distance(x, y, self.arena.bounds) - r)
         if es.size:
-            ax, ay, ex, ey = es.ax[..., None], es.ay[..., None], es.ex[..., None], es.ey[..., None]
-            sq = point_segment_sq(x - ax, y - ay, ex, ey, es.inv_len2[..., None])  # (M, n, K)
-            dp = np.sqrt(sq.min(0)) - r
-            d = np.minimum(d, dp.min(-1))
+            # every point against every edge, the points flattened: (M, n K)
+            xf, yf = x.reshape(1, -1), y.reshape(1, -1)
+            sq = point_segment_sq(xf - es.ax, yf - es.ay, es.ex, es.ey, es.inv_len2)
+            dp = np.sqrt(sq.min(0)).reshape(x.shape) - r
+            d = np.minimum(d, _row_min(dp))
             vx, vy = es.ax - cx, es.ay - cy  # obstacle vertices relative to the centre (M, n)
-            gu = np.maximum(np.abs(vx * c + vy * s) - self.params.box_length_m / 2, 0.0)
-            gv = np.maximum(np.abs(vy * c - vx * s) - self.params.box_width_m / 2, 0.0)
-            d = np.minimum(d, np.sqrt((gu * gu + gv * gv).min(0)))
+            # in place: gu = max(|vx c + vy s| - L / 2, 0), gv = max(|vy c - vx s| - W / 2, 0)
+            gu = vx * c
+            gu += vy * s
+            np.abs(gu, out=gu)
+            gu -= self.params.box_length_m / 2
+            np.maximum(gu, 0.0, out=gu)
+            gv = vy * c
+            gv -= vx * s
+            np.abs(gv, out=gv)
+            gv -= self.params.box_width_m / 2
+            np.maximum(gv, 0.0, out=gv)
+            gu *= gu
+            gv *= gv
+            gu += gv
+            d = np.minimum(d, np.sqrt(gu.min(0)))
         return d
 
     def evaluate(self, pivot: np.ndarray, alpha: np.ndarray, mid: np.ndarray,
@@ -227,7 +287,7 @@ class StepSweep:
         my = cy[:, None] + s[:, None] * bu + c[:, None] * bv
         final = self._pose_terms(mx + tx[:, None], my + ty[:, None], cx + tx, cy + ty, c, s,
                                  self.final_edges)
-        mid_walls = (wall_distance(mx, my, self.arena.bounds) - r).min(-1)
+        mid_walls = _row_min(wall_distance(mx, my, self.arena.bounds) - r)
         swept = np.minimum(np.minimum(final, mid_walls), self.start_clearance)
 
         # turn: footprint point k runs on an arc about the pivot from angle th0[k]
@@ -239,7 +299,7 @@ class StepSweep:
         sweep = np.abs(alpha)[:, None]
         wrap = sweep - 2 * np.pi
         pxk, pyk = px[:, None], py[:, None]
-        turn_reach = (rho + r).max(-1)  # the turn keeps the footprint within this of the pivot
+        turn_reach = _row_max(rho + r)  # the turn keeps the footprint within this of the pivot
         for theta, room, extreme in (
                 (np.pi, lambda: px - turn_reach - xmin, lambda: xmin - (pxk - rho)),
                 (0.0, lambda: xmax - (px + turn_reach), lambda: (pxk + rho) - xmax),
@@ -250,7 +310,7 @@ class StepSweep:
             if np.all(room() > swept + _PRUNE_TOL):
                 continue
             hit = _inside(theta, th0, sign, sweep, wrap)
-            swept = np.minimum(swept, np.where(hit, -extreme() - r, np.inf).min(-1))
+            swept = np.minimum(swept, _row_min(np.where(hit, -extreme() - r, np.inf)))
 
         es = self.sweep_edges
         if not es.size:
@@ -276,22 +336,33 @@ class StepSweep:
             sg, sw, wr = sign[ni], sweep[ni], wrap[ni]  # (P, 1)
             pxp, pyp = px[ni, None], py[ni, None]  # (P, 1)
             # footprint after the turn against the edge (the arcs' end points)
-            d_mid = np.sqrt(point_segment_sq(mx[ni] - ax, my[ni] - ay, ex, ey, il2))
+            wx, wy = mx[ni], my[ni]  # gathered copies, made relative in place
+            wx -= ax
+            wy -= ay
+            d_mid = np.sqrt(point_segment_sq(wx, wy, ex, ey, il2))
             # the edge's start vertex seen from the pivot, against the footprint's arcs
             vx, vy = ax - pxp, ay - pyp
             dv = np.sqrt(vx * vx + vy * vy)
             thv = np.arctan2(vy, vx)
-            d_pa = np.where(_inside(thv, th_p, sg, sw, wr), np.abs(dv - rho_p), np.inf)
+            d_pa = dv - rho_p
+            np.abs(d_pa, out=d_pa)
+            np.copyto(d_pa, np.inf, where=~_inside(thv, th_p, sg, sw, wr))
             seg = _segment_data(pxp, pyp, ax, ay, ex, ey, il2, il)
             d_as = _arc_segment(rho_p, th_p, sg, sw, wr, seg)
-            vals = (np.minimum(d_mid, np.minimum(d_pa, d_as)) - r).min(-1)
+            # vals = (min(d_mid, min(d_pa, d_as)) - r).min(-1), in place
+            np.minimum(d_pa, d_as, out=d_as)
+            np.minimum(d_mid, d_as, out=d_as)
+            d_as -= r
+            vals = _row_min(d_as)
             # the vertex turns by -alpha about the pivot relative to the box: its arc
             # against the four box edges at the start pose (P, 4)
+            # (the segment data depend on the pivot only: computed once per move)
             be = self.box_edges
-            bseg = _segment_data(pxp, pyp, be.ax[:, 0], be.ay[:, 0], be.ex[:, 0], be.ey[:, 0],
-                                 be.inv_len2[:, 0], be.inv_len[:, 0])
+            bseg = _segment_data(px[:, None], py[:, None], be.ax[:, 0], be.ay[:, 0],
+                                 be.ex[:, 0], be.ey[:, 0], be.inv_len2[:, 0], be.inv_len[:, 0])
+            bseg = {k: v if k == "inv_len" else v[ni] for k, v in bseg.items()}
             d_vb = _arc_segment(dv, thv, -sg, sw, wr, bseg)
-            best[si, ni] = np.minimum(vals, d_vb.min(-1))
+            best[si, ni] = np.minimum(vals, _row_min(d_vb))
 
         sj, nj = np.nonzero(near_push)
         if len(sj):
@@ -307,19 +378,30 @@ class StepSweep:
             vals = np.sqrt(gu * gu + gv * gv)[:, 0]
             # footprint points' straight paths crossing the edge (Q, K)
             tk, tyk = tx[nj, None], ty[nj, None]
-            qx, qy = ax - mx[nj], ay - my[nj]
+            qx, qy = mx[nj], my[nj]  # gathered copies: qx = ax - mx[nj], in place
+            np.subtract(ax, qx, out=qx)
+            np.subtract(ay, qy, out=qy)
             with np.errstate(divide="ignore", invalid="ignore"):
                 inv = 1.0 / (tk * ey - tyk * ex)
-                t = (qx * ey - qy * ex) * inv
-                w = (qx * tyk - qy * tk) * inv
-            crossed = (t >= 0) & (t <= 1) & (w >= 0) & (w <= 1)
+                # t = (qx ey - qy ex) inv, w = (qx tyk - qy tk) inv, in place
+                t = qx * ey
+                b = qy * ex
+                t -= b
+                t *= inv
+                w = qx * tyk
+                w -= np.multiply(qy, tk, out=b)
+                w *= inv
+            crossed = t >= 0
+            crossed &= t <= 1
+            crossed &= w >= 0
+            crossed &= w <= 1
             # a crossing is a contact: the point's disc radius deep (0 for a box corner)
-            vals = np.minimum(vals, np.where(crossed, -r, np.inf).min(-1))
+            vals = np.minimum(vals, _row_min(np.where(crossed, -r, np.inf)))
             # the vertex against the robots' paths
             # (robot centre after the turn -> vertex) against the robot's path (Q, 2)
             sq = point_segment_sq(qx[:, 4:], qy[:, 4:], tk, tyk,
                                   1.0 / np.maximum(tk * tk + tyk * tyk, 1e-300))
-            vals = np.minimum(vals, (np.sqrt(sq) - r[4:]).min(-1))
+            vals = np.minimum(vals, _row_min(np.sqrt(sq) - r[4:]))
             best[sj, nj] = np.minimum(best[sj, nj], vals)
         return np.minimum(swept, best.min(0)), final
 

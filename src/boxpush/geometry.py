@@ -47,14 +47,27 @@ def point_segment_sq(wx: np.ndarray, wy: np.ndarray, ex: np.ndarray, ey: np.ndar
     """Squared distance from points to segments, coordinates given separately.
 
     (wx, wy) is the point relative to the segment's start, (ex, ey) the segment and
-    inv_len2 = 1 / |e|^2; all broadcast. The sweep kernels use this form so every operation
-    runs on contiguous arrays.
+    inv_len2 = 1 / |e|^2; wx and wy have the broadcast shape of all five. The sweep kernels
+    use this form so every operation runs on contiguous arrays; it works in place on its
+    own temporaries (the same operations, in the same order, as
+    t = clip((wx ex + wy ey) inv_len2, 0, 1), (wx - t ex)^2 + (wy - t ey)^2).
     """
+    t = wx * ex
+    dy = wy * ey
+    t += dy
+    t *= inv_len2
     # clamped to [0, 1] as np.clip does, without its call overhead (a hot path): the two
     # differ at most in the sign of a zero t, which the squares below do not see
-    t = np.minimum(np.maximum((wx * ex + wy * ey) * inv_len2, 0.0), 1.0)
-    dx, dy = wx - t * ex, wy - t * ey
-    return dx * dx + dy * dy
+    np.maximum(t, 0.0, out=t)
+    np.minimum(t, 1.0, out=t)
+    np.multiply(t, ey, out=dy)
+    np.subtract(wy, dy, out=dy)
+    t *= ex
+    np.subtract(wx, t, out=t)
+    t *= t
+    dy *= dy
+    t += dy
+    return t
 
 
 def convex_polygon_is_ccw_convex(poly: np.ndarray) -> bool:
