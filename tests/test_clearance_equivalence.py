@@ -1,0 +1,130 @@
+"""The sweep kernel gives the same floats, bit for bit, as before its speed work (issue 9).
+
+tests/reference_sweep.py keeps the kernel as it was; every value (swept and final
+clearance, and StepProblem's F and G) must be array_equal to it, on random batches from
+poses near obstacles on every shipped arena, and on edge cases.
+"""
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import boxpush.problem as problem_module
+from boxpush import ModelParams, StepProblem, load_arena, pose_clearance
+from boxpush.clearance import StepSweep, _row_max, _row_min
+from boxpush.geometry import point_segment_sq
+from boxpush.kinematics import step_poses
+
+import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
+
+P = ModelParams()
+ARENAS = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "arena").glob("*.yaml"))
+
+
+def reference_problem(arena, pose, model=P):
+    """A StepProblem whose sweep is the reference kernel."""
+    original = problem_module.StepSweep
+    problem_module.StepSweep = reference_sweep.StepSweep
+    try:
+        return StepProblem(arena, pose, model)
+    finally:
+        problem_module.StepSweep = original
+
+
+def near_poses(arena, rng, n_near=10, n_free=3):
+    """Poses whose footprint clearance is in (0, 0.3] m, a few free ones and the start."""
+    xmin, ymin, xmax, ymax = arena.bounds
+    cand = np.column_stack([rng.uniform(xmin, xmax, 3000), rng.uniform(ymin, ymax, 3000),
+                            rng.uniform(-np.pi, np.pi, 3000)])
+    c = pose_clearance(arena, cand, P)
+    return np.vstack([cand[(c > 0) & (c <= 0.3)][:n_near], cand[c > 0.3][:n_free],
+                      arena.start_pose[None]])
+
+
+def random_decisions(rng, n):
+    X = P.xl + rng.random((n, 5)) * (np.array(P.xu) - np.array(P.xl))
+    # some at the bounds: no turn, no push, the largest turns and pushes
+    k = max(1, n // 10)
+    X[:k, 0] = rng.choice([-P.alpha_max_rad, 0.0, P.alpha_max_rad], k)
+    X[k:2 * k, 4] = rng.choice([0.0, P.d_max_m], len(X[k:2 * k]))
+    return X
+
+
+def assert_same_sweep(arena, pose, X):
+    new, old = StepSweep(arena, pose, P), reference_sweep.StepSweep(arena, pose, P)
+    pivot, mid, end = step_poses(pose, X, P)
+    for cull in (True, False):
+        a = new.evaluate(pivot, X[:, 0], mid, end, cull=cull)
+        b = old.evaluate(pivot, X[:, 0], mid, end, cull=cull)
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1]), (arena.name, pose)
+        # not even the sign of a zero differs
+        assert np.array_equal(np.signbit(a[0]), np.signbit(b[0]))
+        assert np.array_equal(np.signbit(a[1]), np.signbit(b[1]))
+
+
+@pytest.mark.parametrize("name", ARENAS)
+def test_sweep_and_objectives_bit_identical(name):
+    arena = load_arena(name)
+    rng = np.random.default_rng(sum(map(ord, name)))
+    for pose in near_poses(arena, rng):
+        new, old = StepProblem(arena, pose), reference_problem(arena, pose)
+        for n in (1, 7, 100):
+            X = random_decisions(rng, n)
+            assert_same_sweep(arena, pose, X)
+            a, b = new.evaluate(X, return_as_dictionary=True), old.evaluate(
+                X, return_as_dictionary=True)
+            assert np.array_equal(a["F"], b["F"]) and np.array_equal(a["G"], b["G"])
+
+
+def test_edge_cases_bit_identical():
+    rng = np.random.default_rng(9)
+    arena = load_arena("map1")
+    obstacle = arena.obstacles[0]
+    hl, hw = P.box_length_m / 2, P.box_width_m / 2
+    vx, vy = obstacle[np.argmin(obstacle[:, 0])]
+    poses = [
+        # the box's front-right corner on an obstacle vertex: touching
+        np.array([vx - hl, vy + hw, 0.0]),
+        # overlapping an obstacle: every candidate is infeasible
+        np.array([*obstacle.mean(axis=0), 0.3]),
+        # against a wall, and in a corner of the walls
+        np.array([arena.bounds[0] + hl + 0.05, 3.0, 0.0]),
+        np.array([arena.bounds[2] - hl, arena.bounds[3] - hw, 0.0]),
+    ]
+    for pose in poses:
+        for X in (random_decisions(rng, 1), random_decisions(rng, 100),
+                  np.array([[0.0, P.contact_offset_m, P.f_rot_max_n, P.f_trans_max_n, 0.0]])):
+            assert_same_sweep(arena, pose, X)
+    # the overlapping pose is infeasible for every candidate, in both kernels
+    X = random_decisions(rng, 100)
+    a = StepProblem(arena, poses[1]).evaluate(X, return_as_dictionary=True)
+    assert np.all(a["G"] > 0)
+
+
+def test_row_min_max_match_numpy_reductions_with_signed_zeros():
+    # every row of +0, -0 and 1 (and inf, nan): same values and zeros' signs as min(-1)
+    for k in (2, 4, 6):
+        rows = np.array(list(itertools.product([0.0, -0.0, 1.0, np.inf], repeat=k)))
+        for a in (rows, -rows):
+            for got, ref in ((_row_min(a), a.min(-1)), (_row_max(a), a.max(-1))):
+                assert np.array_equal(got, ref)
+                assert np.array_equal(np.signbit(got), np.signbit(ref))
+    a = np.array([[1.0, np.nan, 0.0], [np.nan, 2.0, 3.0]])
+    assert np.array_equal(_row_min(a), a.min(-1), equal_nan=True)
+
+
+def test_point_segment_sq_matches_the_clip_formula():
+    rng = np.random.default_rng(3)
+    wx, wy = rng.normal(size=(2, 50, 6))
+    ex, ey = rng.normal(size=(2, 50, 1))
+    ex[:5] = 0.0  # degenerate segments
+    ey[:5] = 0.0
+    len2 = ex * ex + ey * ey
+    il2 = 1.0 / np.where(len2 > 0, len2, 1.0)
+    # points at the segments' ends and on them: t exactly 0 and 1
+    wx[5:10, 0], wy[5:10, 0] = 0.0, 0.0
+    wx[10:15, 0], wy[10:15, 0] = ex[10:15, 0], ey[10:15, 0]
+    assert np.array_equal(point_segment_sq(wx, wy, ex, ey, il2),
+                          reference_sweep.point_segment_sq(wx, wy, ex, ey, il2))
