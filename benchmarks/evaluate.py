@@ -1,25 +1,34 @@
 """Benchmark: StepProblem evaluation throughput on map1 and its share of an optimiser step.
 
 Prints candidates per second in batches of 100 and 10,000 (from the start pose and from a
-pose next to an obstacle, with the default euclidean distance and with the lattice), and the
-fraction of one NSGA-II step (and one MOPSO step)
-spent inside evaluation, all measured in this run on one core. Usage:
+pose next to an obstacle, with the default euclidean distance and with the lattice); the
+harmonic mean over the poses of a real map1 run (issue 9's measure: batches of 100, near
+obstacles included), each pose also with the pre-issue-9 sweep kernel that
+tests/reference_sweep.py keeps, interleaved in this run so that the ratio holds under load;
+and the fraction of one NSGA-II step (and one MOPSO step) spent inside evaluation. All CPU
+time, on one core. Usage:
     python benchmarks/evaluate.py [--repeats N]
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
+import boxpush.problem
 from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
 from boxpush.lattice import LatticeSettings
 from boxpush.mopso import MOPSO
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import reference_sweep  # noqa: E402  (the kernel before issue 9's speed work)
 
 
 def throughput(problem: StepProblem, batch: int, total: int, rng: np.random.Generator) -> float:
@@ -30,6 +39,31 @@ def throughput(problem: StepProblem, batch: int, total: int, rng: np.random.Gene
     for _ in range(reps):
         problem.evaluate(X)
     return batch * reps / (time.process_time() - t0)
+
+
+def reference_problem(arena, pose) -> StepProblem:
+    """A StepProblem whose sweep is the pre-issue-9 kernel (same values, bit for bit)."""
+    original = boxpush.problem.StepSweep
+    boxpush.problem.StepSweep = reference_sweep.StepSweep
+    try:
+        return StepProblem(arena, pose)
+    finally:
+        boxpush.problem.StepSweep = original
+
+
+def paired_rates(problems: list[StepProblem], X: np.ndarray, rounds: int = 7,
+                 batches: int = 40) -> list[float]:
+    """Candidates/s of each problem on the same batch X: the best of interleaved rounds."""
+    best = [np.inf] * len(problems)
+    for p in problems:
+        p.evaluate(X)  # warm-up
+    for _ in range(rounds):
+        for i, p in enumerate(problems):
+            t0 = time.process_time()
+            for _ in range(batches):
+                p.evaluate(X)
+            best[i] = min(best[i], (time.process_time() - t0) / batches)
+    return [len(X) / b for b in best]
 
 
 class TimedProblem(StepProblem):
@@ -93,6 +127,24 @@ def main() -> None:
     mean = {b: len(v) / sum(1 / r for r in v) for b, v in rates.items()}
     print(f"| all {len(path)} poses of a map1 run (harmonic mean) | - | {mean[100]:,.0f} | "
           f"{mean[10_000]:,.0f} |")
+    print()
+    print(f"Issue 9's measure: the {len(path)} poses of that run, batches of 100, this kernel "
+          "and the pre-issue-9 one (tests/reference_sweep.py) interleaved, best of 7 rounds:")
+    print("| pose (x, y, heading) | obstacle edges in sweep | candidates/s | "
+          "pre-issue-9 candidates/s | speed-up |")
+    print("|---|---|---|---|---|")
+    new, old = [], []
+    for pose in path:
+        problem = StepProblem(arena, pose)
+        X = problem.xl + rng.random((100, 5)) * (problem.xu - problem.xl)
+        a, b = paired_rates([problem, reference_problem(arena, pose)], X)
+        new.append(a)
+        old.append(b)
+        print(f"| ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) | "
+              f"{problem.sweep.sweep_edges.size} | {a:,.0f} | {b:,.0f} | {a / b:.2f} |")
+    hm_new, hm_old = len(new) / sum(1 / r for r in new), len(old) / sum(1 / r for r in old)
+    print(f"| harmonic mean | - | {hm_new:,.0f} | {hm_old:,.0f} | {hm_new / hm_old:.2f} |")
+    print(f"| slowest pose | - | {min(new):,.0f} | {min(old):,.0f} | - |")
     print()
     print(f"Optimiser steps ({args.evaluations} evaluations, population 100, "
           f"{args.repeats} seeds, CPU time):")

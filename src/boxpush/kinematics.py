@@ -81,7 +81,11 @@ def step_poses(pose: np.ndarray, X: np.ndarray,
     cx = ix + ca * vx - sa * vy  # corrected eqs. (1)-(2)
     cy = iy + sa * vx + ca * vy
     heading = pose[2] + alpha
-    pivot = np.column_stack([ix, iy])
-    mid = np.column_stack([cx, cy, heading])
-    end = np.column_stack([cx + d * np.cos(heading), cy + d * np.sin(heading), heading])
+    # filled column by column (as np.column_stack would, without its overhead)
+    pivot = np.empty((len(X), 2))
+    pivot[:, 0], pivot[:, 1] = ix, iy
+    mid = np.empty((len(X), 3))
+    mid[:, 0], mid[:, 1], mid[:, 2] = cx, cy, heading
+    end = np.empty((len(X), 3))
+    end[:, 0], end[:, 1], end[:, 2] = cx + d * np.cos(heading), cy + d * np.sin(heading), heading
     return pivot, mid, end
