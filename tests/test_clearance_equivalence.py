@@ -12,12 +12,11 @@ import numpy as np
 import pytest
 
 import boxpush.problem as problem_module
+import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
 from boxpush import ModelParams, StepProblem, load_arena, pose_clearance
 from boxpush.clearance import StepSweep, _row_max, _row_min
 from boxpush.geometry import point_segment_sq
 from boxpush.kinematics import step_poses
-
-import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
 
 P = ModelParams()
 ARENAS = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "arena").glob("*.yaml"))
