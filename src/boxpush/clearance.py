@@ -131,7 +131,7 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
     # position of the foot along the arc's turn, in [0, 2 pi): on the arc iff <= sweep
     xf = thf - th0
     xf *= sign  # xf = sign (thf - th0)
-    np.add(xf, 2 * np.pi, out=xf, where=xf < 0)  # xf += 2 pi where xf < 0
+    xf = np.where(xf < 0, xf + 2 * np.pi, xf)  # (a masked add is slower)
     gap = np.where(far & seg["on_seg"] & (xf <= sweep), h - rho, np.inf)
     # the crossing points sit at +-ang from the foot: positions in [-pi, 3 pi), on the arc
     # iff in [0, sweep] or [2 pi, 2 pi + sweep]
@@ -164,21 +164,10 @@ def _segment_data(cx: np.ndarray, cy: np.ndarray, ax: np.ndarray, ay: np.ndarray
 
     All arguments broadcast together; every returned array has the broadcast shape.
     """
-    tau = cx - ax
-    tau *= ex
-    ty = cy - ay
-    ty *= ey
-    tau += ty
-    tau *= inv_len2  # tau = ((cx - ax) ex + (cy - ay) ey) inv_len2
-    fx = tau * ex
-    fx += ax
-    fx -= cx  # fx = ax + tau ex - cx
-    fy = np.multiply(tau, ey, out=ty)
-    fy += ay
-    fy -= cy  # fy = ay + tau ey - cy
-    h = fx * fx
-    h += fy * fy
-    np.sqrt(h, out=h)
+    tau = ((cx - ax) * ex + (cy - ay) * ey) * inv_len2
+    fx = ax + tau * ex - cx
+    fy = ay + tau * ey - cy
+    h = np.sqrt(fx * fx + fy * fy)
     # centre on the segment's line: the foot direction is the left normal of the segment
     on_line = h <= 1e-12
     fx = np.where(on_line, -ey, fx)
