@@ -400,6 +400,24 @@ def total_violation(
     )
 
 
+def _limits(termination: Termination | None) -> list[Termination]:
+    """Every generation or evaluation limit inside a termination (collections, wrappers)."""
+    found: list[Termination] = []
+
+    def walk(t: object, depth: int = 0) -> None:
+        if t is None or depth > 5:
+            return
+        if isinstance(t, (MaximumGenerationTermination, MaximumFunctionCallTermination)):
+            found.append(t)
+        for name in ("terminations", "criteria"):
+            for sub in getattr(t, name, ()) or ():
+                walk(sub, depth + 1)
+        walk(getattr(t, "termination", None), depth + 1)  # RobustTermination and friends
+
+    walk(termination)
+    return found
+
+
 def max_iter_from_termination(termination: Termination | None, pop_size: int) -> int | None:
     """Total generations a termination allows (the initial swarm counts as generation 1).
 
@@ -407,39 +425,19 @@ def max_iter_from_termination(termination: Termination | None, pop_size: int) ->
     pymoo's default terminations -> the smallest of their limits; otherwise None.
     """
     found: list[float] = []
-
-    def walk(t: object, depth: int = 0) -> None:
-        if t is None or depth > 5:
-            return
+    for t in _limits(termination):
         if isinstance(t, MaximumGenerationTermination) and t.n_max_gen is not None:
             found.append(float(t.n_max_gen))
         elif isinstance(t, MaximumFunctionCallTermination) and t.n_max_evals is not None:
             found.append(math.ceil((t.n_max_evals - pop_size) / pop_size) + 1)
-        for name in ("terminations", "criteria"):
-            for sub in getattr(t, name, ()) or ():
-                walk(sub, depth + 1)
-        walk(getattr(t, "termination", None), depth + 1)  # RobustTermination and friends
-
-    walk(termination)
     finite = [f for f in found if math.isfinite(f)]
     return max(int(min(finite)), 1) if finite else None
 
 
 def max_evals_from_termination(termination: Termination | None) -> int | None:
     """The evaluation budget a termination imposes: the smallest ("n_eval", N), else None."""
-    found: list[float] = []
-
-    def walk(t: object, depth: int = 0) -> None:
-        if t is None or depth > 5:
-            return
-        if isinstance(t, MaximumFunctionCallTermination) and t.n_max_evals is not None:
-            found.append(float(t.n_max_evals))
-        for name in ("terminations", "criteria"):
-            for sub in getattr(t, name, ()) or ():
-                walk(sub, depth + 1)
-        walk(getattr(t, "termination", None), depth + 1)
-
-    walk(termination)
+    found = [float(t.n_max_evals) for t in _limits(termination)
+             if isinstance(t, MaximumFunctionCallTermination) and t.n_max_evals is not None]
     finite = [f for f in found if math.isfinite(f)]
     return int(min(finite)) if finite else None
 
