@@ -7,6 +7,7 @@ without a timestamp, so the same sweep gives the same PNG bytes.
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -262,11 +263,15 @@ def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     algorithms = sorted(set(sub["algorithm"]), key=lambda a: method_key(a, baseline))
     colour = colours(algorithms)
     styles = ("-", "--", ":", "-.")
-    fig = Figure(figsize=(10.0, 4.2))
-    fig.subplots_adjust(left=0.07, right=0.74, bottom=0.14, top=0.88, wspace=0.25)
-    axes = fig.subplots(1, 2)
     combos = sorted({tuple(v) for v in sub[others].itertuples(index=False)},
                     key=lambda c: tuple(value_key(x) for x in c)) if others else [()]
+    # the legend goes below both panels, two entries per row, so long labels never clip
+    rows = math.ceil(len(algorithms) * len(combos) / 2)
+    height = 4.2 + 0.2 * rows
+    fig = Figure(figsize=(10.0, height))
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=(0.75 + 0.2 * rows) / height,
+                        top=1 - 0.5 / height, wspace=0.25)
+    axes = fig.subplots(1, 2)
     lines = 0
     for (alg, *rest), g in sub.groupby(["algorithm", *others], sort=False):
         per = sorted((float(level), gl["success"].mean(), gl["collided"].mean())
@@ -285,7 +290,9 @@ def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
         ax.set_ylim(-5, 105)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"{arena}: success and collision rate against the noise", fontsize=10)
-    axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(2.25, 1.0))
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=2, frameon=False,
+               bbox_to_anchor=(0.5, 0.01))
     _save(fig, path)
     return lines > 0
 
