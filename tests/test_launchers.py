@@ -245,3 +245,20 @@ def test_slurm_matches_joblib(tmp_path, joblib_sweep):
     _assert_same_runs(sweep, joblib_sweep)
     logs = sorted(p.name for p in (sweep / ".submitit").iterdir())
     assert sum(bool(re.fullmatch(r"\d+_\d+", n)) for n in logs) == 2  # one array task per run
+
+
+def test_resume_composes_only_jobs_that_match_a_finished_run_folder(tmp_path):
+    from hydra_plugins.boxpush_plugins.resume_sweeper import finished_overrides
+
+    assert finished_overrides(tmp_path) == set()  # a fresh sweep: no job is composed
+    done = tmp_path / "map1_mopso_seed1"
+    (done / ".hydra").mkdir(parents=True)
+    (done / "summary.json").write_text("{}")
+    (done / ".hydra" / "overrides.yaml").write_text("- seed=1\n- arena=map1\n")
+    (tmp_path / "unfinished" / ".hydra").mkdir(parents=True)  # no summary.json: not counted
+    (tmp_path / "unfinished" / ".hydra" / "overrides.yaml").write_text("- seed=2\n")
+    assert finished_overrides(tmp_path) == {("arena=map1", "seed=1")}
+    # a finished folder without its overrides: every job must be checked
+    (tmp_path / "bare").mkdir()
+    (tmp_path / "bare" / "summary.json").write_text("{}")
+    assert finished_overrides(tmp_path) is None

@@ -12,6 +12,24 @@ from hydra.core.override_parser.types import Override
 log = logging.getLogger(__name__)
 
 
+def finished_overrides(sweep_dir: Path) -> set[tuple[str, ...]] | None:
+    """The sorted task overrides (``.hydra/overrides.yaml``) of every run folder directly in
+    ``sweep_dir`` that holds a summary.json; None when one of them has no readable list
+    (then every job must be composed and checked)."""
+    import yaml
+
+    found: set[tuple[str, ...]] = set()
+    for summary in sweep_dir.glob("*/summary.json"):
+        try:
+            items = yaml.safe_load((summary.parent / ".hydra" / "overrides.yaml").read_text())
+        except (OSError, UnicodeDecodeError, yaml.YAMLError):
+            return None
+        if not isinstance(items, list):
+            return None
+        found.add(tuple(sorted(str(i) for i in items)))
+    return found
+
+
 class ResumeSweeper(BasicSweeper):
     """Hydra's basic sweeper (same keys, same job order) that sends only the missing runs.
 
@@ -27,8 +45,14 @@ class ResumeSweeper(BasicSweeper):
                         max_batch_size: int | None) -> list[list[list[str]]]:
         jobs = BasicSweeper.split_arguments(overrides, None)[0]
         assert self.config is not None
-        if Path(str(self.config.hydra.sweep.dir)).is_dir():
-            todo = [job for job in jobs if not self._complete(job)]
+        sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        if sweep_dir.is_dir():
+            known = finished_overrides(sweep_dir)
+            # composing a job costs about 0.25 s: only the jobs whose overrides match a
+            # finished run folder can be complete (a 2,880-job sweep took 12 minutes else)
+            todo = [job for job in jobs
+                    if (known is not None and tuple(sorted(job)) not in known)
+                    or not self._complete(job)]
             if len(todo) < len(jobs):
                 log.info("resume: %d of %d runs are complete in %s; sending %d",
                          len(jobs) - len(todo), len(jobs), self.config.hydra.sweep.dir,
