@@ -20,6 +20,7 @@ from boxpush.lattice import lattice_settings
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
+from .interrupts import interruptible_job
 from .progress import report_finished
 from .recording import write_recording
 from .runfiles import RECORDING, complete_summary, config_hash, summary_dict, write_run
@@ -131,7 +132,8 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
 def main(cfg: DictConfig) -> None:
     """The Hydra task: one run per job. Bad input: one line on stderr, exit 2."""
     try:
-        run(cfg)
+        with interruptible_job():
+            run(cfg)
     except InputError as exc:  # prevalidation catches these; a job started by hand may not
         print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)

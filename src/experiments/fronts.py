@@ -47,6 +47,7 @@ from boxpush.planner import step_seeds
 from .app import plain_config, validate
 from .config import CONF_DIR, Config
 from .front_states import State, arena_states
+from .interrupts import interruptible_job
 from .runfiles import config_hash
 
 log = logging.getLogger(__name__)
@@ -215,7 +216,8 @@ class FrontQualityCallback(HydraCallback):
 def main(cfg: DictConfig) -> None:
     """The Hydra task: one fronts job. Bad input: one line on stderr, exit 2."""
     try:
-        run_job(cfg)
+        with interruptible_job():
+            run_job(cfg)
     except InputError as exc:
         print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)
