@@ -879,9 +879,7 @@ class MOPSO(Algorithm):
             # our own individuals share pymoo's default config and the problem gave no CV:
             # compute pymoo's total violation on the stacked G, H instead of once per
             # individual, and store it (CV setter) so that readers of `opt` need not
-            n = len(pop)
-            G = np.array([ind.G for ind in pop], dtype=float).reshape(n, -1)
-            H = np.array([ind.H for ind in pop], dtype=float).reshape(n, -1)
+            G, H = self._constraint_arrays(pop)
             CV = total_violation(G, H, _DEFAULT_CV["cv_ieq"]["eps"], _DEFAULT_CV["cv_eq"]["eps"])
             for ind, cv in zip(pop, CV[:, None], strict=True):
                 ind.CV = cv
