@@ -144,23 +144,27 @@ class PMConfig:
 
 
 @dataclass
-class NSGA2Config(AlgorithmConfig):
-    """pymoo NSGA2 with its default operators; SBX and PM are nested _target_ nodes."""
+class GeneticConfig(AlgorithmConfig):
+    """A pymoo genetic algorithm with its default operators, SBX and PM as nested nodes."""
 
-    _target_: str = "pymoo.algorithms.moo.nsga2.NSGA2"
-    label: str = "NSGA-II"
     crossover: SBXConfig = field(default_factory=SBXConfig)
     mutation: PMConfig = field(default_factory=PMConfig)
 
 
 @dataclass
-class SMSEMOAConfig(AlgorithmConfig):
+class NSGA2Config(GeneticConfig):
+    """pymoo NSGA2 with its default operators."""
+
+    _target_: str = "pymoo.algorithms.moo.nsga2.NSGA2"
+    label: str = "NSGA-II"
+
+
+@dataclass
+class SMSEMOAConfig(GeneticConfig):
     """pymoo SMSEMOA (Beume et al. 2007): hypervolume-contribution survival, Deb's rules."""
 
     _target_: str = "pymoo.algorithms.moo.sms.SMSEMOA"
     label: str = "SMS-EMOA"
-    crossover: SBXConfig = field(default_factory=SBXConfig)
-    mutation: PMConfig = field(default_factory=PMConfig)
     n_offsprings: int | None = None  # offspring per generation; None: pop_size (pymoo)
     normalize: bool = True  # normalise objectives before the hypervolume contributions
     eliminate_duplicates: bool = True
