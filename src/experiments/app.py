@@ -14,9 +14,7 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from boxpush import plan
-from boxpush.distance import make_distance
 from boxpush.errors import InputError
-from boxpush.lattice import lattice_settings
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
@@ -25,7 +23,7 @@ from .progress import report_finished
 from .recording import write_recording
 from .runfiles import RECORDING, complete_summary, config_hash, summary_dict, write_run
 from .runnames import run_name
-from .validation import Checked, ConfigError, plain_config, validate
+from .validation import Checked, ConfigError, plain_config, run_distance, validate
 
 log = logging.getLogger(__name__)
 
@@ -95,10 +93,8 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     evaluations = config["budget"]["evaluations"]
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
              evaluations, planner["max_steps"], out)
-    # built once: the planner uses it and the recording draws its cost map (validation has
-    # already refused a grid or lattice too large for memory)
-    dist = make_distance(planner["distance"], checked.arena, checked.model,
-                         planner["geodesic_cell_m"], lattice_settings(planner))
+    # built once: the planner uses it and the recording draws its cost map
+    dist = run_distance(planner, checked)
     t0, cpu0 = time.perf_counter(), time.process_time()
     traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
                 evaluations=evaluations, max_steps=planner["max_steps"], distance=dist,

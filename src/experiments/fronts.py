@@ -39,9 +39,8 @@ from omegaconf import DictConfig
 from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
 
-from boxpush import StepProblem, make_distance
+from boxpush import StepProblem
 from boxpush.errors import InputError
-from boxpush.lattice import lattice_settings
 from boxpush.planner import step_seeds
 
 from .app import plain_config, validate
@@ -49,6 +48,7 @@ from .config import CONF_DIR, Config
 from .front_states import State, arena_states
 from .interrupts import interruptible_job
 from .runfiles import config_hash
+from .validation import run_distance
 
 log = logging.getLogger(__name__)
 
@@ -141,8 +141,7 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
     pop = int(config["algorithm"]["pop_size"])
     grid = checkpoint_grid(evaluations, pop, int(opts.get("checkpoints", 10)))
     planner = config["planner"]
-    dist = make_distance(planner["distance"], checked.arena, checked.model,
-                         planner["geodesic_cell_m"], lattice_settings(planner))
+    dist = run_distance(planner, checked)
     states = arena_states(checked.arena, checked.model)
     seeds = step_seeds(int(config["seed"]), len(states))
     front_rows: list[dict[str, Any]] = []

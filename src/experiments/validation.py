@@ -11,7 +11,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ModelParams, arena_from_mapping
-from boxpush.distance import DISTANCES
+from boxpush.distance import DISTANCES, Distance, make_distance
 from boxpush.errors import InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
 from boxpush.lattice import lattice_settings, lattice_size_check
@@ -33,6 +33,13 @@ class Checked:
     algorithm: Callable[[], Algorithm]  # a fresh optimiser per step
     noise: NoiseParams  # all zero: the paper's noise-free model
     resample_evaluations: int  # of each step's budget, kept back to resample the front
+
+
+def run_distance(planner: Mapping[str, Any], checked: Checked) -> Distance:
+    """The distance to the goal that the ``planner`` node names, for a validated run (which
+    has already refused a grid or lattice too large for memory)."""
+    return make_distance(planner["distance"], checked.arena, checked.model,
+                         planner["geodesic_cell_m"], lattice_settings(planner))
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
