@@ -43,6 +43,7 @@ SUMMARY = "summary.json"
 STEPS = "steps.csv"
 FRONTS = "fronts.csv"
 RECORDING = "recording.rrd"
+OVERRIDES = ".hydra/overrides.yaml"  # written by Hydra at the start of each job
 
 STEPS_COLUMNS: tuple[str, ...] = (
     "step", "x", "y", "heading", "alpha", "pivot_x", "pivot_y", "d1", "f_rot", "f_trans", "d",
@@ -281,6 +282,18 @@ def read_summary(run_dir: Path) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return data if isinstance(data, dict) else None
+
+
+def read_overrides(run_dir: Path) -> list[Any] | None:
+    """The job's task overrides, Hydra's ``.hydra/overrides.yaml`` (``- arena=map1``), as
+    written; None if the file is missing, unreadable or not a YAML list."""
+    import yaml
+
+    try:
+        items = yaml.safe_load((Path(run_dir) / OVERRIDES).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        return None
+    return items if isinstance(items, list) else None
 
 
 def complete_summary(run_dir: Path, expected_hash: str, *,

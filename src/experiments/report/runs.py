@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from boxpush.trajectory import STATUSES as FINISHED  # the planner's statuses, collided too
 
@@ -121,14 +120,7 @@ def flatten(prefix: str, value: Any) -> dict[str, Any]:
 
 def _overrides(run_dir: Path) -> dict[str, str]:
     """Every ``key=value`` of Hydra's .hydra/overrides.yaml (``- arena=map1``)."""
-    path = run_dir / ".hydra" / "overrides.yaml"
-    if not path.is_file():
-        return {}
-    try:
-        items = yaml.safe_load(path.read_text(encoding="utf-8")) or []
-    except (OSError, UnicodeDecodeError, yaml.YAMLError):
-        return {}
-    return _parse_overrides(items)
+    return _parse_overrides(rf.read_overrides(run_dir) or [])
 
 
 def _parse_overrides(items: Any) -> dict[str, str]:

@@ -16,15 +16,12 @@ def finished_overrides(sweep_dir: Path) -> set[tuple[str, ...]] | None:
     """The sorted task overrides (``.hydra/overrides.yaml``) of every run folder directly in
     ``sweep_dir`` that holds a summary.json; None when one of them has no readable list
     (then every job must be composed and checked)."""
-    import yaml
+    from experiments.runfiles import SUMMARY, read_overrides
 
     found: set[tuple[str, ...]] = set()
-    for summary in sweep_dir.glob("*/summary.json"):
-        try:
-            items = yaml.safe_load((summary.parent / ".hydra" / "overrides.yaml").read_text())
-        except (OSError, UnicodeDecodeError, yaml.YAMLError):
-            return None
-        if not isinstance(items, list):
+    for summary in sweep_dir.glob(f"*/{SUMMARY}"):
+        items = read_overrides(summary.parent)
+        if items is None:
             return None
         found.add(tuple(sorted(str(i) for i in items)))
     return found
