@@ -14,7 +14,7 @@ import pytest
 import boxpush.problem as problem_module
 import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
 from boxpush import ModelParams, StepProblem, load_arena, pose_clearance
-from boxpush.clearance import StepSweep, _row_max, _row_min
+from boxpush.clearance import StepSweep
 from boxpush.geometry import point_segment_sq
 from boxpush.kinematics import step_poses
 
@@ -102,16 +102,29 @@ def test_edge_cases_bit_identical():
     assert np.all(a["G"] > 0)
 
 
-def test_row_min_max_match_numpy_reductions_with_signed_zeros():
-    # every row of +0, -0 and 1 (and inf, nan): same values and zeros' signs as min(-1)
-    for k in (2, 4, 6):
-        rows = np.array(list(itertools.product([0.0, -0.0, 1.0, np.inf], repeat=k)))
-        for a in (rows, -rows):
-            for got, ref in ((_row_min(a), a.min(-1)), (_row_max(a), a.max(-1))):
-                assert np.array_equal(got, ref)
-                assert np.array_equal(np.signbit(got), np.signbit(ref))
-    a = np.array([[1.0, np.nan, 0.0], [np.nan, 2.0, 3.0]])
-    assert np.array_equal(_row_min(a), a.min(-1), equal_nan=True)
+def test_compiled_minimum_and_maximum_follow_numpy_on_signed_zeros_and_nan():
+    # the compiled kernel's _mn/_mx must pick the same operand as np.minimum/np.maximum for
+    # every pair of special values: the sign of a zero (b on ties) and NaN included
+    from boxpush.sweep_kernels import _mn, _mx
+
+    values = [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan]
+    for a, b in itertools.product(values, repeat=2):
+        for ours, ref in ((_mn(a, b), np.minimum(a, b)), (_mx(a, b), np.maximum(a, b))):
+            assert np.array_equal(ours, ref, equal_nan=True), (a, b)
+            assert np.signbit(ours) == np.signbit(ref), (a, b)
+
+
+def test_compiled_point_segment_sq_matches_numpy():
+    from boxpush.sweep_kernels import _point_segment_sq
+
+    rng = np.random.default_rng(4)
+    wx, wy, ex, ey = rng.normal(size=(4, 300))
+    ex[:20] = ey[:20] = 0.0  # degenerate segments
+    wx[20:40], wy[20:40] = 0.0, 0.0  # at the start: t exactly 0
+    len2 = ex * ex + ey * ey
+    il2 = 1.0 / np.where(len2 > 0, len2, 1.0)
+    ours = np.array([_point_segment_sq(*v) for v in zip(wx, wy, ex, ey, il2, strict=True)])
+    assert np.array_equal(ours, point_segment_sq(wx, wy, ex, ey, il2))
 
 
 def test_point_segment_sq_matches_the_clip_formula():

@@ -228,9 +228,9 @@ def test_corners_in_step_sweep_are_the_box_corners():
 
 
 def test_sweep_arc_kernel_equals_vector_reference_kernel():
-    # boxpush.clearance._arc_segment works on angles (fast), geometry's reference on
-    # cross products; random arcs of every orientation against random segments
-    from boxpush.clearance import _arc_segment, _EdgeSet, _segment_data
+    # boxpush.sweep_kernels._arc_segment works on angles (fast, compiled), geometry's
+    # reference on cross products; random arcs of every orientation against random segments
+    from boxpush.sweep_kernels import _arc_segment, _foot, _ratio
 
     rng = np.random.default_rng(17)
     n, a_count, s_count = 400, 6, 9
@@ -240,22 +240,27 @@ def test_sweep_arc_kernel_equals_vector_reference_kernel():
     alpha = rng.uniform(-np.pi / 2, np.pi / 2, n)
     a = rng.uniform(-3, 3, (s_count, 2))
     b = a + rng.normal(0, 1.5, (s_count, 2))
-    sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
-    sweep = np.abs(alpha)[:, None]
-    es = _EdgeSet(a, b)  # columns (S, 1): broadcast against centres (1, n, 1)
-    seg = _segment_data(centre[None, :, 0:1], centre[None, :, 1:2], *(
-        v[:, :, None] for v in (es.ax, es.ay, es.ex, es.ey, es.inv_len2, es.inv_len)))
-    got = _arc_segment(rho[None], th0[None], sign[None], sweep[None],
-                       sweep[None] - 2 * np.pi, seg)  # (S, n, A)
+    sign = np.where(alpha >= 0, 1.0, -1.0)
+    sweep = np.abs(alpha)
+    e = b - a
+    il2 = 1.0 / np.sum(e * e, axis=1)
+    got = np.empty((s_count, n, a_count))
+    for j in range(s_count):
+        for i in range(n):
+            tau, fx, fy, h, orient = _foot(*centre[i], *a[j], *e[j], il2[j])
+            thf = np.arctan2(fy, fx)
+            for k in range(a_count):
+                got[j, i, k] = _arc_segment(rho[i, k], th0[i, k], sign[i], sweep[i],
+                                            sweep[i] - 2 * np.pi, h, tau, thf, orient,
+                                            np.sqrt(il2[j]), np.arccos(_ratio(h, rho[i, k])))
     a0 = np.stack([np.cos(th0), np.sin(th0)], axis=-1)  # (n, A, 2)
     a1 = rotate(a0, alpha[:, None])
     ref = arc_segment_interior_distance(centre[:, None, None], rho[:, :, None],
                                         a0[:, :, None], a1[:, :, None],
-                                        sign[:, :, None], a[None, None], b[None, None])
+                                        sign[:, None, None], a[None, None], b[None, None])
     ref = np.moveaxis(ref, -1, 0)  # (S, n, A)
     assert np.isfinite(ref).mean() > 0.05 and (ref == 0).mean() > 0.01
     np.testing.assert_allclose(got, ref, atol=1e-9)
-
 
 
 @pytest.mark.parametrize("seed", [0, 1])
