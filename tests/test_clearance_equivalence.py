@@ -140,3 +140,12 @@ def test_point_segment_sq_matches_the_clip_formula():
     wx[10:15, 0], wy[10:15, 0] = ex[10:15, 0], ey[10:15, 0]
     assert np.array_equal(point_segment_sq(wx, wy, ex, ey, il2),
                           reference_sweep.point_segment_sq(wx, wy, ex, ey, il2))
+
+
+def test_compiled_kernels_fall_back_to_no_cache_where_none_can_be_written():
+    # a function numba cannot cache (no source file: no cache folder to find) still compiles
+    from boxpush.sweep_kernels import _compiled
+
+    namespace = {}
+    exec("def twice(x):\n    return 2.0 * x\n", namespace)  # noqa: S102  (defined in <string>)
+    assert _compiled(namespace["twice"])(1.5) == 3.0
