@@ -6,6 +6,8 @@ poses near obstacles on every shipped arena, and on edge cases.
 """
 
 import itertools
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -149,3 +151,23 @@ def test_compiled_kernels_fall_back_to_no_cache_where_none_can_be_written():
     namespace = {}
     exec("def twice(x):\n    return 2.0 * x\n", namespace)  # noqa: S102  (defined in <string>)
     assert _compiled(namespace["twice"])(1.5) == 3.0
+
+
+def test_a_broken_numba_cache_file_is_a_warning_not_a_traceback(tmp_path):
+    # the kernels' cache files truncated or overwritten: the next process warns once,
+    # compiles without the cache and gives the same value
+    module = tmp_path / "kernel_mod.py"
+    module.write_text("from boxpush.sweep_kernels import _compiled\n\n\n"
+                      "@_compiled\ndef twice(x):\n    return 2.0 * x\n")
+    run = [sys.executable, "-c", "import kernel_mod; print(kernel_mod.twice(1.5))"]
+    first = subprocess.run(run, cwd=tmp_path, capture_output=True, text=True, check=True)
+    assert first.stdout.strip() == "3.0" and "Warning" not in first.stderr
+    caches = list((tmp_path / "__pycache__").glob("kernel_mod.twice-*"))
+    assert {p.suffix for p in caches} == {".nbi", ".nbc"}
+    for path in caches:
+        path.write_bytes(b"garbage\n")
+    second = subprocess.run(run, cwd=tmp_path, capture_output=True, text=True)
+    assert second.returncode == 0, second.stderr
+    assert second.stdout.strip() == "3.0"
+    assert "numba's cache of twice is unreadable" in second.stderr
+    assert "Traceback" not in second.stderr

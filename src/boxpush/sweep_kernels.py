@@ -15,6 +15,7 @@ is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fu
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 from numba import njit
@@ -27,12 +28,41 @@ AX, AY, EX, EY, IL2, IL = range(6)
 _WALL_ANGLES = (np.pi, 0.0, -np.pi / 2, np.pi / 2)
 
 
-def _compiled(fn):
-    """njit with an on-disk cache (no recompilation per process) where one can be written."""
-    try:
-        return njit(cache=True, error_model="numpy")(fn)
-    except RuntimeError:  # numba finds no writable cache folder: compile in each process
-        return njit(error_model="numpy")(fn)
+class _Compiled:
+    """A function compiled by numba with its on-disk cache (no recompilation per process).
+
+    Where no cache folder can be written, or a cache file cannot be read (truncated,
+    overwritten: numba raises then), it compiles in memory instead, once per process, and
+    says so in one warning; an error that also happens without the cache is raised.
+    """
+
+    def __init__(self, fn) -> None:
+        self._fn = fn
+        try:
+            self._call = njit(cache=True, error_model="numpy")(fn)
+            self._cached = True
+        except RuntimeError:  # numba finds no writable cache folder
+            self._call = njit(error_model="numpy")(fn)
+            self._cached = False
+        self.__doc__, self.__name__ = fn.__doc__, fn.__name__
+
+    def __call__(self, *args):
+        try:
+            return self._call(*args)
+        except Exception as error:
+            if not self._cached:
+                raise
+            warnings.warn(f"boxpush: numba's cache of {self.__name__} is unreadable "
+                          f"({type(error).__name__}: {error}); compiling without it. "
+                          "Deleting its files (sweep_kernels.*.nbi, *.nbc in __pycache__ "
+                          "beside boxpush's source, or in NUMBA_CACHE_DIR) rebuilds it.",
+                          RuntimeWarning, stacklevel=2)
+            self._call = njit(error_model="numpy")(self._fn)
+            self._cached = False
+            return self._call(*args)
+
+
+_compiled = _Compiled
 
 
 @njit(inline="always")
