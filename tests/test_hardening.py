@@ -412,3 +412,17 @@ def test_quoted_output_dir_reads_back_as_typed(text):
 
     parsed = OverridesParser.create().parse_override("k=" + cli.quote_value(text))
     assert parsed.value() == text
+
+
+def test_an_unwritable_lattice_cache_is_one_warning_line_and_the_run_completes(tmp_path):
+    (tmp_path / "file").write_text("x")
+    folder = tmp_path / "file" / "sub"
+    res = _run("arena=utrap", "planner.distance=lattice", f"planner.lattice_cache_dir={folder}",
+               "budget.evaluations=500", "planner.max_steps=2", f"hydra.run.dir={tmp_path / 'r'}",
+               cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    out = res.stdout + res.stderr
+    lines = [line for line in out.splitlines() if "lattice cache not written" in line]
+    assert len(lines) == 1 and f"in {folder} (Not a directory)" in lines[0]
+    assert "[WARNING]" in lines[0] and "Traceback" not in out and "UserWarning" not in out
+    assert (tmp_path / "r" / "summary.json").is_file()

@@ -9,7 +9,7 @@ import shapely
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
 from boxpush import ModelParams, arena_from_mapping, load_arena, plan
-from boxpush.errors import InputError
+from boxpush.errors import CacheNotWritten, InputError
 from boxpush.kinematics import body_points, to_world
 from boxpush.lattice import (
     LatticeDistance,
@@ -280,3 +280,16 @@ def test_geodesic_cost_map_follows_the_same_interface():
     i, j = round((4.0 - xmin) / step_x), round((6.0 - ymin) / step_y)
     assert values[i, j] == pytest.approx(float(g(np.array([xmin + i * step_x,
                                                            ymin + j * step_y]))))
+
+
+def test_an_unwritable_cache_is_a_typed_warning_and_the_values_are_still_built(tmp_path):
+    (tmp_path / "file").write_text("x")  # a file where a folder should be: even root fails
+    folder = tmp_path / "file" / "sub"
+    with pytest.warns(CacheNotWritten) as caught:
+        values, hit = load_or_build(EMPTY, M, LatticeSettings(cache_dir=str(folder)))
+    assert not hit and np.isfinite(values).any()
+    w = caught[0].message
+    assert w.folder == str(folder) and w.reason == "Not a directory"
+    assert len(str(w).splitlines()) == 1
+    np.testing.assert_array_equal(values, load_or_build(EMPTY, M, LatticeSettings(
+        cache_dir=str(tmp_path / "ok")))[0])

@@ -50,3 +50,17 @@ def reject_unknown_keys(prefix: str, values: dict[str, Any], known: set[str],
     if unknown:
         raise error(f"{prefix}.{unknown[0]}", values[unknown[0]],
                     f"unknown key (allowed: {', '.join(sorted(known))})")
+
+
+class CacheNotWritten(UserWarning):
+    """A cache file could not be written: the run goes on, the next one rebuilds it.
+
+    ``folder`` is the cache folder, ``reason`` the OS error's text; ``str(w)`` is one line.
+    """
+
+    def __init__(self, folder: str, reason: str) -> None:
+        self.folder = folder
+        self.reason = reason
+        super().__init__(f"lattice cache not written in {folder} ({reason}): every run "
+                         "rebuilds the lattice; planner.lattice_cache_dir (or "
+                         "$BOXPUSH_LATTICE_CACHE) names a writable folder")

@@ -24,6 +24,7 @@ import json
 import math
 import os
 import tempfile
+import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -35,7 +36,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from .arena import Arena
 from .clearance import pose_clearance
-from .errors import InputError
+from .errors import CacheNotWritten, InputError
 from .geometry import point_segment_distance
 from .kinematics import body_points
 from .params import ModelParams
@@ -397,8 +398,9 @@ def load_or_build(arena: Arena, model: ModelParams, settings: LatticeSettings
         except BaseException:
             Path(tmp).unlink(missing_ok=True)
             raise
-    except OSError:
-        pass  # an unwritable cache costs a rebuild next time, never the run
+    except OSError as err:
+        # an unwritable cache costs a rebuild next time, never the run: said, not raised
+        warnings.warn(CacheNotWritten(str(folder), err.strerror or str(err)), stacklevel=2)
     return values, False
 
 

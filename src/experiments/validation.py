@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import logging
 import math
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -12,12 +14,14 @@ from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ModelParams, arena_from_mapping
 from boxpush.distance import DISTANCES, Distance, make_distance
-from boxpush.errors import InputError
+from boxpush.errors import CacheNotWritten, InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
 from boxpush.lattice import lattice_settings, lattice_size_check
 from boxpush.noise import NoiseParams
 
 from .algorithms import algorithm_factory
+
+log = logging.getLogger(__name__)
 
 
 class ConfigError(InputError):
@@ -37,9 +41,18 @@ class Checked:
 
 def run_distance(planner: Mapping[str, Any], checked: Checked) -> Distance:
     """The distance to the goal that the ``planner`` node names, for a validated run (which
-    has already refused a grid or lattice too large for memory)."""
-    return make_distance(planner["distance"], checked.arena, checked.model,
-                         planner["geodesic_cell_m"], lattice_settings(planner))
+    has already refused a grid or lattice too large for memory). A lattice cache that
+    cannot be written is one warning line in the run's log, not a Python warning."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", CacheNotWritten)
+        distance = make_distance(planner["distance"], checked.arena, checked.model,
+                                 planner["geodesic_cell_m"], lattice_settings(planner))
+    for w in caught:
+        if issubclass(w.category, CacheNotWritten):
+            log.warning("%s", w.message)
+        else:  # anything else is shown as it would have been
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return distance
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
