@@ -15,7 +15,7 @@ import pytest
 
 import boxpush.problem as problem_module
 import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
-from boxpush import ModelParams, StepProblem, load_arena, pose_clearance
+from boxpush import ModelParams, StepProblem, arena_from_mapping, load_arena, pose_clearance
 from boxpush.clearance import StepSweep
 from boxpush.geometry import point_segment_sq
 from boxpush.kinematics import step_poses
@@ -77,6 +77,41 @@ def test_sweep_and_objectives_bit_identical(name):
             a, b = new.evaluate(X, return_as_dictionary=True), old.evaluate(
                 X, return_as_dictionary=True)
             assert np.array_equal(a["F"], b["F"]) and np.array_equal(a["G"], b["G"])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bit_identical_on_random_arenas_and_model_constants(seed):
+    # other box and robot sizes, turn and push ranges, clearances, and thin slivers
+    rng = np.random.default_rng(200 + seed)
+    params = ModelParams(box_length_m=rng.uniform(0.5, 1.8), box_width_m=rng.uniform(0.4, 1.0),
+                         contact_offset_m=0.15, robot_radius_m=rng.uniform(0.05, 0.3),
+                         d1_min_m=0.02, alpha_max_rad=rng.uniform(0.3, np.pi / 2),
+                         d_max_m=rng.uniform(0.5, 3.0), min_clearance_m=rng.uniform(0.0, 0.2))
+    obstacles = []
+    for _ in range(8):
+        c = rng.uniform([1.5, 1.5], [10.5, 6.5])
+        ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
+        r = rng.uniform(0.1, 1.2) * np.array([1.0, rng.uniform(0.02, 1.0), 1.0])
+        obstacles.append((c + np.column_stack([r * np.cos(ang), r * np.sin(ang)])).tolist())
+    arena = arena_from_mapping({"bounds": [0, 0, 12, 8], "start": [0.8, 0.8, 0],
+                                "goal": [11.2, 7.2], "obstacles": obstacles}, name="random")
+    xy = rng.uniform([0.5, 0.5], [11.5, 7.5], (400, 2))
+    cand = np.column_stack([xy, rng.uniform(-np.pi, np.pi, 400)])
+    clear = pose_clearance(arena, cand, params)
+    poses = cand[clear > 0][:12]
+    assert len(poses) >= 8
+    for pose in poses:
+        X = np.array(params.xl) + rng.random((60, 5)) * (np.array(params.xu) - params.xl)
+        X[:6, 0] = 0.0  # no turn
+        X[6:12, 4] = 0.0  # no push
+        new, old = StepSweep(arena, pose, params), reference_sweep.StepSweep(arena, pose, params)
+        pivot, mid, end = step_poses(pose, X, params)
+        for cull in (True, False):
+            a = new.evaluate(pivot, X[:, 0], mid, end, cull=cull)
+            b = old.evaluate(pivot, X[:, 0], mid, end, cull=cull)
+            for got, ref in zip(a, b, strict=True):
+                assert np.array_equal(got, ref) and np.array_equal(np.signbit(got),
+                                                                   np.signbit(ref))
 
 
 def test_edge_cases_bit_identical():
