@@ -19,7 +19,7 @@ from boxpush.errors import InputError
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
 from .interrupts import interruptible_job
-from .progress import report_finished
+from .progress import mark_started, report_finished
 from .recording import write_recording
 from .runfiles import RECORDING, complete_summary, config_hash, summary_dict, write_run
 from .runnames import run_name
@@ -38,19 +38,35 @@ def run_id(config: Mapping[str, Any], overrides: list[str] | None = None) -> str
                     overrides or [])
 
 
-def _progress(out: Path, summary: Mapping[str, Any], skipped: bool) -> None:
-    """Print the sweep's ``[k/N]`` line when this job is part of a planned sweep."""
+def _sweep_dir() -> Path | None:
+    """The sweep folder of a multirun job, else None."""
     if not HydraConfig.initialized():
-        return
+        return None
     from hydra.types import RunMode
 
     hc = HydraConfig.get()
-    if hc.mode != RunMode.MULTIRUN:
+    return Path(str(hc.sweep.dir)) if hc.mode == RunMode.MULTIRUN else None
+
+
+def _mark_started(out: Path) -> Path | None:
+    """Mark this run in flight for the sweep's ETA (a courtesy: never fails the run)."""
+    sweep = _sweep_dir()
+    try:
+        return mark_started(sweep, out.name) if sweep is not None else None
+    except OSError as exc:
+        log.warning("progress not counted in %s: %s", sweep, exc)
+        return None
+
+
+def _progress(out: Path, summary: Mapping[str, Any], skipped: bool) -> None:
+    """Print the sweep's ``[k/N]`` line when this job is part of a planned sweep."""
+    sweep = _sweep_dir()
+    if sweep is None:
         return
     try:
-        line = report_finished(Path(str(hc.sweep.dir)), out.name, summary, skipped=skipped)
+        line = report_finished(sweep, out.name, summary, skipped=skipped)
     except OSError as exc:  # progress is a courtesy: never fail a finished run for it
-        log.warning("progress not counted in %s: %s", hc.sweep.dir, exc)
+        log.warning("progress not counted in %s: %s", sweep, exc)
         return
     if line is not None:
         print(line, flush=True)
@@ -89,6 +105,17 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
         _progress(out, done, skipped=True)
         return done
 
+    marker = _mark_started(out)
+    try:
+        return _plan_and_write(config, checked, out, rid, digest, writer)
+    finally:  # ended, run or failed: no longer in flight (report_finished removed it if run)
+        if marker is not None:
+            marker.unlink(missing_ok=True)
+
+
+def _plan_and_write(config: dict[str, Any], checked: Checked, out: Path, rid: str,
+                    digest: str, writer: Any) -> dict[str, Any]:
+    """Plan the run of a validated config and write its folder ``out``; its summary."""
     planner = config["planner"]
     evaluations = config["budget"]["evaluations"]
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,

@@ -5,11 +5,18 @@ finishes the sweep, a token for this launch, and every job's run-directory name.
 finished job (run or skipped because complete) claims the next number k by creating
 ``.progress/<token>/<k>`` with O_CREAT | O_EXCL, so k is unique across processes and
 machines that share the folder (any launcher), and prints one ``[k/N]`` line.
+
+The ETA is the mean duration of the runs that ran so far times the runs left, divided by
+the runs in flight: a job that starts planning leaves a marker in ``.progress/<token>-running``
+(removed when it ends, run or failed), so two joblib workers, or a Slurm array of 20,
+count as that many at once. (Elapsed time / runs done, the first estimate, was too high
+by about the parallelism until the sweep had run a while.)
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
 import uuid
@@ -83,13 +90,43 @@ def claim_number(sweep_dir: Path, token: str, outcome: str) -> int:
         return k
 
 
-def _ran_count(sweep_dir: Path, token: str) -> int:
+def _running_dir(sweep_dir: Path, token: str) -> Path:
+    return Path(sweep_dir) / PROGRESS_DIR / f"{token}-running"
+
+
+def mark_started(sweep_dir: Path, name: str) -> Path | None:
+    """Mark the run ``name`` as in flight (its start time); None outside a planned sweep."""
+    plan = read_sweep_plan(sweep_dir)
+    if plan is None:
+        return None
+    path = _running_dir(sweep_dir, plan.token) / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(path, repr(time.time()))
+    return path
+
+
+def _ran_durations(sweep_dir: Path, token: str) -> list[float]:
+    """Durations (s) of the runs of this launch that ran (not skipped), as claimed."""
     folder = Path(sweep_dir) / PROGRESS_DIR / token
-    n = 0
+    out = []
     for p in folder.iterdir():
         try:
-            n += p.read_text() == "ran"
-        except OSError:
+            outcome, *rest = p.read_text().split()
+        except (OSError, ValueError):
+            continue
+        if outcome == "ran":
+            out.append(float(rest[0]) if rest else math.nan)
+    return out
+
+
+def _in_flight(sweep_dir: Path, token: str, longest_s: float) -> int:
+    """Runs marked started and not ended; a marker older than 5 x the longest run so far
+    is a job that died without removing it, and is not counted."""
+    now, n = time.time(), 0
+    for p in _running_dir(sweep_dir, token).glob("*"):
+        try:
+            n += now - float(p.read_text()) <= 5 * longest_s
+        except (OSError, ValueError):
             pass
     return n
 
@@ -102,8 +139,9 @@ def _duration(seconds: float) -> str:
 
 
 def progress_line(k: int, n: int, name: str, summary: Mapping[str, Any], *, skipped: bool,
-                  elapsed_s: float, ran: int) -> str:
-    """``[k/N] name: status, steps, wall time, ETA`` (ETA from the runs that ran so far)."""
+                  mean_run_s: float | None, in_flight: int) -> str:
+    """``[k/N] name: status, steps, wall time, ETA``: the ETA is the mean duration of the
+    runs that ran so far (None: none yet) times the runs left over the runs in flight."""
     if skipped:
         what = f"skipped (complete: {summary.get('status')}, {summary.get('steps')} steps)"
     else:
@@ -112,8 +150,8 @@ def progress_line(k: int, n: int, name: str, summary: Mapping[str, Any], *, skip
     left = n - k
     if left <= 0:
         eta = "done"
-    elif ran > 0:
-        eta = f"ETA {_duration(elapsed_s / ran * left)}"
+    elif mean_run_s is not None and math.isfinite(mean_run_s):
+        eta = f"ETA {_duration(mean_run_s * left / max(1, min(in_flight, left)))}"
     else:
         eta = "ETA ?"
     return f"[{k}/{n}] {name}: {what}; {eta}"
@@ -125,7 +163,19 @@ def report_finished(sweep_dir: Path, name: str, summary: Mapping[str, Any], *,
     plan = read_sweep_plan(sweep_dir)
     if plan is None:
         return None
-    k = claim_number(sweep_dir, plan.token, "skipped" if skipped else "ran")
-    ran = _ran_count(sweep_dir, plan.token)
+    outcome = "skipped"
+    if not skipped:
+        marker = _running_dir(sweep_dir, plan.token) / name
+        try:
+            started = float(marker.read_text())
+        except (OSError, ValueError):  # started before this version, or by hand
+            started = time.time() - float(summary.get("wall_clock_s", 0.0))
+        outcome = f"ran {max(0.0, time.time() - started):.3f}"
+        marker.unlink(missing_ok=True)
+    k = claim_number(sweep_dir, plan.token, outcome)
+    durations = [d for d in _ran_durations(sweep_dir, plan.token) if math.isfinite(d)]
+    mean = sum(durations) / len(durations) if durations else None
+    # this run has ended: the others in flight, and the next job a worker takes up
+    in_flight = _in_flight(sweep_dir, plan.token, max(durations, default=0.0)) + 1
     return progress_line(k, len(plan.jobs), name, summary, skipped=skipped,
-                         elapsed_s=max(0.0, time.time() - plan.started_unix), ran=ran)
+                         mean_run_s=mean, in_flight=in_flight)
