@@ -10,7 +10,8 @@ The ETA is the mean duration of the runs that ran so far times the runs left, di
 the runs in flight: a job that starts planning leaves a marker in ``.progress/<token>-running``
 (removed when it ends, run or failed), so two joblib workers, or a Slurm array of 20,
 count as that many at once. (Elapsed time / runs done, the first estimate, was too high
-by about the parallelism until the sweep had run a while.)
+by about the parallelism until the sweep had run a while.) Early in a sweep of mixed run
+lengths it leans low: the first runs to finish are the short ones.
 """
 
 from __future__ import annotations
