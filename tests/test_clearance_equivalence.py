@@ -53,9 +53,9 @@ def random_decisions(rng, n):
     return X
 
 
-def assert_same_sweep(arena, pose, X):
-    new, old = StepSweep(arena, pose, P), reference_sweep.StepSweep(arena, pose, P)
-    pivot, mid, end = step_poses(pose, X, P)
+def assert_same_sweep(arena, pose, X, params=P):
+    new, old = StepSweep(arena, pose, params), reference_sweep.StepSweep(arena, pose, params)
+    pivot, mid, end = step_poses(pose, X, params)
     for cull in (True, False):
         a = new.evaluate(pivot, X[:, 0], mid, end, cull=cull)
         b = old.evaluate(pivot, X[:, 0], mid, end, cull=cull)
@@ -204,5 +204,49 @@ def test_a_broken_numba_cache_file_is_a_warning_not_a_traceback(tmp_path):
     second = subprocess.run(run, cwd=tmp_path, capture_output=True, text=True)
     assert second.returncode == 0, second.stderr
     assert second.stdout.strip() == "3.0"
-    assert "numba's cache of twice is unreadable" in second.stderr
+    assert "numba's cache of twice cannot be used" in second.stderr
     assert "Traceback" not in second.stderr
+
+
+def test_a_batch_of_one_keeps_the_sign_of_a_zero():
+    # found by review: with one move, numpy's best.min(0) over an (M, 1) array runs in SIMD
+    # order, so the order of minima decides whether a touching move's 0 is +0 or -0
+    params = ModelParams(box_length_m=1.0, box_width_m=0.5, contact_offset_m=0.125,
+                         robot_radius_m=0.125, d1_min_m=0.0625, alpha_max_rad=np.pi / 2,
+                         d_max_m=2.0, min_clearance_m=0.0625)
+
+    def square(x, y, h):
+        return [[x, y], [x + h, y], [x + h, y + h], [x, y + h]]
+
+    arena = arena_from_mapping({"bounds": [0, 0, 8, 8], "start": [0.8, 0.8, 0], "goal": [7, 7],
+                                "obstacles": [square(5.3125, 4.25, 0.3125),
+                                              square(4.8125, 2.9375, 0.25),
+                                              square(4.625, 4.3125, 0.3125)]},
+                               name="squares", check_free=False)
+    pose = np.array([4.0, 4.0, np.pi])
+    X = np.array([[np.pi / 2, 0.1875, 50.0, 50.0, 0.25]])
+    assert_same_sweep(arena, pose, X, params)
+    # and every batch of one from a grid of exact decisions at that pose
+    for a, d1, d in itertools.product(np.linspace(-np.pi / 2, np.pi / 2, 9), (0.0625, 0.1875),
+                                      np.linspace(0, 2, 9)):
+        assert_same_sweep(arena, pose, np.array([[a, d1, 50.0, 50.0, d]]), params)
+
+
+def test_inputs_of_mismatched_lengths_are_refused():
+    arena = load_arena("map1")
+    sweep = StepSweep(arena, arena.start_pose, P)
+    X = random_decisions(np.random.default_rng(0), 5)
+    pivot, mid, end = step_poses(arena.start_pose, X, P)
+    with pytest.raises(ValueError, match="expected"):
+        sweep.evaluate(pivot, X[:, 0], mid, end[:2])
+    with pytest.raises(ValueError, match="expected"):
+        sweep.evaluate(pivot, np.zeros(50), mid, end)
+
+
+def test_an_error_that_is_not_the_caches_is_raised_without_the_cache_warning(recwarn):
+    from boxpush.sweep_kernels import sweep_finish
+
+    with pytest.raises(Exception) as caught:  # numba's typing error: a wrong argument count
+        sweep_finish(np.zeros((2, 2)))
+    assert "cache" not in str(caught.value).lower()
+    assert not [w for w in recwarn if "numba's cache" in str(w.message)]

@@ -129,7 +129,15 @@ class StepSweep:
         otherwise: the constraint it feeds is exact. The final-pose clearance is always
         exact. The loops are compiled (boxpush.sweep_kernels); the angles are numpy's.
         """
+        n = len(alpha)
+        if np.shape(alpha) != (n,) or np.shape(pivot) != (n, 2) or not (
+                np.shape(mid) == np.shape(end) == (n, 3)):
+            # the compiled loops read by index without bounds checks: refuse, as numpy did
+            raise ValueError(f"StepSweep.evaluate: pivot {np.shape(pivot)}, alpha "
+                             f"{np.shape(alpha)}, mid {np.shape(mid)}, end {np.shape(end)}; "
+                             f"expected ({n}, 2), ({n},), ({n}, 3), ({n}, 3)")
         c, s = np.cos(mid[:, 2]), np.sin(mid[:, 2])
+        # float64, as step_poses makes them (other dtypes are converted, not kept)
         pivot, alpha, mid, end = (np.ascontiguousarray(a, dtype=float)
                                   for a in (pivot, alpha, mid, end))
         final, swept, best, mx, my, rho, pairs, at_y, at_x, ratio = sweep_prepare(
@@ -138,7 +146,9 @@ class StepSweep:
             self._consts, cull)
         theta = np.arctan2(at_y, at_x)
         acos = np.arccos(ratio)
-        swept = sweep_finish(pivot, alpha, self.radii, self._bounds, self.sweep_edges.table,
-                             self.box_edges.table, swept, best, mx, my, rho, pairs, theta,
-                             acos)
+        swept, best = sweep_finish(pivot, alpha, self.radii, self._bounds,
+                                   self.sweep_edges.table, self.box_edges.table, swept, best,
+                                   mx, my, rho, pairs, theta, acos)
+        if len(best):
+            swept = np.minimum(swept, best.min(0))
         return swept, final

@@ -15,7 +15,9 @@ is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fu
 from __future__ import annotations
 
 import math
+import traceback
 import warnings
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -31,9 +33,9 @@ _WALL_ANGLES = (np.pi, 0.0, -np.pi / 2, np.pi / 2)
 class _Compiled:
     """A function compiled by numba with its on-disk cache (no recompilation per process).
 
-    Where no cache folder can be written, or a cache file cannot be read (truncated,
-    overwritten: numba raises then), it compiles in memory instead, once per process, and
-    says so in one warning; an error that also happens without the cache is raised.
+    Where no cache folder can be written, or numba's cache code fails on its files
+    (truncated, overwritten: numba raises then), it compiles in memory instead, once per
+    process, and says so in one warning; any other error is raised as it is.
     """
 
     def __init__(self, fn) -> None:
@@ -50,9 +52,9 @@ class _Compiled:
         try:
             return self._call(*args)
         except Exception as error:
-            if not self._cached:
+            if not (self._cached and _raised_in_numba_cache(error)):
                 raise
-            warnings.warn(f"boxpush: numba's cache of {self.__name__} is unreadable "
+            warnings.warn(f"boxpush: numba's cache of {self.__name__} cannot be used "
                           f"({type(error).__name__}: {error}); compiling without it. "
                           "Deleting its files (sweep_kernels.*.nbi, *.nbc in __pycache__ "
                           "beside boxpush's source, or in NUMBA_CACHE_DIR) rebuilds it.",
@@ -60,6 +62,13 @@ class _Compiled:
             self._call = njit(error_model="numpy")(self._fn)
             self._cached = False
             return self._call(*args)
+
+
+def _raised_in_numba_cache(error: BaseException) -> bool:
+    """True if the error comes from numba's cache code (reading or writing its files), not
+    from compiling or running the function: only then does compiling without it help."""
+    return any(Path(frame.f_code.co_filename).parts[-3:] == ("numba", "core", "caching.py")
+               for frame, _ in traceback.walk_tb(error.__traceback__))
 
 
 _compiled = _Compiled
@@ -344,7 +353,10 @@ def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_e
 def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, best, mx, my,
                  rho, pairs, theta, acos):
     """Second stage: the turn's terms, given theta = arctan2(at_y, at_x) and acos =
-    arccos(ratio) of sweep_prepare's outputs. Returns the swept clearance (n,)."""
+    arccos(ratio) of sweep_prepare's outputs. Returns the swept minimum with the walls'
+    arc terms (n,) and the least term per (sweep edge, move) (M, n): the caller takes
+    best.min(0) with numpy, whose order of minima (SIMD on a contiguous (M, 1)) decides
+    the sign of a zero for a batch of one."""
     n, K = alpha.shape[0], rho.shape[1]
     M, P = sweep_edges.shape[0], pairs.shape[0]
     xmin, ymin, xmax, ymax = bounds[0], bounds[1], bounds[2], bounds[3]
@@ -375,7 +387,7 @@ def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, bes
                 row = v if k == 0 else _mn(row, v)
             out[i] = _mn(out[i], row)
     if M == 0:
-        return out
+        return out, best
     for p in range(P):
         m, i = pairs[p, 0], pairs[p, 1]
         e = sweep_edges[m]
@@ -414,9 +426,4 @@ def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, bes
                              acos[K * P + 4 * p + j])
             vb = v if j == 0 else _mn(vb, v)
         best[m, i] = _mn(_mn(vals, vb), best[m, i])
-    for i in range(n):
-        least = best[0, i]
-        for m in range(1, M):
-            least = _mn(least, best[m, i])
-        out[i] = _mn(out[i], least)
-    return out
+    return out, best
