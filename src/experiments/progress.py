@@ -11,7 +11,8 @@ the runs in flight: a job that starts planning leaves a marker in ``.progress/<t
 (removed when it ends, run or failed), so two joblib workers, or a Slurm array of 20,
 count as that many at once. (Elapsed time / runs done, the first estimate, was too high
 by about the parallelism until the sweep had run a while.) Early in a sweep of mixed run
-lengths it leans low: the first runs to finish are the short ones.
+lengths it can be off either way: the first runs to finish are the short ones, and a live
+run longer than 5 x the longest finished one is taken for a dead job.
 """
 
 from __future__ import annotations
