@@ -393,6 +393,7 @@ def cmd_run(argv: Sequence[str]) -> int:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
     from .app import main
+    from .interrupts import interrupts_outside_omegaconf
 
     if any(getattr(args, name, None) for name in _SKIP_VALIDATION):
         sys.argv = ["python -m experiments run", *args_list]
@@ -428,7 +429,8 @@ def cmd_run(argv: Sequence[str]) -> int:
                          [{"name": n, "overrides": o} for n, o in launch.jobs])
     sys.argv = ["python -m experiments run", *options, *kept, *extra]
     try:
-        main()
+        with interrupts_outside_omegaconf():
+            main()
     except KeyboardInterrupt:
         return _interrupted(launch, multirun, command)
     return _after_sweep(launch, command) if multirun else 0

@@ -1,11 +1,14 @@
-"""Ctrl-C in pool workers: it interrupts a run in progress and is ignored between runs."""
+"""Ctrl-C: in pool workers it interrupts a run in progress and is ignored between runs; in
+the launching process it is held while omegaconf is at work."""
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
 import signal
+import threading
 from collections.abc import Iterator
+from types import FrameType
 
 
 def in_pool_worker() -> bool:
@@ -38,3 +41,47 @@ def interruptible_job() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+HOLD_RETRY_S = 0.01  # [s] a held Ctrl-C is tried again this often
+
+
+def _in_omegaconf(frame: FrameType | None) -> bool:
+    """True if omegaconf's code is on the stack of the interrupted frame."""
+    while frame is not None:
+        if str(frame.f_globals.get("__name__", "")).startswith("omegaconf"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+@contextlib.contextmanager
+def interrupts_outside_omegaconf() -> Iterator[None]:
+    """In the launching process: Ctrl-C raises KeyboardInterrupt as always, except while
+    omegaconf is building or changing a config.
+
+    Under the basic launcher Hydra composes each job's config in this process. An interrupt
+    inside omegaconf can leave a half-built node whose repair, in omegaconf's own cleanup,
+    raises another error (``'NoneType' object has no attribute '_invalidate_flags_cache'``)
+    that replaces the KeyboardInterrupt: exit 1 and Hydra's message instead of the one
+    line and 130. So there the interrupt is held and tried again every HOLD_RETRY_S (a
+    SIGALRM timer) until omegaconf has returned.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        if _in_omegaconf(frame):
+            signal.setitimer(signal.ITIMER_REAL, HOLD_RETRY_S)
+            return
+        raise KeyboardInterrupt
+
+    old_int = signal.signal(signal.SIGINT, handler)
+    old_alarm = signal.signal(signal.SIGALRM, handler)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old_alarm)
+        signal.signal(signal.SIGINT, old_int)
