@@ -19,6 +19,7 @@ from boxpush import ModelParams, StepProblem, arena_from_mapping, load_arena, po
 from boxpush.clearance import StepSweep
 from boxpush.geometry import point_segment_sq
 from boxpush.kinematics import step_poses
+from random_arenas import random_triangles
 
 P = ModelParams()
 ARENAS = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "arena").glob("*.yaml"))
@@ -87,12 +88,7 @@ def test_bit_identical_on_random_arenas_and_model_constants(seed):
                          contact_offset_m=0.15, robot_radius_m=rng.uniform(0.05, 0.3),
                          d1_min_m=0.02, alpha_max_rad=rng.uniform(0.3, np.pi / 2),
                          d_max_m=rng.uniform(0.5, 3.0), min_clearance_m=rng.uniform(0.0, 0.2))
-    obstacles = []
-    for _ in range(8):
-        c = rng.uniform([1.5, 1.5], [10.5, 6.5])
-        ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
-        r = rng.uniform(0.1, 1.2) * np.array([1.0, rng.uniform(0.02, 1.0), 1.0])
-        obstacles.append((c + np.column_stack([r * np.cos(ang), r * np.sin(ang)])).tolist())
+    obstacles = random_triangles(rng, 8, [1.5, 1.5], [10.5, 6.5], size=1.2, sliver=0.02)
     arena = arena_from_mapping({"bounds": [0, 0, 12, 8], "start": [0.8, 0.8, 0],
                                 "goal": [11.2, 7.2], "obstacles": obstacles}, name="random")
     xy = rng.uniform([0.5, 0.5], [11.5, 7.5], (400, 2))

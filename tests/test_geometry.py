@@ -9,6 +9,7 @@ from boxpush import ModelParams, arena_from_mapping, pose_clearance
 from boxpush.clearance import StepSweep
 from boxpush.geometry import cross, dot, point_segment_distance, rotate
 from boxpush.kinematics import body_points, box_corners, step_poses, to_world
+from random_arenas import random_triangles
 
 P = ModelParams()
 
@@ -270,12 +271,7 @@ def test_swept_clearance_on_random_arenas_and_constants(seed):
     params = ModelParams(box_length_m=rng.uniform(0.6, 1.6), box_width_m=rng.uniform(0.5, 1.0),
                          contact_offset_m=0.2, robot_radius_m=rng.uniform(0.05, 0.25),
                          d1_min_m=0.03, alpha_max_rad=np.pi / 2, d_max_m=2.5)
-    obstacles = []
-    for _ in range(6):
-        c = rng.uniform([2, 2], [10, 6])
-        ang = np.sort(rng.uniform(0, 2 * np.pi, 3))
-        r = rng.uniform(0.1, 1.0) * np.array([1.0, rng.uniform(0.05, 1.0), 1.0])
-        obstacles.append((c + np.column_stack([r * np.cos(ang), r * np.sin(ang)])).tolist())
+    obstacles = random_triangles(rng, 6, [2, 2], [10, 6], size=1.0, sliver=0.05)
     arena = arena_from_mapping({"bounds": [0, 0, 12, 8], "start": [0.5, 0.5, 0],
                                 "goal": [11.5, 7.5], "obstacles": obstacles}, name="random")
     checked = collide = 0
