@@ -9,7 +9,9 @@ tests/test_clearance_equivalence.py checks against the kernel kept in tests/.
 
 Each scalar expression is written in the order numpy's kernel evaluated it, and every
 minimum and maximum follows numpy's rule (the second operand on ties, so the sign of a zero
-is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fuses.
+is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fuses. The
+last minimum, over the sweep edges, is numpy's too (clearance.StepSweep.evaluate): numpy
+reduces an (M, 1) array in SIMD order, which decides a zero's sign for a batch of one.
 """
 
 from __future__ import annotations
