@@ -1,6 +1,8 @@
 """The step-sweep kernel as it was before the issue-9 speed work (commit 953adcc), kept only
 as the reference that tests/test_clearance_equivalence.py and benchmarks/evaluate.py compare
-the current kernel with, bit for bit and for speed. Not used by the package."""
+the current kernel with, bit for bit and for speed. Not used by the package. The static
+pose_clearance and the edge selection (_cull), which that work did not change, are the
+package's own."""
 
 # ruff: noqa
 from __future__ import annotations
@@ -8,12 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from boxpush.arena import Arena
-from boxpush.geometry import (
-    convex_overlap,
-    point_in_convex,
-    point_segment_distance,
-    wall_distance,
-)
+from boxpush.clearance import StepSweep as _LiveSweep
+from boxpush.clearance import pose_clearance  # the static kernel: not what is compared here
+from boxpush.geometry import wall_distance
 from boxpush.kinematics import body_points, to_world
 from boxpush.params import ModelParams
 
@@ -22,32 +21,6 @@ def point_segment_sq(wx, wy, ex, ey, inv_len2):
     t = np.clip((wx * ex + wy * ey) * inv_len2, 0.0, 1.0)
     dx, dy = wx - t * ex, wy - t * ey
     return dx * dx + dy * dy
-
-
-_WALL_DIRS = np.array([[-1.0, 0.0], [1.0, 0.0], [0.0, -1.0], [0.0, 1.0]])
-
-
-def pose_clearance(arena: Arena, pose: np.ndarray, params: ModelParams) -> np.ndarray:
-    """Exact clearance of the footprint at poses (..., 3) -> (...), 0 where it touches.
-
-    The distance from the box-and-robots footprint to the nearest obstacle or wall; 0 where
-    the footprint overlaps an obstacle or leaves the walls (the convention of shapely's
-    distance). Independent of the sweep kernel below, so tests can compare the two.
-    """
-    pose = np.asarray(pose, dtype=float)
-    body, radii = body_points(params)
-    pts = to_world(pose, body)  # (..., 6, 2)
-    corners = pts[..., :4, :]
-    d = (wall_distance(pts[..., 0], pts[..., 1], arena.bounds) - radii).min(-1)
-    touching = d <= 0
-    for poly in arena.obstacles:
-        a, b = poly, np.roll(poly, -1, axis=0)
-        dp = (point_segment_distance(pts[..., :, None, :], a, b) - radii[:, None]).min((-1, -2))
-        dv = point_segment_distance(poly[:, None, :], corners[..., None, :, :],
-                                    np.roll(corners, -1, axis=-2)[..., None, :, :]).min((-1, -2))
-        d = np.minimum(d, np.minimum(dp, dv))
-        touching |= convex_overlap(corners, poly) | point_in_convex(pts[..., 4:, :], poly).any(-1)
-    return np.where(touching | (d <= 0), 0.0, d)
 
 
 class _EdgeSet:
@@ -158,22 +131,7 @@ class StepSweep:
         # every footprint point lies within this distance of the box centre
         self._body_reach = float(np.max(np.hypot(*self.body.T) + self.radii))
 
-    def _cull(self) -> tuple[list[int], list[int]]:
-        p = self.params
-        hl = p.box_length_m / 2
-        rear = to_world(self.pose, np.array([[-hl, 0.0]]))[0]
-        # every footprint point stays within reach of the rear-edge centre: the pivot is
-        # within contact_offset of it, the turn keeps distances to the pivot, d <= d_max.
-        reach = (float(np.max(np.hypot(*(self.p0 - rear).T) + self.radii))
-                 + 2 * p.contact_offset_m + p.d_max_m)
-        dist = np.array([float(point_segment_distance(rear, o, np.roll(o, -1, 0)).min())
-                         for o in self.arena.obstacles])
-        wall = float(wall_distance(rear[0], rear[1], self.arena.bounds))
-        # upper bound on any reachable pose's clearance (a footprint point lies within reach)
-        upper = min([wall + reach] + list(dist + reach))
-        sweep = [i for i, d in enumerate(dist) if d - reach <= p.min_clearance_m + 1e-9]
-        final = [i for i, d in enumerate(dist) if d - reach <= upper + 1e-9]
-        return sweep, final
+    _cull = _LiveSweep._cull  # the edge selection (unchanged by the speed work)
 
     def _pose_terms(self, x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray,
                     c: np.ndarray, s: np.ndarray, es: _EdgeSet) -> np.ndarray:
