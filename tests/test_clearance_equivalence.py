@@ -177,19 +177,19 @@ def test_point_segment_sq_matches_the_clip_formula():
 
 def test_compiled_kernels_fall_back_to_no_cache_where_none_can_be_written():
     # a function numba cannot cache (no source file: no cache folder to find) still compiles
-    from boxpush.sweep_kernels import _compiled
+    from boxpush.sweep_kernels import _Compiled
 
     namespace = {}
     exec("def twice(x):\n    return 2.0 * x\n", namespace)  # noqa: S102  (defined in <string>)
-    assert _compiled(namespace["twice"])(1.5) == 3.0
+    assert _Compiled(namespace["twice"])(1.5) == 3.0
 
 
 def test_a_broken_numba_cache_file_is_a_warning_not_a_traceback(tmp_path):
     # the kernels' cache files truncated or overwritten: the next process warns once,
     # compiles without the cache and gives the same value
     module = tmp_path / "kernel_mod.py"
-    module.write_text("from boxpush.sweep_kernels import _compiled\n\n\n"
-                      "@_compiled\ndef twice(x):\n    return 2.0 * x\n")
+    module.write_text("from boxpush.sweep_kernels import _Compiled\n\n\n"
+                      "@_Compiled\ndef twice(x):\n    return 2.0 * x\n")
     run = [sys.executable, "-c", "import kernel_mod; print(kernel_mod.twice(1.5))"]
     first = subprocess.run(run, cwd=tmp_path, capture_output=True, text=True, check=True)
     assert first.stdout.strip() == "3.0" and "Warning" not in first.stderr

@@ -140,7 +140,8 @@ class StepSweep:
         # float64, as step_poses makes them (other dtypes are converted, not kept)
         pivot, alpha, mid, end = (np.ascontiguousarray(a, dtype=float)
                                   for a in (pivot, alpha, mid, end))
-        final, swept, best, mx, my, rho, pairs, at_y, at_x, ratio = sweep_prepare(
+        (final, swept, best, mx, my, rho, pairs, pair_feet, box_feet, at_y, at_x,
+         ratio) = sweep_prepare(
             pivot, alpha, mid, end, c, s, self.p0, self.body, self.radii, self._bounds,
             self.final_edges.table, self.sweep_edges.table, self.box_edges.table,
             self._consts, cull)
@@ -148,7 +149,8 @@ class StepSweep:
         acos = np.arccos(ratio)
         swept, best = sweep_finish(pivot, alpha, self.radii, self._bounds,
                                    self.sweep_edges.table, self.box_edges.table, swept, best,
-                                   mx, my, rho, pairs, theta, acos)
+                                   mx, my, rho, pairs, pair_feet, box_feet, theta,
+                                   acos)
         if len(best):
             swept = np.minimum(swept, best.min(0))
         return swept, final

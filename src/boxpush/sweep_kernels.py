@@ -73,9 +73,6 @@ def _raised_in_numba_cache(error: BaseException) -> bool:
                for frame, _ in traceback.walk_tb(error.__traceback__))
 
 
-_compiled = _Compiled
-
-
 @njit(inline="always")
 def _mn(a, b):
     """np.minimum(a, b) for floats: b on ties (so -0.0 vs 0.0 as numpy), NaN propagates."""
@@ -173,7 +170,7 @@ def _arc_segment(rho, th0, sign, sweep, wrap, h, tau, thf, orient, inv_len, acos
     return gap
 
 
-@_compiled
+@_Compiled
 def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_edges,
                   sweep_edges, box_edges, consts, cull):
     """First stage: every term without an angle, and the arguments of the angles.
@@ -187,6 +184,9 @@ def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_e
       best (M, n): the push terms per (sweep edge, move), inf where culled;
       mx, my (n, K): the footprint after the turn; rho (n, K): its radii about the pivot;
       pairs (P, 2): (sweep edge, move) pairs of the turn terms;
+      pair_feet (P, 4): per pair, the edge's start vertex distance from the pivot and the
+        edge's foot seen from it (tau, h, orient); box_feet (n, 4, 3): the box edges' feet
+        (tau, h, orient) from each move's pivot (computed once, read by sweep_finish);
       at_y, at_x (n K + 2 P + 4 n,): arguments of one arctan2 call: the start footprint from the
         pivot, each pair's edge start vertex and edge foot from the pivot, and the box
         edges' feet from each move's pivot;
@@ -318,14 +318,17 @@ def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_e
     at_y = np.empty(n * K + 2 * P + 4 * n)
     at_x = np.empty(n * K + 2 * P + 4 * n)
     ratio = np.empty(K * P + 4 * P)
+    box_feet = np.empty((n, 4, 3))  # (tau, h, orient) of each box edge from each pivot
+    pair_feet = np.empty((P, 4))  # (dv, tau, h, orient): vertex distance, edge foot
     for i in range(n):
         for k in range(K):
             at_y[i * K + k] = p0[k, 1] - pivot[i, 1]
             at_x[i * K + k] = p0[k, 0] - pivot[i, 0]
         for j in range(4):
             b = box_edges[j]
-            _, fx, fy, _, _ = _foot(pivot[i, 0], pivot[i, 1], b[AX], b[AY], b[EX], b[EY],
-                                   b[IL2])
+            tau, fx, fy, h, orient = _foot(pivot[i, 0], pivot[i, 1], b[AX], b[AY], b[EX],
+                                           b[EY], b[IL2])
+            box_feet[i, j, 0], box_feet[i, j, 1], box_feet[i, j, 2] = tau, h, orient
             at_y[n * K + 2 * P + 4 * i + j] = fy
             at_x[n * K + 2 * P + 4 * i + j] = fx
     p = 0
@@ -338,22 +341,22 @@ def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_e
             px, py = pivot[i, 0], pivot[i, 1]
             vx, vy = e[AX] - px, e[AY] - py
             at_y[n * K + p], at_x[n * K + p] = vy, vx
-            _, fx, fy, h, _ = _foot(px, py, e[AX], e[AY], e[EX], e[EY], e[IL2])
+            tau, fx, fy, h, orient = _foot(px, py, e[AX], e[AY], e[EX], e[EY], e[IL2])
             at_y[n * K + P + p], at_x[n * K + P + p] = fy, fx
             for k in range(K):
                 ratio[K * p + k] = _ratio(h, rho[i, k])
             dv = math.sqrt(vx * vx + vy * vy)
+            pair_feet[p, 0], pair_feet[p, 1], pair_feet[p, 2], pair_feet[p, 3] = (
+                dv, tau, h, orient)
             for j in range(4):
-                b = box_edges[j]
-                _, _, _, hb, _ = _foot(px, py, b[AX], b[AY], b[EX], b[EY], b[IL2])
-                ratio[K * P + 4 * p + j] = _ratio(hb, dv)
+                ratio[K * P + 4 * p + j] = _ratio(box_feet[i, j, 1], dv)
             p += 1
-    return final, swept, best, mx, my, rho, pairs, at_y, at_x, ratio
+    return final, swept, best, mx, my, rho, pairs, pair_feet, box_feet, at_y, at_x, ratio
 
 
-@_compiled
+@_Compiled
 def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, best, mx, my,
-                 rho, pairs, theta, acos):
+                 rho, pairs, pair_feet, box_feet, theta, acos):
     """Second stage: the turn's terms, given theta = arctan2(at_y, at_x) and acos =
     arccos(ratio) of sweep_prepare's outputs. Returns the swept minimum with the walls'
     arc terms (n,) and the least term per (sweep edge, move) (M, n): the caller takes
@@ -399,10 +402,8 @@ def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, bes
         sweep = abs(a)
         wrap = sweep - TWO_PI
         px, py = pivot[i, 0], pivot[i, 1]
-        vx, vy = ax - px, ay - py
-        dv = math.sqrt(vx * vx + vy * vy)
+        dv, tau, h, orient = pair_feet[p, 0], pair_feet[p, 1], pair_feet[p, 2], pair_feet[p, 3]
         thv = theta[n * K + p]
-        tau, _, _, h, orient = _foot(px, py, ax, ay, ex, ey, il2)
         thf = theta[n * K + P + p]
         vals = INF
         for k in range(K):
@@ -421,11 +422,9 @@ def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, bes
         # the four box edges at the start pose
         vb = INF
         for j in range(4):
-            b = box_edges[j]
-            taub, _, _, hb, orientb = _foot(px, py, b[AX], b[AY], b[EX], b[EY], b[IL2])
-            v = _arc_segment(dv, thv, -sign, sweep, wrap, hb, taub,
-                             theta[n * K + 2 * P + 4 * i + j], orientb, b[IL],
-                             acos[K * P + 4 * p + j])
+            v = _arc_segment(dv, thv, -sign, sweep, wrap, box_feet[i, j, 1], box_feet[i, j, 0],
+                             theta[n * K + 2 * P + 4 * i + j], box_feet[i, j, 2],
+                             box_edges[j, IL], acos[K * P + 4 * p + j])
             vb = v if j == 0 else _mn(vb, v)
         best[m, i] = _mn(_mn(vals, vb), best[m, i])
     return out, best
