@@ -18,7 +18,6 @@ run longer than 5 x the longest finished one is taken for a dead job.
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 import uuid
@@ -108,16 +107,17 @@ def mark_started(sweep_dir: Path, name: str) -> Path | None:
 
 
 def _ran_durations(sweep_dir: Path, token: str) -> list[float]:
-    """Durations (s) of the runs of this launch that ran (not skipped), as claimed."""
+    """Durations (s) of the runs of this launch that ran (not skipped), as claimed; a claim
+    still being written, or one without a duration, is left out."""
     folder = Path(sweep_dir) / PROGRESS_DIR / token
     out = []
     for p in folder.iterdir():
         try:
-            outcome, *rest = p.read_text().split()
+            outcome, duration = p.read_text().split()
+            if outcome == "ran":
+                out.append(float(duration))
         except (OSError, ValueError):
             continue
-        if outcome == "ran":
-            out.append(float(rest[0]) if rest else math.nan)
     return out
 
 
@@ -152,7 +152,7 @@ def progress_line(k: int, n: int, name: str, summary: Mapping[str, Any], *, skip
     left = n - k
     if left <= 0:
         eta = "done"
-    elif mean_run_s is not None and math.isfinite(mean_run_s):
+    elif mean_run_s is not None:
         eta = f"ETA {_duration(mean_run_s * left / max(1, min(in_flight, left)))}"
     else:
         eta = "ETA ?"
@@ -175,7 +175,7 @@ def report_finished(sweep_dir: Path, name: str, summary: Mapping[str, Any], *,
         outcome = f"ran {max(0.0, time.time() - started):.3f}"
         marker.unlink(missing_ok=True)
     k = claim_number(sweep_dir, plan.token, outcome)
-    durations = [d for d in _ran_durations(sweep_dir, plan.token) if math.isfinite(d)]
+    durations = _ran_durations(sweep_dir, plan.token)
     mean = sum(durations) / len(durations) if durations else None
     # this run has ended: the others in flight, and the next job a worker takes up
     in_flight = _in_flight(sweep_dir, plan.token, max(durations, default=0.0)) + 1
