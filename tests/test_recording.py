@@ -15,7 +15,7 @@ from shapely.geometry import LineString, Point, Polygon
 import boxpush
 from boxpush.kinematics import body_points, box_corners, contact_points, to_world
 from experiments import recording
-from experiments.recording import write_recording
+from experiments.recording import blueprint_holds_play_state, write_recording
 
 STATIC = ("/world/arena/walls", "/world/arena/obstacles", "/world/goal", "/world/goal/epsilon",
           "/world/scale", "/run/summary")
@@ -136,7 +136,10 @@ def test_blueprint_has_the_four_views_and_opens_paused_on_evaluations(run, rrd):
     assert v["TextDocument"]["ViewBlueprint:space_origin"] == ["run"]
     panel = bp["/time_panel"]
     assert panel["TimePanelBlueprint:timeline"] == ["evaluations"]
-    assert panel["TimePanelBlueprint:play_state"] == [1]  # PlayState.Paused: a file, not "Live"
+    if blueprint_holds_play_state():
+        assert panel["TimePanelBlueprint:play_state"] == [1]  # PlayState.Paused, not "Live"
+    else:  # rerun >= 0.45: no play state in a blueprint (the viewer's default applies)
+        assert "TimePanelBlueprint:play_state" not in panel
 
 
 def test_arena_view_is_a_fixed_top_down_camera_over_the_arena_with_a_metre_grid(run, rrd):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import os
 from collections.abc import Mapping
@@ -164,12 +165,26 @@ def blueprint(bounds: tuple[float, float, float, float] = (0.0, 0.0, 20.0, 12.0)
     )
 
 
+def blueprint_holds_play_state() -> bool:
+    """Whether this rerun keeps the play state in the blueprint's time panel.
+
+    rerun 0.38-0.44 do (``TimePanel(play_state=...)``; 0.38 is this project's floor). 0.45
+    dropped it from the blueprint: the play state is the viewer's own there, set only on a
+    live viewer (``rerun.Viewer.set_time``), so a file opens in the viewer's default state.
+    """
+    return "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters
+
+
 def time_panel(play_state: str = "paused") -> rrb.TimePanel:
     """On ``evaluations`` (the progress plot's axis), paused: a file is reviewed, not played.
 
-    (``"following"`` puts the cursor at the end of the data; the screenshots use it.)
+    (``"following"`` puts the cursor at the end of the data; the screenshots use it.) Where
+    the installed rerun has no play state in its blueprint, ``play_state`` is not written
+    (see :func:`blueprint_holds_play_state`).
     """
-    return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state=play_state, state="expanded")
+    if blueprint_holds_play_state():
+        return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state=play_state, state="expanded")
+    return rrb.TimePanel(timeline=EVAL_TIMELINE, state="expanded")
 
 
 # ----------------------------------------------------------------------------- scenery
