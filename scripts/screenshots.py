@@ -15,9 +15,15 @@ that holds them, then writes into DIR (default results/screenshots/):
 
 Each PNG is checked (it exists, is 1600 x 1000 points or more, and is not one flat colour);
 the script exits 1 when one fails. ``--readme`` also writes docs/img/recording.png (the
-README's picture, halved in size). Needs ``xvfb-run`` (Debian: apt-get install xvfb
-mesa-vulkan-drivers; xdotool, optional, parks the pointer off the views); software
-rendering works, slowly (10-60 s per screenshot on a busy 2-core machine).
+README's picture, halved in size).
+
+rerun 0.38-0.44: the native viewer under ``xvfb-run`` (Debian: apt-get install xvfb
+mesa-vulkan-drivers; xdotool, optional, parks the pointer off the views), placed by the
+blueprint's play state; software rendering works, slowly (10-60 s per screenshot on a
+busy 2-core machine). rerun >= 0.46 has no play state in a blueprint: a headless viewer
+(``rerun.Viewer.spawn(headless=True)``, Mesa's lavapipe is enough, no X) is put at the
+shot's time and paused over its control API, then saves the screenshot. rerun 0.45 can
+do neither: the script says so and exits 2.
 """
 
 from __future__ import annotations
@@ -29,6 +35,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -112,6 +120,27 @@ def screenshot(rrd: Path, png: Path) -> None:
               f"{SHOT_ATTEMPTS})", file=sys.stderr)
 
 
+def screenshot_headless(rrd: Path, png: Path, at: int | None) -> None:
+    """rerun >= 0.46: a headless viewer on ``rrd``, paused at ``at`` (None: the start)."""
+    png.unlink(missing_ok=True)
+    os.environ["RUST_LOG"] = "error"  # no "headless viewer running" toast over the front
+    port = view.free_port()
+    viewer = rr.Viewer.spawn(headless=True, port=port, hide_welcome_screen=True,
+                             executable_path=str(Path(sys.executable).parent / "rerun"),
+                             extra_args=["--window-size", WINDOW])
+    try:
+        viewer.open([str(rrd)])
+        if not view.pause_at_start(port, threading.Event(), timeout_s=120):
+            print(f"{png.name}: the viewer did not load {rrd.name}", file=sys.stderr)
+            return
+        if at is not None:
+            viewer.set_time(recording.EVAL_TIMELINE, sequence=at, play_state="paused")
+        time.sleep(1.0)  # a frame or two drawn at the new time
+        viewer.save_screenshot(str(png))
+    finally:
+        viewer.quit()
+
+
 def check(png: Path) -> str | None:
     """Why the screenshot is no good, or None."""
     from PIL import Image
@@ -132,7 +161,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweep", help="a sweep directory holding the map2 runs (skips planning)")
     ap.add_argument("--readme", action="store_true", help="also write docs/img/recording.png")
     args = ap.parse_args(argv)
-    if shutil.which("xvfb-run") is None:
+    headless = not recording.blueprint_holds_play_state()
+    if headless and not hasattr(rr, "Viewer"):
+        print(f"error: rerun-sdk {rr.__version__}: neither a blueprint play state nor a viewer "
+              "control API to place the cursor (use 0.38-0.44 or 0.46)", file=sys.stderr)
+        return 2
+    if not headless and shutil.which("xvfb-run") is None:
         print("error: xvfb-run: not found (apt-get install xvfb mesa-vulkan-drivers)",
               file=sys.stderr)
         return 2
@@ -147,25 +181,32 @@ def main(argv: list[str] | None = None) -> int:
         return recording.blueprint(tuple(run.summary["arena_geometry"]["bounds"]),
                                    int(run.summary["evaluations"]), play_state="following")
 
-    shots: dict[str, Path] = {}
+    # name: (recording, the evaluations time it shows; None: where a file opens, its start)
+    shots: dict[str, tuple[Path, int | None]] = {}
     with tempfile.TemporaryDirectory(prefix="boxpush-shots-") as tmp:
         t = Path(tmp)
         starts = step_starts(nsga2.recording)
         middle = starts[(len(starts) - 1) // 2]
-        shots["nsga2_first"] = nsga2.recording  # as a file opens: paused at evaluation 0
-        shots["nsga2_middle"] = cut(nsga2.recording, t / "middle.rrd", middle, bp(nsga2))
-        shots["nsga2_end"] = cut(nsga2.recording, t / "end.rrd", None, bp(nsga2))
+        shots["nsga2_first"] = (nsga2.recording, None)  # as a file opens: paused at its start
+        shots["nsga2_middle"] = (cut(nsga2.recording, t / "middle.rrd", middle, bp(nsga2)),
+                                 middle)
+        shots["nsga2_end"] = (cut(nsga2.recording, t / "end.rrd", None, bp(nsga2)), starts[-1])
         both = view.combine([mopso, nsga2], t / "both.rrd", recording_id="shot_view")
-        shots["view_middle"] = cut(both, t / "view_middle.rrd", middle,
-                                   view.combined_blueprint([mopso, nsga2], "following"))
+        shots["view_middle"] = (cut(both, t / "view_middle.rrd", middle,
+                                    view.combined_blueprint([mopso, nsga2], "following")),
+                                middle)
         if geo is not None:
             g_starts = step_starts(geo.recording)
-            shots["geodesic_middle"] = cut(geo.recording, t / "geo.rrd",
-                                           g_starts[(len(g_starts) - 1) // 2], bp(geo))
+            g_middle = g_starts[(len(g_starts) - 1) // 2]
+            shots["geodesic_middle"] = (cut(geo.recording, t / "geo.rrd", g_middle, bp(geo)),
+                                        g_middle)
         failed = 0
-        for name, rrd in shots.items():
+        for name, (rrd, at) in shots.items():
             png = out / f"{name}.png"
-            screenshot(rrd, png)
+            if headless:
+                screenshot_headless(rrd, png, at)
+            else:
+                screenshot(rrd, png)
             problem = check(png)
             print(f"{png}: {problem or 'ok'}")
             failed += problem is not None

@@ -6,10 +6,13 @@ import json
 import shutil
 import subprocess
 import sys
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+import rerun as rr
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from rerun.chunk import RrdReader
 
@@ -129,6 +132,9 @@ def test_viewer_command_starts_a_new_viewer_on_the_file_or_serves_the_web_viewer
     assert "--serve-web" in web and "--new" not in web
     assert web[web.index("--web-viewer-port") + 1] == "9191"
     assert web[web.index("--port") + 1] == "9877" and web[-1] == str(f)
+    # a new viewer on a given free port, to be paused over rerun's control API (>= 0.46)
+    ctl = view.viewer_command(f, control_port=9878)
+    assert "--new" not in ctl and ctl[ctl.index("--port") + 1] == "9878" and ctl[-1] == str(f)
 
 
 def test_main_opens_the_combined_file_and_waits_for_the_viewer(sweep, monkeypatch, capsys):
@@ -144,7 +150,9 @@ def test_main_opens_the_combined_file_and_waits_for_the_viewer(sweep, monkeypatc
 
     monkeypatch.setattr(view.subprocess, "run", fake_run)
     assert cli.main(["view", str(sweep), "--seed", "1"]) == 0
-    assert seen["exists"] and seen["recordings"] == 1 and "--new" in seen["cmd"]
+    assert seen["exists"] and seen["recordings"] == 1
+    # rerun <= 0.44: a new viewer (the blueprint pauses it); >= 0.46: one on a free port
+    assert ("--port" if view.viewer_needs_pausing() else "--new") in seen["cmd"]
     assert {"/map1_mopso_seed1/world/box", "/map1_nsga2_seed1/world/box"} <= seen["paths"]
     assert not Path(seen["cmd"][-1]).exists()  # the temporary file goes with the viewer
     assert "showing map1_mopso_seed1, map1_nsga2_seed1" in capsys.readouterr().err
@@ -203,6 +211,42 @@ def test_view_is_listed_in_the_usage_and_has_help(capsys):
     assert "--web" in capsys.readouterr().out
 
 
+def test_pausing_gives_up_quietly_when_no_viewer_listens():
+    stop = threading.Event()
+    t0 = time.monotonic()
+    assert view.pause_at_start(view.free_port(), stop, timeout_s=0.5) is False
+    assert time.monotonic() - t0 < 5
+    stop.set()  # a viewer that has closed: no waiting at all
+    assert view.pause_at_start(view.free_port(), stop, timeout_s=30) is False
+
+
+@pytest.fixture
+def headless_viewer():
+    """A headless rerun viewer (rerun >= 0.46 and a Vulkan adapter, e.g. Mesa's lavapipe)."""
+    if not hasattr(rr, "Viewer"):
+        pytest.skip(f"rerun {rr.__version__} has no viewer control API (rerun.Viewer: 0.46)")
+    port = view.free_port()
+    try:
+        viewer = rr.Viewer.spawn(headless=True, port=port, hide_welcome_screen=True,
+                                 executable_path=str(Path(sys.executable).parent / "rerun"))
+    except Exception as exc:  # noqa: BLE001 - no graphics adapter here: nothing to test
+        pytest.skip(f"no headless rerun viewer here: {exc}")
+    yield viewer, port
+    viewer.quit()
+
+
+def test_a_file_that_opens_playing_is_paused_at_its_start(headless_viewer, sweep):
+    viewer, port = headless_viewer
+    viewer.open([str(sweep / "map2_nsga2_seed0" / "recording.rrd")])
+    assert view.pause_at_start(port, threading.Event(), timeout_s=60)
+    (rec,) = viewer.get_state().recordings
+    start = next(t.start for t in rec.timelines if t.name == "evaluations")
+    assert (rec.current_timeline, rec.current_time) == ("evaluations", start)
+    time.sleep(1.0)  # paused: the cursor stays put (playing, it moves ~100 evaluations/s)
+    (rec,) = viewer.get_state().recordings
+    assert rec.current_time == start
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (apt-get install "
                     "xvfb mesa-vulkan-drivers)")
@@ -219,3 +263,13 @@ def test_screenshots_of_the_native_viewer_render(tmp_path):
     for p in out.glob("*.png"):
         img = np.asarray(Image.open(p).convert("RGB"))
         assert img.reshape(-1, 3).std(axis=0).max() > 5, p  # not one flat colour
+
+    def arena_panel(name):  # the arena view (top left), at one scale for every rerun
+        img = Image.open(out / name).convert("L").resize((800, 500))
+        return np.asarray(img, dtype=float)[40:330, :410]
+
+    # the end shot shows the whole path where the first shows the start: the cursor was
+    # placed (a viewer left at its start gives two identical arenas, as rerun 0.46 did
+    # before the control API was used)
+    changed = np.abs(arena_panel("nsga2_end.png") - arena_panel("nsga2_first.png")) > 40
+    assert changed.mean() > 0.003, changed.mean()

@@ -10,6 +10,10 @@ shows one recording at a time, so several recordings would not sit side by side.
 The viewer is started as a new process on the file (``rerun --new FILE``), so the data
 arrives as a file, not as a "Live" stream into an already running viewer. ``--web``
 serves the same file to rerun's web viewer (``rerun --serve-web``) for a remote machine.
+
+The file opens paused at its start. Up to rerun 0.44 the blueprint says so; from 0.45 a
+blueprint holds no play state, so with rerun 0.46's viewer control API (``rerun.Viewer``)
+the new viewer is started on a free port (``rerun --port P FILE``) and paused over it.
 """
 
 from __future__ import annotations
@@ -18,9 +22,12 @@ import argparse
 import json
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -176,13 +183,81 @@ def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
 
 
 def viewer_command(path: Path, *, web: bool = False, web_port: int = 9090,
-                   grpc_port: int = 9876) -> list[str]:
-    """The rerun command that shows ``path``: a new native viewer, or the web viewer."""
+                   grpc_port: int = 9876, control_port: int | None = None) -> list[str]:
+    """The rerun command that shows ``path``: a new native viewer, or the web viewer.
+
+    With ``control_port`` (a free port) the new viewer listens there, for
+    :func:`pause_at_start` (rerun refuses ``--new`` together with ``--port``).
+    """
     base = [sys.executable, "-m", "rerun"]
     if web:
         return base + ["--serve-web", "--web-viewer-port", str(web_port), "--port",
                        str(grpc_port), str(path)]
+    if control_port is not None:
+        return base + ["--port", str(control_port), str(path)]
     return base + ["--new", str(path)]
+
+
+def viewer_needs_pausing() -> bool:
+    """Whether the file would open playing and this rerun can pause it (rerun >= 0.46).
+
+    rerun 0.38-0.44 open it paused by the blueprint; 0.45 can do neither (it plays).
+    """
+    import rerun as rr
+
+    from .recording import blueprint_holds_play_state
+
+    return not blueprint_holds_play_state() and hasattr(rr, "Viewer")
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on now (the OS's pick)."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def pause_at_start(port: int, stop: threading.Event, timeout_s: float = 60.0) -> bool:
+    """Pause the viewer on ``port`` at the start of its recording's ``evaluations`` timeline.
+
+    Waits (until ``stop`` is set or ``timeout_s``) for the viewer to listen and to have
+    loaded the file; True once paused. rerun >= 0.46 (``rerun.Viewer``); False before.
+    """
+    import rerun as rr
+
+    from .recording import EVAL_TIMELINE
+
+    if not hasattr(rr, "Viewer"):
+        return False
+    deadline = time.monotonic() + timeout_s
+    viewer = None
+    while not stop.is_set() and time.monotonic() < deadline:
+        try:
+            viewer = viewer or rr.Viewer.connect(f"rerun+http://127.0.0.1:{port}/proxy")
+            state = viewer.get_state()
+            starts = [t.start for r in state.recordings for t in r.timelines
+                      if t.name == EVAL_TIMELINE and t.start is not None]
+            if starts and not state.loading:
+                viewer.set_time(EVAL_TIMELINE, sequence=min(starts), play_state="paused")
+                return True
+        except (OSError, RuntimeError):  # ConnectionError: the viewer is not listening yet
+            pass
+        stop.wait(0.2)
+    return False
+
+
+def _pause_quietly(port: int, stop: threading.Event) -> None:
+    # a viewer that cannot be paused still shows the file (playing): one line, no traceback
+    try:
+        paused = pause_at_start(port, stop)
+    except Exception as exc:  # noqa: BLE001 - a background nicety must not raise
+        paused = False
+        reason = f"{type(exc).__name__}: {exc}"
+    else:
+        reason = "the viewer did not answer"
+    if not paused and not stop.is_set():
+        print(f"note: could not pause the viewer at the start ({reason}); it plays",
+              file=sys.stderr)
 
 
 def parse(argv: Sequence[str]) -> argparse.Namespace:
@@ -269,10 +344,16 @@ def main(argv: Sequence[str]) -> int:
         if args.save:
             print(f"wrote {target} ({shown})")
             return 0
-        cmd = viewer_command(target, web=args.web, web_port=web_port, grpc_port=grpc_port)
+        control_port = free_port() if not args.web and viewer_needs_pausing() else None
+        cmd = viewer_command(target, web=args.web, web_port=web_port, grpc_port=grpc_port,
+                             control_port=control_port)
         print(f"showing {shown}" + (f"; web viewer on port {web_port}, data on port "
                                     f"{grpc_port} (forward both; Ctrl-C stops)" if args.web
                                     else ""), file=sys.stderr)
+        stop = threading.Event()
+        if control_port is not None:
+            threading.Thread(target=_pause_quietly, args=(control_port, stop),
+                             daemon=True).start()
         # a SIGTERM ends like Ctrl-C: the viewer is killed and the temporary file removed
         previous = signal.signal(signal.SIGTERM, _terminate)
         try:
@@ -281,6 +362,7 @@ def main(argv: Sequence[str]) -> int:
         except KeyboardInterrupt:
             return 130
         finally:
+            stop.set()
             signal.signal(signal.SIGTERM, previous)
 
 
