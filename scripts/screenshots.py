@@ -8,8 +8,8 @@ that holds them, then writes into DIR (default results/screenshots/):
 
 - ``nsga2_first.png``, ``nsga2_middle.png``, ``nsga2_end.png``: one run at its first step
   (where a file opens: paused at evaluation 0), at the start of its middle step and at the
-  end (the recording is cut after that time and opened following its end, so the cursor
-  sits there; the progress plot then ends there too);
+  end (the recording is cut after that time, so the progress plot ends there too, and the
+  cursor is put there: by a following time panel up to rerun 0.44, else see below);
 - ``view_middle.png``: ``python -m experiments view`` of MOPSO and NSGA-II side by side;
 - ``geodesic_middle.png``: the geodesic run with the heat map under the arena.
 
@@ -20,10 +20,10 @@ README's picture, halved in size).
 rerun 0.38-0.44: the native viewer under ``xvfb-run`` (Debian: apt-get install xvfb
 mesa-vulkan-drivers; xdotool, optional, parks the pointer off the views), placed by the
 blueprint's play state; software rendering works, slowly (10-60 s per screenshot on a
-busy 2-core machine). rerun >= 0.46 has no play state in a blueprint: a headless viewer
-(``rerun.Viewer.spawn(headless=True)``, Mesa's lavapipe is enough, no X) is put at the
-shot's time and paused over its control API, then saves the screenshot. rerun 0.45 can
-do neither: the script says so and exits 2.
+busy 2-core machine). rerun 0.45 and later have no play state in a blueprint: a headless
+viewer (``rerun --headless``; Mesa's lavapipe is enough, no X) is put at the shot's time
+and paused over rerun's viewer control API (experiments.viewer_control), then saves the
+screenshot itself.
 """
 
 from __future__ import annotations
@@ -35,7 +35,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -44,7 +43,7 @@ import pyarrow.compute as pc
 import rerun as rr
 from rerun.chunk import Chunk, RrdReader
 
-from experiments import recording, view
+from experiments import recording, view, viewer_control
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = "1600x1000"
@@ -75,7 +74,8 @@ def step_starts(rrd: Path, box: str = "/world/box") -> list[int]:
 
 def cut(src: Path, dst: Path, until: int | None, blueprint: object) -> Path:
     """Copy ``src`` to ``dst`` keeping temporal rows at evaluations <= ``until``, with
-    ``blueprint`` (a following time panel, so the viewer opens at the end of the data)."""
+    ``blueprint`` (a following time panel: up to rerun 0.44 the viewer opens at the end of
+    the data; later releases ignore it and the cursor is placed over the control API)."""
     rec = rr.RecordingStream(application_id="boxpush", recording_id=f"shot_{dst.stem}")
     rr.set_log_time_enabled(False, recording=rec)
     rec.save(dst)
@@ -121,24 +121,35 @@ def screenshot(rrd: Path, png: Path) -> None:
 
 
 def screenshot_headless(rrd: Path, png: Path, at: int | None) -> None:
-    """rerun >= 0.46: a headless viewer on ``rrd``, paused at ``at`` (None: the start)."""
+    """rerun >= 0.45: a headless viewer on ``rrd``, paused at ``at`` (None: the start), saves
+    the screenshot itself; check() says whether it worked."""
     png.unlink(missing_ok=True)
-    os.environ["RUST_LOG"] = "error"  # no "headless viewer running" toast over the front
-    port = view.free_port()
-    viewer = rr.Viewer.spawn(headless=True, port=port, hide_welcome_screen=True,
-                             executable_path=str(Path(sys.executable).parent / "rerun"),
-                             extra_args=["--window-size", WINDOW])
-    try:
-        viewer.open([str(rrd)])
-        if not view.pause_at_start(port, threading.Event(), timeout_s=120):
-            print(f"{png.name}: the viewer did not load {rrd.name}", file=sys.stderr)
+    for attempt in range(1, SHOT_ATTEMPTS + 1):
+        problem = _headless_shot(rrd, png, at)
+        if problem is None and png.is_file():
             return
-        if at is not None:
-            viewer.set_time(recording.EVAL_TIMELINE, sequence=at, play_state="paused")
+        print(f"{png.name}: {problem or 'no file written'} (attempt {attempt} of "
+              f"{SHOT_ATTEMPTS})", file=sys.stderr)
+
+
+def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
+    port = viewer_control.free_port()
+    cmd = [sys.executable, "-m", "rerun", "--headless", "--port", str(port), "--bind",
+           viewer_control.HOST, "--window-size", WINDOW, str(rrd)]
+    env = {**os.environ, "RUST_LOG": "error"}  # no "headless viewer running" toast
+    proc = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        if not viewer_control.place_cursor_within(port, at=at, timeout_s=120):
+            return f"the viewer did not show {rrd.name} within 120 s"
         time.sleep(1.0)  # a frame or two drawn at the new time
-        viewer.save_screenshot(str(png))
+        viewer_control.client_class().connect(viewer_control.url(port)).save_screenshot(
+            str(png))
+        return None
+    except (OSError, RuntimeError) as exc:  # the viewer crashed or timed out
+        return f"{type(exc).__name__}: {exc}"
     finally:
-        viewer.quit()
+        view.end_viewer(proc)
 
 
 def check(png: Path) -> str | None:
@@ -162,9 +173,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--readme", action="store_true", help="also write docs/img/recording.png")
     args = ap.parse_args(argv)
     headless = not recording.blueprint_holds_play_state()
-    if headless and not hasattr(rr, "Viewer"):
+    if headless and viewer_control.client_class() is None:
         print(f"error: rerun-sdk {rr.__version__}: neither a blueprint play state nor a viewer "
-              "control API to place the cursor (use 0.38-0.44 or 0.46)", file=sys.stderr)
+              "control API to place the cursor (use 0.38-0.46)", file=sys.stderr)
         return 2
     if not headless and shutil.which("xvfb-run") is None:
         print("error: xvfb-run: not found (apt-get install xvfb mesa-vulkan-drivers)",

@@ -31,17 +31,25 @@ def _requirements() -> list[Requirement]:
     return [Requirement(r) for r in project["dependencies"] + dev]
 
 
+def _problem(req: Requirement, pins: dict[str, Version]) -> str | None:
+    """Why ``pins`` does not fit ``req``, or None."""
+    name = canonicalize_name(req.name)
+    if name not in pins:
+        return f"constraints.txt has no pin for {req.name}"
+    if not req.specifier.contains(pins[name], prereleases=True):
+        return f"constraints.txt pins {req.name}=={pins[name]}, outside pyproject's {req.specifier}"
+    return None
+
+
 @pytest.mark.parametrize("req", _requirements(), ids=lambda r: r.name)
 def test_every_direct_dependency_is_pinned_inside_its_range(req):
-    pins = _pins()
-    name = canonicalize_name(req.name)
-    assert name in pins, f"constraints.txt has no pin for {req.name}"
-    assert req.specifier.contains(pins[name], prereleases=True), (
-        f"constraints.txt pins {req.name}=={pins[name]}, outside pyproject's {req.specifier}")
+    assert _problem(req, _pins()) is None
 
 
-def test_a_pin_outside_its_range_is_caught():
-    # the check above must be able to fail: rerun 0.37 (no rerun.chunk) is outside the range
+def test_a_pin_outside_its_range_or_a_missing_pin_is_caught():
     req = next(r for r in _requirements() if r.name == "rerun-sdk")
-    assert not req.specifier.contains(Version("0.37.2"))
-    assert req.specifier.contains(_pins()["rerun-sdk"])
+    pins = _pins()
+    # rerun 0.37 has no rerun.chunk: outside the range
+    assert "outside pyproject's" in _problem(req, {**pins, "rerun-sdk": Version("0.37.2")})
+    assert "no pin for rerun-sdk" in _problem(req, {k: v for k, v in pins.items()
+                                                    if k != "rerun-sdk"})

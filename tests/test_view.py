@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -17,8 +20,8 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from rerun.chunk import RrdReader
 
 import boxpush
-from experiments import cli, view
-from experiments.recording import write_recording
+from experiments import cli, view, viewer_control
+from experiments.recording import blueprint_holds_play_state, write_recording
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -137,22 +140,38 @@ def test_viewer_command_starts_a_new_viewer_on_the_file_or_serves_the_web_viewer
     assert "--new" not in ctl and ctl[ctl.index("--port") + 1] == "9878" and ctl[-1] == str(f)
 
 
+class FakeViewer:
+    """Stands in for subprocess.Popen: a viewer that is closed at once, exit 0."""
+
+    def __init__(self, cmd, on_start=None, **kwargs):
+        self.args, self.pid = cmd, -1
+        assert kwargs.get("start_new_session"), "the viewer must run in its own session"
+        if on_start is not None:
+            on_start(cmd)
+
+    def wait(self, timeout=None):
+        return 0
+
+    def poll(self):
+        return 0
+
+
 def test_main_opens_the_combined_file_and_waits_for_the_viewer(sweep, monkeypatch, capsys):
     seen = {}
 
-    def fake_run(cmd, check):
+    def on_start(cmd):
         path = Path(cmd[-1])
         seen["cmd"] = cmd
         seen["exists"] = path.is_file()
         seen["recordings"] = len(RrdReader(path).recordings())
         seen["paths"] = {c.entity_path for c in RrdReader(path).stream().to_chunks()}
-        return subprocess.CompletedProcess(cmd, 0)
 
-    monkeypatch.setattr(view.subprocess, "run", fake_run)
+    monkeypatch.setattr(view.subprocess, "Popen",
+                        lambda cmd, **kw: FakeViewer(cmd, on_start, **kw))
     assert cli.main(["view", str(sweep), "--seed", "1"]) == 0
     assert seen["exists"] and seen["recordings"] == 1
-    # rerun <= 0.44: a new viewer (the blueprint pauses it); >= 0.46: one on a free port
-    assert ("--port" if view.viewer_needs_pausing() else "--new") in seen["cmd"]
+    # rerun <= 0.44: a new viewer (the blueprint pauses it); >= 0.45: one on a free port
+    assert ("--port" if viewer_control.needs_pausing() else "--new") in seen["cmd"]
     assert {"/map1_mopso_seed1/world/box", "/map1_nsga2_seed1/world/box"} <= seen["paths"]
     assert not Path(seen["cmd"][-1]).exists()  # the temporary file goes with the viewer
     assert "showing map1_mopso_seed1, map1_nsga2_seed1" in capsys.readouterr().err
@@ -160,16 +179,15 @@ def test_main_opens_the_combined_file_and_waits_for_the_viewer(sweep, monkeypatc
 
 def test_main_opens_one_run_directory_as_its_own_file(sweep, monkeypatch):
     seen = {}
-    monkeypatch.setattr(view.subprocess, "run",
-                        lambda cmd, check: seen.setdefault("cmd", cmd) and
-                        subprocess.CompletedProcess(cmd, 0))
+    monkeypatch.setattr(view.subprocess, "Popen", lambda cmd, **kw: FakeViewer(
+        cmd, lambda c: seen.setdefault("cmd", c), **kw))
     assert view.main([str(sweep / "map2_nsga2_seed0")]) == 0
     assert seen["cmd"][-1] == str(sweep / "map2_nsga2_seed0" / "recording.rrd")
 
 
 def test_save_writes_the_combined_recording_and_opens_nothing(sweep, tmp_path, monkeypatch,
                                                                 capsys):
-    monkeypatch.setattr(view.subprocess, "run", lambda *a, **k: pytest.fail("opened a viewer"))
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
     out = tmp_path / "cmp.rrd"
     assert view.main([str(sweep), "--runs", "map1_nsga2_seed0,map2_nsga2_seed0", "--save",
                       str(out)]) == 0
@@ -192,7 +210,7 @@ def test_save_writes_the_combined_recording_and_opens_nothing(sweep, tmp_path, m
 ])
 def test_bad_input_is_one_line_exit_2_and_writes_nothing(sweep, tmp_path, monkeypatch, capsys,
                                                          args, line):
-    monkeypatch.setattr(view.subprocess, "run", lambda *a, **k: pytest.fail("opened a viewer"))
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
     fill = {"sweep": str(sweep), "missing": str(tmp_path / "nope"), "tmp": str(tmp_path),
             "run": str(sweep / "map2_nsga2_seed0")}
     argv = [a.format(**fill) for a in args]
@@ -214,42 +232,142 @@ def test_view_is_listed_in_the_usage_and_has_help(capsys):
 def test_pausing_gives_up_quietly_when_no_viewer_listens():
     stop = threading.Event()
     t0 = time.monotonic()
-    assert view.pause_at_start(view.free_port(), stop, timeout_s=0.5) is False
+    assert viewer_control.place_cursor(viewer_control.free_port(), stop, timeout_s=0.5) is False
     assert time.monotonic() - t0 < 5
-    stop.set()  # a viewer that has closed: no waiting at all
-    assert view.pause_at_start(view.free_port(), stop, timeout_s=30) is False
+    stop.set()  # the viewer has closed: no waiting at all
+    t0 = time.monotonic()
+    assert viewer_control.place_cursor(viewer_control.free_port(), stop, timeout_s=30) is False
+    assert time.monotonic() - t0 < 2
+    t0 = time.monotonic()  # bounded even where a call would block
+    assert viewer_control.place_cursor_within(viewer_control.free_port(), timeout_s=0.5) is False
+    assert time.monotonic() - t0 < 5
+
+
+def _client():
+    # the control API is used where the blueprint cannot pause a file (rerun 0.45+); older
+    # releases' experimental ViewerClient has other methods
+    if not viewer_control.needs_pausing():
+        pytest.skip(f"rerun {rr.__version__}: the blueprint pauses the file, view runs --new")
+    return viewer_control.client_class()
+
+
+def _cursor(client, port):
+    (rec,) = client.connect(viewer_control.url(port)).get_state().recordings
+    start = next(t.start for t in rec.timelines if t.name == "evaluations")
+    return rec.current_timeline, rec.current_time, start
 
 
 @pytest.fixture
 def headless_viewer():
-    """A headless rerun viewer (rerun >= 0.46 and a Vulkan adapter, e.g. Mesa's lavapipe)."""
-    if not hasattr(rr, "Viewer"):
-        pytest.skip(f"rerun {rr.__version__} has no viewer control API (rerun.Viewer: 0.46)")
-    port = view.free_port()
+    """A headless rerun viewer (rerun >= 0.45 and a Vulkan adapter, e.g. Mesa's lavapipe)."""
+    client = _client()
+    port = viewer_control.free_port()
     try:
-        viewer = rr.Viewer.spawn(headless=True, port=port, hide_welcome_screen=True,
-                                 executable_path=str(Path(sys.executable).parent / "rerun"))
+        viewer = client.spawn(headless=True, port=port, hide_welcome_screen=True,
+                              executable_path=str(Path(sys.executable).parent / "rerun"))
     except Exception as exc:  # noqa: BLE001 - no graphics adapter here: nothing to test
         pytest.skip(f"no headless rerun viewer here: {exc}")
-    yield viewer, port
+    yield client, viewer, port
     viewer.quit()
 
 
 def test_a_file_that_opens_playing_is_paused_at_its_start(headless_viewer, sweep):
-    viewer, port = headless_viewer
+    client, viewer, port = headless_viewer
     viewer.open([str(sweep / "map2_nsga2_seed0" / "recording.rrd")])
-    assert view.pause_at_start(port, threading.Event(), timeout_s=60)
-    (rec,) = viewer.get_state().recordings
-    start = next(t.start for t in rec.timelines if t.name == "evaluations")
-    assert (rec.current_timeline, rec.current_time) == ("evaluations", start)
+    assert viewer_control.place_cursor(port, threading.Event(), timeout_s=60)
+    timeline, now, start = _cursor(client, port)
+    assert (timeline, now) == ("evaluations", start)
     time.sleep(1.0)  # paused: the cursor stays put (playing, it moves ~100 evaluations/s)
-    (rec,) = viewer.get_state().recordings
-    assert rec.current_time == start
+    assert _cursor(client, port)[1] == start
+    # and at a given time
+    assert viewer_control.place_cursor_within(port, at=5000, timeout_s=60)
+    time.sleep(0.5)
+    assert _cursor(client, port)[1] == 5000
+
+
+def test_view_pauses_its_viewer_and_a_sigterm_ends_the_viewer(sweep, monkeypatch, capsys):
+    # the real path of view.main on rerun >= 0.45, with a headless viewer for a window
+    client = _client()
+    port = viewer_control.free_port()
+    monkeypatch.setattr(viewer_control, "free_port", lambda: port)
+    command = view.viewer_command
+    monkeypatch.setattr(view, "viewer_command", lambda *a, **k: (
+        lambda cmd: cmd[:3] + ["--headless"] + cmd[3:])(command(*a, **k)))
+    seen: dict[str, object] = {}
+    returned = threading.Event()
+
+    def watch():
+        try:
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and "cursor" not in seen:
+                try:
+                    timeline, now, start = _cursor(client, port)
+                    if now == start:
+                        time.sleep(1.0)  # still there a second later: paused, not playing
+                        seen["cursor"] = (timeline, _cursor(client, port)[1], start)
+                except (OSError, RuntimeError, ValueError):
+                    pass  # not listening yet, or no recording yet
+                time.sleep(0.2)
+        finally:
+            if not returned.is_set():
+                os.kill(os.getpid(), signal.SIGTERM)  # ends view.main like a user would
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        code = view.main([str(sweep / "map2_nsga2_seed0")])
+    finally:
+        returned.set()
+    watcher.join(10)
+    assert code == 130
+    timeline, now, start = seen["cursor"]
+    assert (timeline, now) == ("evaluations", start)
+    deadline = time.monotonic() + 10  # the viewer is gone with view.main (its group killed)
+    while time.monotonic() < deadline:
+        try:
+            client.connect(viewer_control.url(port)).get_state()
+        except (OSError, RuntimeError):
+            break
+        time.sleep(0.2)
+    else:
+        pytest.fail(f"a viewer still answers on port {port} after view.main returned")
+    assert "note:" not in capsys.readouterr().err
+
+
+def test_a_taken_control_port_falls_back_to_a_new_viewer_in_one_line(sweep, monkeypatch,
+                                                                      capsys):
+    _client()
+    taken = socket.socket()  # bound, not listening: rerun finds no viewer there, cannot bind
+    taken.bind((viewer_control.HOST, 0))
+    port = taken.getsockname()[1]
+    monkeypatch.setattr(viewer_control, "free_port", lambda: port)
+    command = view.viewer_command
+    started: list[list[str]] = []
+
+    def headless(*a, **k):
+        cmd = command(*a, **k)
+        started.append(cmd)
+        return cmd[:3] + ["--headless"] + cmd[3:]
+
+    monkeypatch.setattr(view, "viewer_command", headless)
+    timer = threading.Timer(8.0, lambda: os.kill(os.getpid(), signal.SIGTERM))
+    timer.start()
+    try:
+        code = view.main([str(sweep / "map2_nsga2_seed0")])
+    finally:
+        timer.cancel()
+        taken.close()
+    err = capsys.readouterr().err
+    assert code == 130
+    assert f"note: the viewer could not listen on port {port}" in err, err
+    assert err.count("note:") == 1 and "Traceback" not in err
+    assert "--new" in started[-1]  # the fallback
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run (apt-get install "
-                    "xvfb mesa-vulkan-drivers)")
+@pytest.mark.skipif(blueprint_holds_play_state() and shutil.which("xvfb-run") is None,
+                    reason="rerun <= 0.44 needs xvfb-run (apt-get install xvfb "
+                    "mesa-vulkan-drivers)")
 def test_screenshots_of_the_native_viewer_render(tmp_path):
     # plans two map2 runs and a geodesic one, then takes five screenshots (minutes)
     out = tmp_path / "shots"

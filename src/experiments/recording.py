@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import os
@@ -165,12 +166,14 @@ def blueprint(bounds: tuple[float, float, float, float] = (0.0, 0.0, 20.0, 12.0)
     )
 
 
+@functools.cache
 def blueprint_holds_play_state() -> bool:
     """Whether this rerun keeps the play state in the blueprint's time panel.
 
     rerun 0.38-0.44 do (``TimePanel(play_state=...)``; 0.38 is this project's floor). 0.45
     dropped it from the blueprint: the play state is the viewer's own there, set only on a
-    live viewer (``rerun.Viewer.set_time``), so a file opens in the viewer's default state.
+    running viewer over its control API (:mod:`experiments.viewer_control`), so a file
+    opens playing.
     """
     return "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters
 

@@ -12,22 +12,22 @@ arrives as a file, not as a "Live" stream into an already running viewer. ``--we
 serves the same file to rerun's web viewer (``rerun --serve-web``) for a remote machine.
 
 The file opens paused at its start. Up to rerun 0.44 the blueprint says so; from 0.45 a
-blueprint holds no play state, so with rerun 0.46's viewer control API (``rerun.Viewer``)
-the new viewer is started on a free port (``rerun --port P FILE``) and paused over it.
+blueprint holds no play state, so the new viewer is started on a free local port
+(``rerun --port P --bind 127.0.0.1 FILE``) and paused over rerun's viewer control API
+(:mod:`experiments.viewer_control`).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
 import threading
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +35,7 @@ from typing import Any
 
 from boxpush.errors import InputError, Typed
 
+from . import viewer_control
 from .runfiles import RECORDING, SUMMARY
 
 USAGE = """\
@@ -186,78 +187,76 @@ def viewer_command(path: Path, *, web: bool = False, web_port: int = 9090,
                    grpc_port: int = 9876, control_port: int | None = None) -> list[str]:
     """The rerun command that shows ``path``: a new native viewer, or the web viewer.
 
-    With ``control_port`` (a free port) the new viewer listens there, for
-    :func:`pause_at_start` (rerun refuses ``--new`` together with ``--port``).
+    With ``control_port`` (a free port) the new viewer listens there, on the local address
+    only, for :mod:`viewer_control` (rerun refuses ``--new`` together with ``--port``).
     """
     base = [sys.executable, "-m", "rerun"]
     if web:
         return base + ["--serve-web", "--web-viewer-port", str(web_port), "--port",
                        str(grpc_port), str(path)]
     if control_port is not None:
-        return base + ["--port", str(control_port), str(path)]
+        return base + ["--port", str(control_port), "--bind", viewer_control.HOST, str(path)]
     return base + ["--new", str(path)]
-
-
-def viewer_needs_pausing() -> bool:
-    """Whether the file would open playing and this rerun can pause it (rerun >= 0.46).
-
-    rerun 0.38-0.44 open it paused by the blueprint; 0.45 can do neither (it plays).
-    """
-    import rerun as rr
-
-    from .recording import blueprint_holds_play_state
-
-    return not blueprint_holds_play_state() and hasattr(rr, "Viewer")
-
-
-def free_port() -> int:
-    """A TCP port nobody listens on now (the OS's pick)."""
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def pause_at_start(port: int, stop: threading.Event, timeout_s: float = 60.0) -> bool:
-    """Pause the viewer on ``port`` at the start of its recording's ``evaluations`` timeline.
-
-    Waits (until ``stop`` is set or ``timeout_s``) for the viewer to listen and to have
-    loaded the file; True once paused. rerun >= 0.46 (``rerun.Viewer``); False before.
-    """
-    import rerun as rr
-
-    from .recording import EVAL_TIMELINE
-
-    if not hasattr(rr, "Viewer"):
-        return False
-    deadline = time.monotonic() + timeout_s
-    viewer = None
-    while not stop.is_set() and time.monotonic() < deadline:
-        try:
-            viewer = viewer or rr.Viewer.connect(f"rerun+http://127.0.0.1:{port}/proxy")
-            state = viewer.get_state()
-            starts = [t.start for r in state.recordings for t in r.timelines
-                      if t.name == EVAL_TIMELINE and t.start is not None]
-            if starts and not state.loading:
-                viewer.set_time(EVAL_TIMELINE, sequence=min(starts), play_state="paused")
-                return True
-        except (OSError, RuntimeError):  # ConnectionError: the viewer is not listening yet
-            pass
-        stop.wait(0.2)
-    return False
 
 
 def _pause_quietly(port: int, stop: threading.Event) -> None:
     # a viewer that cannot be paused still shows the file (playing): one line, no traceback
     try:
-        paused = pause_at_start(port, stop)
+        paused = viewer_control.place_cursor(port, stop)
     except Exception as exc:  # noqa: BLE001 - a background nicety must not raise
-        paused = False
-        reason = f"{type(exc).__name__}: {exc}"
+        paused, reason = False, f": {type(exc).__name__}: {exc}"
     else:
-        reason = "the viewer did not answer"
+        reason = " within 60 s"
     if not paused and not stop.is_set():
-        print(f"note: could not pause the viewer at the start ({reason}); it plays",
+        print(f"note: could not pause the viewer at the start{reason}; it plays",
               file=sys.stderr)
+
+
+def end_viewer(proc: subprocess.Popen) -> None:
+    """End the viewer: its whole process group (``python -m rerun`` starts the viewer binary
+    as a child, which outlives its parent when only the parent is killed)."""
+    if proc.poll() is None:
+        try:
+            os.killpg(proc.pid, signal.SIGTERM)
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    proc.wait()
+
+
+def show(cmd: list[str], *, control_port: int | None = None,
+         fallback: list[str] | None = None) -> int:
+    """Run the viewer until it is closed; the viewer's exit code (130 on Ctrl-C or SIGTERM).
+
+    The viewer runs in its own session, so a Ctrl-C reaches this process only, which ends
+    the viewer's process group. With ``control_port`` the viewer is paused at the start
+    once it listens; a viewer that cannot listen there (the port taken after all) exits at
+    once, and ``fallback`` (``rerun --new``) is started instead, unpaused.
+    """
+    stop = threading.Event()
+    proc: subprocess.Popen | None = None
+    try:
+        proc = subprocess.Popen(cmd, start_new_session=True)
+        if control_port is not None:
+            try:
+                code = proc.wait(timeout=2.0)
+            except subprocess.TimeoutExpired:
+                threading.Thread(target=_pause_quietly, args=(control_port, stop),
+                                 daemon=True).start()
+            else:
+                if code != 0 and fallback is not None:
+                    print(f"note: the viewer could not listen on port {control_port} (exit "
+                          f"{code}); starting one with --new, which plays", file=sys.stderr)
+                    proc = subprocess.Popen(fallback, start_new_session=True)
+        return proc.wait()
+    except KeyboardInterrupt:
+        if proc is not None:
+            end_viewer(proc)
+        return 130
+    finally:
+        stop.set()
 
 
 def parse(argv: Sequence[str]) -> argparse.Namespace:
@@ -313,7 +312,24 @@ def plan_view(args: argparse.Namespace) -> tuple[list[Run], Path | None]:
 
 
 def main(argv: Sequence[str]) -> int:
-    """Open the viewer; bad input: one line ``error: ...`` on stderr, exit code 2."""
+    """Open the viewer; bad input: one line ``error: ...`` on stderr, exit code 2.
+
+    Ctrl-C (or SIGTERM) ends the viewer and removes the temporary file: exit 130, and one
+    line ``interrupted`` when it came before the viewer was up.
+    """
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("interrupted: no viewer was started", file=sys.stderr)
+        return 130
+    finally:
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: Sequence[str]) -> int:
     try:
         args = parse(argv)
         if args.help:
@@ -334,8 +350,13 @@ def main(argv: Sequence[str]) -> int:
         if single is not None:
             target = single
             if args.save:
-                Path(args.save).write_bytes(single.read_bytes())
                 target = Path(args.save)
+                part = target.with_name(target.name + ".part")  # never a half-copied file
+                try:
+                    part.write_bytes(single.read_bytes())
+                    os.replace(part, target)
+                finally:
+                    part.unlink(missing_ok=True)
         else:
             name = "_vs_".join(_part(r.name) for r in runs)
             target = Path(args.save) if args.save else Path(tmp) / f"{name}.rrd"
@@ -344,26 +365,15 @@ def main(argv: Sequence[str]) -> int:
         if args.save:
             print(f"wrote {target} ({shown})")
             return 0
-        control_port = free_port() if not args.web and viewer_needs_pausing() else None
+        control_port = (viewer_control.free_port()
+                        if not args.web and viewer_control.needs_pausing() else None)
         cmd = viewer_command(target, web=args.web, web_port=web_port, grpc_port=grpc_port,
                              control_port=control_port)
         print(f"showing {shown}" + (f"; web viewer on port {web_port}, data on port "
                                     f"{grpc_port} (forward both; Ctrl-C stops)" if args.web
                                     else ""), file=sys.stderr)
-        stop = threading.Event()
-        if control_port is not None:
-            threading.Thread(target=_pause_quietly, args=(control_port, stop),
-                             daemon=True).start()
-        # a SIGTERM ends like Ctrl-C: the viewer is killed and the temporary file removed
-        previous = signal.signal(signal.SIGTERM, _terminate)
-        try:
-            # wait: the temporary file must outlive the viewer that reads it
-            return subprocess.run(cmd, check=False).returncode
-        except KeyboardInterrupt:
-            return 130
-        finally:
-            stop.set()
-            signal.signal(signal.SIGTERM, previous)
+        # wait: the temporary file must outlive the viewer that reads it
+        return show(cmd, control_port=control_port, fallback=viewer_command(target))
 
 
 def _terminate(signum: int, frame: Any) -> None:

@@ -1,0 +1,94 @@
+"""Placing a running rerun viewer's time cursor over rerun's viewer control API (0.45+).
+
+Up to rerun 0.44 a recording's blueprint holds the time panel's play state, so a file opens
+paused. rerun 0.45 dropped it from blueprints; there a file opens playing unless a client
+pauses the viewer: ``rerun.experimental.ViewerClient`` up to 0.45, ``rerun.Viewer`` from
+0.46 (the same methods). ``view`` pauses its viewer at the start; the screenshots script
+puts a headless viewer at each shot's time.
+"""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+from typing import Any
+
+HOST = "127.0.0.1"  # the viewer is started with --bind HOST: its control API stays local
+
+
+_METHODS = ("connect", "get_state", "set_time", "save_screenshot")  # the ones used here
+
+
+def client_class() -> Any | None:
+    """rerun's viewer control client class, or None where this rerun has none with the
+    methods used here (older releases' experimental ``ViewerClient`` has others)."""
+    import rerun as rr
+
+    for cls in (getattr(rr, "Viewer", None),
+                getattr(getattr(rr, "experimental", None), "ViewerClient", None)):
+        if cls is not None and all(hasattr(cls, m) for m in _METHODS):
+            return cls
+    return None
+
+
+def needs_pausing() -> bool:
+    """Whether a file would open playing (rerun >= 0.45) and a client can pause it."""
+    from .recording import blueprint_holds_play_state
+
+    return not blueprint_holds_play_state() and client_class() is not None
+
+
+def free_port() -> int:
+    """A TCP port nobody listens on at ``HOST`` now (the OS's pick)."""
+    with socket.socket() as s:
+        s.bind((HOST, 0))
+        return int(s.getsockname()[1])
+
+
+def url(port: int) -> str:
+    return f"rerun+http://{HOST}:{port}/proxy"
+
+
+def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
+                 timeout_s: float = 60.0) -> bool:
+    """Pause the viewer on ``port`` at ``at`` on the ``evaluations`` timeline (None: its start).
+
+    Retries until the viewer listens and shows a recording with that timeline, until
+    ``stop`` is set or ``timeout_s`` has passed; True once placed. A viewer that accepts
+    a connection and never answers blocks one call for longer (rerun's own limit, 15 s or
+    more): :func:`place_cursor_within` bounds the wait.
+    """
+    from .recording import EVAL_TIMELINE
+
+    client = client_class()
+    if client is None:
+        return False
+    deadline = time.monotonic() + timeout_s
+    viewer = None
+    while not stop.is_set() and time.monotonic() < deadline:
+        try:
+            viewer = viewer or client.connect(url(port))
+            starts = [t.start for r in viewer.get_state().recordings for t in r.timelines
+                      if t.name == EVAL_TIMELINE and t.start is not None]
+            if starts:
+                viewer.set_time(EVAL_TIMELINE, sequence=min(starts) if at is None else at,
+                                play_state="paused")
+                return True
+        except (OSError, RuntimeError):  # ConnectionError: the viewer is not listening yet
+            pass
+        stop.wait(0.2)
+    return False
+
+
+def place_cursor_within(port: int, *, at: int | None = None, timeout_s: float = 60.0) -> bool:
+    """:func:`place_cursor` on a worker thread, given up after ``timeout_s`` in any case."""
+    stop = threading.Event()
+    placed: list[bool] = []
+    worker = threading.Thread(
+        target=lambda: placed.append(place_cursor(port, stop, at=at, timeout_s=timeout_s)),
+        daemon=True)
+    worker.start()
+    worker.join(timeout_s + 1.0)
+    stop.set()
+    return bool(placed and placed[0])
