@@ -342,26 +342,46 @@ def test_a_taken_control_port_falls_back_to_a_new_viewer_in_one_line(sweep, monk
     port = taken.getsockname()[1]
     monkeypatch.setattr(viewer_control, "free_port", lambda: port)
     command = view.viewer_command
-    started: list[list[str]] = []
+    sleeper = [sys.executable, "-c", "import time; time.sleep(60)"]
 
-    def headless(*a, **k):
-        cmd = command(*a, **k)
-        started.append(cmd)
-        return cmd[:3] + ["--headless"] + cmd[3:]
+    def commands(*a, control_port=None, **k):
+        # the real rerun on the taken port; a stand-in for the fallback viewer (a real one
+        # would need a window, or could crash on a loaded machine)
+        cmd = command(*a, control_port=control_port, **k)
+        return cmd[:3] + ["--headless"] + cmd[3:] if control_port else sleeper + cmd[-1:]
 
-    monkeypatch.setattr(view, "viewer_command", headless)
-    timer = threading.Timer(8.0, lambda: os.kill(os.getpid(), signal.SIGTERM))
-    timer.start()
+    monkeypatch.setattr(view, "viewer_command", commands)
+    real_popen = subprocess.Popen
+    launched: list[subprocess.Popen] = []
+
+    def popen(cmd, **kw):
+        launched.append(real_popen(cmd, **kw))
+        return launched[-1]
+
+    monkeypatch.setattr(view.subprocess, "Popen", popen)
+    returned = threading.Event()
+
+    def interrupt_once_the_fallback_runs():
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and len(launched) < 2:
+            time.sleep(0.1)
+        time.sleep(0.5)
+        if not returned.is_set():
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=interrupt_once_the_fallback_runs, daemon=True).start()
     try:
         code = view.main([str(sweep / "map2_nsga2_seed0")])
     finally:
-        timer.cancel()
+        returned.set()
         taken.close()
     err = capsys.readouterr().err
     assert code == 130
+    assert [p.args[:2] for p in launched] == [[sys.executable, "-m"], sleeper[:2]]
+    assert launched[0].returncode != 0  # rerun could not listen on the taken port
+    assert launched[1].poll() is not None  # the fallback ended with view
     assert f"note: the viewer could not listen on port {port}" in err, err
     assert err.count("note:") == 1 and "Traceback" not in err
-    assert "--new" in started[-1]  # the fallback
 
 
 @pytest.mark.slow

@@ -199,10 +199,10 @@ def viewer_command(path: Path, *, web: bool = False, web_port: int = 9090,
     return base + ["--new", str(path)]
 
 
-def _pause_quietly(port: int, stop: threading.Event) -> None:
+def _pause_quietly(port: int, stop: threading.Event, answered: threading.Event) -> None:
     # a viewer that cannot be paused still shows the file (playing): one line, no traceback
     try:
-        paused = viewer_control.place_cursor(port, stop)
+        paused = viewer_control.place_cursor(port, stop, answered=answered)
     except Exception as exc:  # noqa: BLE001 - a background nicety must not raise
         paused, reason = False, f": {type(exc).__name__}: {exc}"
     else:
@@ -232,25 +232,24 @@ def show(cmd: list[str], *, control_port: int | None = None,
 
     The viewer runs in its own session, so a Ctrl-C reaches this process only, which ends
     the viewer's process group. With ``control_port`` the viewer is paused at the start
-    once it listens; a viewer that cannot listen there (the port taken after all) exits at
-    once, and ``fallback`` (``rerun --new``) is started instead, unpaused.
+    once it listens. A viewer that fails without ever answering there (the port taken
+    after all) is replaced by ``fallback`` (``rerun --new``), unpaused, with one line.
     """
-    stop = threading.Event()
+    stop, answered = threading.Event(), threading.Event()
     proc: subprocess.Popen | None = None
     try:
         proc = subprocess.Popen(cmd, start_new_session=True)
         if control_port is not None:
-            try:
-                code = proc.wait(timeout=2.0)
-            except subprocess.TimeoutExpired:
-                threading.Thread(target=_pause_quietly, args=(control_port, stop),
-                                 daemon=True).start()
-            else:
-                if code != 0 and fallback is not None:
-                    print(f"note: the viewer could not listen on port {control_port} (exit "
-                          f"{code}); starting one with --new, which plays", file=sys.stderr)
-                    proc = subprocess.Popen(fallback, start_new_session=True)
-        return proc.wait()
+            threading.Thread(target=_pause_quietly, args=(control_port, stop, answered),
+                             daemon=True).start()
+        code = proc.wait()
+        if control_port is not None and code != 0 and not answered.is_set() and fallback:
+            stop.set()  # the pausing thread gives up silently
+            print(f"note: the viewer could not listen on port {control_port} (exit {code}); "
+                  "starting one with --new, which plays", file=sys.stderr)
+            proc = subprocess.Popen(fallback, start_new_session=True)
+            code = proc.wait()
+        return code
     except KeyboardInterrupt:
         if proc is not None:
             end_viewer(proc)

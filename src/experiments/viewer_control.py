@@ -25,11 +25,14 @@ def client_class() -> Any | None:
     methods used here (older releases' experimental ``ViewerClient`` has others)."""
     import rerun as rr
 
-    for cls in (getattr(rr, "Viewer", None),
-                getattr(getattr(rr, "experimental", None), "ViewerClient", None)):
-        if cls is not None and all(hasattr(cls, m) for m in _METHODS):
-            return cls
-    return None
+    def usable(cls: Any) -> bool:
+        return cls is not None and all(hasattr(cls, m) for m in _METHODS)
+
+    if usable(getattr(rr, "Viewer", None)):
+        return rr.Viewer
+    # only where there is no rerun.Viewer: 0.46 deprecates the experimental name
+    experimental = getattr(getattr(rr, "experimental", None), "ViewerClient", None)
+    return experimental if usable(experimental) else None
 
 
 def needs_pausing() -> bool:
@@ -51,13 +54,14 @@ def url(port: int) -> str:
 
 
 def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
-                 timeout_s: float = 60.0) -> bool:
+                 timeout_s: float = 60.0, answered: threading.Event | None = None) -> bool:
     """Pause the viewer on ``port`` at ``at`` on the ``evaluations`` timeline (None: its start).
 
     Retries until the viewer listens and shows a recording with that timeline, until
-    ``stop`` is set or ``timeout_s`` has passed; True once placed. A viewer that accepts
-    a connection and never answers blocks one call for longer (rerun's own limit, 15 s or
-    more): :func:`place_cursor_within` bounds the wait.
+    ``stop`` is set or ``timeout_s`` has passed; True once placed. ``answered`` is set once
+    the viewer has answered at all. A viewer that accepts a connection and never answers
+    blocks one call for longer (rerun's own limit, 15 s or more):
+    :func:`place_cursor_within` bounds the wait.
     """
     from .recording import EVAL_TIMELINE
 
@@ -69,7 +73,10 @@ def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
     while not stop.is_set() and time.monotonic() < deadline:
         try:
             viewer = viewer or client.connect(url(port))
-            starts = [t.start for r in viewer.get_state().recordings for t in r.timelines
+            state = viewer.get_state()
+            if answered is not None:
+                answered.set()
+            starts = [t.start for r in state.recordings for t in r.timelines
                       if t.name == EVAL_TIMELINE and t.start is not None]
             if starts:
                 viewer.set_time(EVAL_TIMELINE, sequence=min(starts) if at is None else at,
