@@ -35,6 +35,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -143,11 +144,22 @@ def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
         if not viewer_control.place_cursor_within(port, at=at, timeout_s=120):
             return f"the viewer did not show {rrd.name} within 120 s"
         time.sleep(1.0)  # a frame or two drawn at the new time
-        viewer_control.client_class().connect(viewer_control.url(port)).save_screenshot(
-            str(png))
-        return None
-    except (OSError, RuntimeError) as exc:  # the viewer crashed or timed out
-        return f"{type(exc).__name__}: {exc}"
+        failed: list[BaseException] = []
+
+        def save() -> None:
+            try:
+                viewer_control.client_class().connect(viewer_control.url(port)).save_screenshot(
+                    str(png))
+            except (OSError, RuntimeError) as exc:  # the viewer crashed or timed out
+                failed.append(exc)
+
+        # a viewer that stalls could block the call for good: the shot is given up instead
+        saver = threading.Thread(target=save, daemon=True)
+        saver.start()
+        saver.join(60.0)
+        if saver.is_alive():
+            return "the viewer did not save the screenshot within 60 s"
+        return f"{type(failed[0]).__name__}: {failed[0]}" if failed else None
     finally:
         view.end_viewer(proc)
 

@@ -9,6 +9,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -144,7 +145,7 @@ class FakeViewer:
     """Stands in for subprocess.Popen: a viewer that is closed at once, exit 0."""
 
     def __init__(self, cmd, on_start=None, **kwargs):
-        self.args, self.pid = cmd, -1
+        self.args, self.pid = cmd, 0  # not a process: end_viewer leaves it alone
         assert kwargs.get("start_new_session"), "the viewer must run in its own session"
         if on_start is not None:
             on_start(cmd)
@@ -238,9 +239,13 @@ def test_pausing_gives_up_quietly_when_no_viewer_listens():
     t0 = time.monotonic()
     assert viewer_control.place_cursor(viewer_control.free_port(), stop, timeout_s=30) is False
     assert time.monotonic() - t0 < 2
-    t0 = time.monotonic()  # bounded even where a call would block
-    assert viewer_control.place_cursor_within(viewer_control.free_port(), timeout_s=0.5) is False
-    assert time.monotonic() - t0 < 5
+    # bounded even where a call blocks: a socket that accepts and never answers
+    with socket.socket() as mute:
+        mute.bind((viewer_control.HOST, 0))
+        mute.listen()
+        t0 = time.monotonic()
+        assert viewer_control.place_cursor_within(mute.getsockname()[1], timeout_s=1.0) is False
+        assert time.monotonic() - t0 < 5
 
 
 def _client():
@@ -314,10 +319,15 @@ def test_view_pauses_its_viewer_and_a_sigterm_ends_the_viewer(sweep, monkeypatch
 
     watcher = threading.Thread(target=watch, daemon=True)
     watcher.start()
+    # whatever the watcher does (a control call can block): view.main ends within 90 s
+    backstop = threading.Timer(90.0, lambda: returned.is_set() or os.kill(os.getpid(),
+                                                                           signal.SIGTERM))
+    backstop.start()
     try:
         code = view.main([str(sweep / "map2_nsga2_seed0")])
     finally:
         returned.set()
+        backstop.cancel()
     watcher.join(10)
     assert code == 130
     timeline, now, start = seen["cursor"]
@@ -382,6 +392,84 @@ def test_a_taken_control_port_falls_back_to_a_new_viewer_in_one_line(sweep, monk
     assert launched[1].poll() is not None  # the fallback ended with view
     assert f"note: the viewer could not listen on port {port}" in err, err
     assert err.count("note:") == 1 and "Traceback" not in err
+
+
+def _group_alive(pgid: int) -> bool:
+    """A running (not zombie) process in group ``pgid``, by psutil (independent of view)."""
+    psutil = pytest.importorskip("psutil")
+    for p in psutil.process_iter(["status"]):
+        try:
+            if os.getpgid(p.pid) == pgid and p.info["status"] != psutil.STATUS_ZOMBIE:
+                return True
+        except (ProcessLookupError, psutil.Error):
+            pass
+    return False
+
+
+@pytest.mark.parametrize("script", [
+    "sleep 60 & exit 0",        # the wrapper has gone, its child (the viewer binary) lives on
+    "trap '' TERM; sleep 60",   # a viewer that ignores SIGTERM: SIGKILL after the timeout
+])
+def test_end_viewer_ends_the_whole_group(script):
+    proc = subprocess.Popen(["sh", "-c", script], start_new_session=True)
+    time.sleep(0.3)
+    assert _group_alive(proc.pid)
+    t0 = time.monotonic()
+    view.end_viewer(proc, timeout_s=0.5)
+    assert not _group_alive(proc.pid) and proc.returncode is not None
+    assert time.monotonic() - t0 < 5
+
+
+def test_a_closed_terminal_ends_the_viewer_too(sweep, monkeypatch):
+    # SIGHUP: the viewer has its own session, so only view gets it and must pass it on
+    real_popen = subprocess.Popen
+    launched: list[subprocess.Popen] = []
+
+    def popen(cmd, **kw):
+        launched.append(real_popen(["sleep", "60"], **kw))
+        return launched[-1]
+
+    monkeypatch.setattr(view.subprocess, "Popen", popen)
+    monkeypatch.setattr(viewer_control, "needs_pausing", lambda: False)
+    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGHUP))
+    timer.start()
+    try:
+        assert view.main([str(sweep / "map2_nsga2_seed0")]) == 130
+    finally:
+        timer.cancel()
+    (proc,) = launched
+    assert not _group_alive(proc.pid)
+    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL  # restored
+
+
+def test_ctrl_c_before_the_viewer_is_one_line_and_leaves_no_file(sweep, tmp_path, monkeypatch,
+                                                                  capsys):
+    def interrupted(runs, out, **kw):
+        out.write_bytes(b"half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(view, "combine", interrupted)
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
+    assert view.main([str(sweep), "--seed", "0"]) == 130
+    err = capsys.readouterr().err
+    assert err == "interrupted: no viewer was started\n"
+    assert not list(Path(tempfile.gettempdir()).glob("boxpush-view-*/*half*"))
+
+
+def test_a_save_that_cannot_be_written_is_one_line_exit_2(sweep, tmp_path, monkeypatch, capsys):
+    def refuse(self, path, *a, **k):  # rerun's own error, as for a read-only folder
+        raise RuntimeError(f"Failed to create file: Permission denied (os error 13), path: {path}")
+
+    monkeypatch.setattr(rr.RecordingStream, "save", refuse)
+    out = tmp_path / "cmp.rrd"
+    assert view.main([str(sweep), "--seed", "0", "--save", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --save={out}: cannot write the recording") and \
+        err.count("\n") == 1 and "Traceback" not in err
+    assert not out.exists()
+    (tmp_path / "dir.rrd").mkdir()  # a folder where the file should go
+    assert view.main([str(sweep), "--save", str(tmp_path / "dir.rrd")]) == 2
+    assert "must be a .rrd file" in capsys.readouterr().err
 
 
 @pytest.mark.slow

@@ -24,10 +24,12 @@ import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
 import threading
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -164,7 +166,10 @@ def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
     rec = rr.RecordingStream(application_id="boxpush", recording_id=recording_id)
     try:
         rr.set_log_time_enabled(False, recording=rec)
-        rec.save(out)
+        try:
+            rec.save(out)
+        except RuntimeError as exc:  # rerun's own error for a file it cannot create
+            raise OSError(f"rerun cannot create {out}: {exc}") from exc
         rec.send_blueprint(combined_blueprint(runs, play_state), make_active=True,
                            make_default=True)
         rec.send_recording_name(" vs ".join(r.name for r in runs))
@@ -212,18 +217,68 @@ def _pause_quietly(port: int, stop: threading.Event, answered: threading.Event) 
               file=sys.stderr)
 
 
-def end_viewer(proc: subprocess.Popen) -> None:
-    """End the viewer: its whole process group (``python -m rerun`` starts the viewer binary
-    as a child, which outlives its parent when only the parent is killed)."""
-    if proc.poll() is None:
+def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
+    """End the viewer's whole process group and wait until it is gone.
+
+    ``python -m rerun`` runs the viewer binary as a child, which outlives the wrapper when
+    only the wrapper is killed (or has died), so the group is signalled in any case:
+    SIGTERM, then SIGKILL after ``timeout_s``. Further Ctrl-Cs and SIGTERMs wait.
+    """
+    if proc.pid <= 0:  # a stand-in, not a process (killpg(0) would signal our own group)
+        return
+    in_main_thread = threading.current_thread() is threading.main_thread()
+    held = ({sig: signal.signal(sig, signal.SIG_IGN) for sig in _ENDING_SIGNALS}
+            if in_main_thread else {})
+    try:
+        for sig in (signal.SIGTERM, signal.SIGKILL):
+            try:
+                os.killpg(proc.pid, sig)
+            except ProcessLookupError:
+                break  # the group is gone
+            deadline = time.monotonic() + timeout_s
+            while time.monotonic() < deadline:
+                proc.poll()  # reap the wrapper, so the group can empty
+                if not _group_running(proc.pid):
+                    break
+                time.sleep(0.05)
+            else:
+                continue  # still there: SIGKILL
+            break
+        proc.wait()
+    finally:
+        for sig, previous in held.items():
+            signal.signal(sig, previous)
+
+
+def _group_running(pgid: int) -> bool:
+    """Whether a process of group ``pgid`` still runs. Zombies do not count: an orphaned
+    viewer binary is reaped by init, which in a container may never happen."""
+    procfs = Path("/proc")
+    if not (procfs / "self" / "stat").is_file():  # no procfs: any member, zombie or not
         try:
-            os.killpg(proc.pid, signal.SIGTERM)
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+            os.killpg(pgid, 0)
         except ProcessLookupError:
-            pass
-    proc.wait()
+            return False
+        return True
+    for stat in procfs.glob("[0-9]*/stat"):
+        try:  # "pid (comm) state ppid pgrp ...": comm may hold spaces and parentheses
+            state, _, pgrp = stat.read_text().rsplit(")", 1)[1].split()[:3]
+        except (OSError, IndexError):
+            continue  # the process ended while we looked
+        if int(pgrp) == pgid and state != "Z":
+            return True
+    return False
+
+
+def _bindable(port: int) -> bool:
+    """Whether ``port`` is free at the viewer's address (a viewer that failed on a free port
+    failed for another reason, e.g. no display, and a second one would fail alike)."""
+    try:
+        with socket.socket() as s:
+            s.bind((viewer_control.HOST, port))
+        return True
+    except OSError:
+        return False
 
 
 def show(cmd: list[str], *, control_port: int | None = None,
@@ -243,7 +298,8 @@ def show(cmd: list[str], *, control_port: int | None = None,
             threading.Thread(target=_pause_quietly, args=(control_port, stop, answered),
                              daemon=True).start()
         code = proc.wait()
-        if control_port is not None and code != 0 and not answered.is_set() and fallback:
+        if (control_port is not None and code != 0 and not answered.is_set() and fallback
+                and not _bindable(control_port)):
             stop.set()  # the pausing thread gives up silently
             print(f"note: the viewer could not listen on port {control_port} (exit {code}); "
                   "starting one with --new, which plays", file=sys.stderr)
@@ -317,15 +373,18 @@ def main(argv: Sequence[str]) -> int:
     line ``interrupted`` when it came before the viewer was up.
     """
     in_main_thread = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _terminate) if in_main_thread else None
+    # SIGTERM and a closed terminal (SIGHUP: the viewer is in its own session and would not
+    # get it) end like Ctrl-C: the viewer is ended and the temporary file removed
+    previous = ({sig: signal.signal(sig, _terminate) for sig in _ENDING_SIGNALS}
+                if in_main_thread else {})
     try:
         return _main(argv)
     except KeyboardInterrupt:
         print("interrupted: no viewer was started", file=sys.stderr)
         return 130
     finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _main(argv: Sequence[str]) -> int:
@@ -339,27 +398,21 @@ def _main(argv: Sequence[str]) -> int:
         runs, single = plan_view(args)
         if args.save:
             save = Path(args.save)
-            if save.suffix != ".rrd" or not save.parent.is_dir():
+            if (save.suffix != ".rrd" or not save.parent.is_dir()
+                    or (save.exists() and not save.is_file())):
                 raise InputError("--save", Typed(args.save), "must be a .rrd file in an "
                                  "existing directory")
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     with tempfile.TemporaryDirectory(prefix="boxpush-view-") as tmp:
-        if single is not None:
-            target = single
-            if args.save:
-                target = Path(args.save)
-                part = target.with_name(target.name + ".part")  # never a half-copied file
-                try:
-                    part.write_bytes(single.read_bytes())
-                    os.replace(part, target)
-                finally:
-                    part.unlink(missing_ok=True)
-        else:
-            name = "_vs_".join(_part(r.name) for r in runs)
-            target = Path(args.save) if args.save else Path(tmp) / f"{name}.rrd"
-            combine(runs, target, recording_id=f"view_{name}")
+        try:
+            target = _write(runs, single, Path(args.save) if args.save else None, Path(tmp))
+        except OSError as exc:  # e.g. a read-only folder for --save
+            where = f"--save={args.save}" if args.save else f"temporary folder {tmp}"
+            print(f"error: {where}: cannot write the recording ({exc.strerror or exc})",
+                  file=sys.stderr)
+            return 2
         shown = ", ".join(r.name for r in runs) if runs else str(single)
         if args.save:
             print(f"wrote {target} ({shown})")
@@ -373,6 +426,27 @@ def _main(argv: Sequence[str]) -> int:
                                     else ""), file=sys.stderr)
         # wait: the temporary file must outlive the viewer that reads it
         return show(cmd, control_port=control_port, fallback=viewer_command(target))
+
+
+def _write(runs: Sequence[Run], single: Path | None, save: Path | None, tmp: Path) -> Path:
+    """The file to show: one run's own recording (copied to ``save``), or the runs combined."""
+    if single is not None:
+        if save is None:
+            return single
+        part = save.with_name(save.name + ".part")  # never a half-copied file
+        try:
+            part.write_bytes(single.read_bytes())
+            os.replace(part, save)
+        finally:
+            part.unlink(missing_ok=True)
+        return save
+    name = "_vs_".join(_part(r.name) for r in runs)
+    target = save or tmp / f"{name}.rrd"
+    combine(runs, target, recording_id=f"view_{name}")
+    return target
+
+
+_ENDING_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def _terminate(signum: int, frame: Any) -> None:

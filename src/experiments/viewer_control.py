@@ -60,7 +60,7 @@ def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
     Retries until the viewer listens and shows a recording with that timeline, until
     ``stop`` is set or ``timeout_s`` has passed; True once placed. ``answered`` is set once
     the viewer has answered at all. A viewer that accepts a connection and never answers
-    blocks one call for longer (rerun's own limit, 15 s or more):
+    blocks a call for good (measured: still blocked after 120 s):
     :func:`place_cursor_within` bounds the wait.
     """
     from .recording import EVAL_TIMELINE
