@@ -150,7 +150,7 @@ def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
             try:
                 viewer_control.client_class().connect(viewer_control.url(port)).save_screenshot(
                     str(png))
-            except (OSError, RuntimeError) as exc:  # the viewer crashed or timed out
+            except Exception as exc:  # noqa: BLE001 - the viewer crashed, timed out, ...
                 failed.append(exc)
 
         # a viewer that stalls could block the call for good: the shot is given up instead
@@ -161,7 +161,8 @@ def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
             return "the viewer did not save the screenshot within 60 s"
         return f"{type(failed[0]).__name__}: {failed[0]}" if failed else None
     finally:
-        view.end_viewer(proc)
+        if view.end_viewer(proc):  # a Ctrl-C while the viewer was being ended
+            raise KeyboardInterrupt
 
 
 def check(png: Path) -> str | None:

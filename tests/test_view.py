@@ -9,7 +9,6 @@ import signal
 import socket
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -431,21 +430,40 @@ def test_a_closed_terminal_ends_the_viewer_too(sweep, monkeypatch):
 
     monkeypatch.setattr(view.subprocess, "Popen", popen)
     monkeypatch.setattr(viewer_control, "needs_pausing", lambda: False)
+    before = signal.signal(signal.SIGHUP, signal.SIG_DFL)  # as in a terminal (not nohup)
     timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGHUP))
     timer.start()
     try:
         assert view.main([str(sweep / "map2_nsga2_seed0")]) == 130
+        assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL  # restored
     finally:
         timer.cancel()
+        signal.signal(signal.SIGHUP, before)
     (proc,) = launched
     assert not _group_alive(proc.pid)
-    assert signal.getsignal(signal.SIGHUP) is signal.SIG_DFL  # restored
+
+
+def test_an_ignored_signal_stays_ignored(sweep, monkeypatch):
+    # under nohup SIGHUP is ignored: view must not make a hang-up end the viewer
+    monkeypatch.setattr(view.subprocess, "Popen", lambda cmd, **kw: FakeViewer(cmd, **kw))
+    seen = {}
+    monkeypatch.setattr(view, "show", lambda *a, **k: seen.setdefault(
+        "hup", signal.getsignal(signal.SIGHUP)) and 0)
+    before = signal.signal(signal.SIGHUP, signal.SIG_IGN)
+    try:
+        view.main([str(sweep / "map2_nsga2_seed0")])
+        assert seen["hup"] is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGHUP, before)
 
 
 def test_ctrl_c_before_the_viewer_is_one_line_and_leaves_no_file(sweep, tmp_path, monkeypatch,
                                                                   capsys):
+    written = []
+
     def interrupted(runs, out, **kw):
         out.write_bytes(b"half")
+        written.append(out)
         raise KeyboardInterrupt
 
     monkeypatch.setattr(view, "combine", interrupted)
@@ -453,7 +471,8 @@ def test_ctrl_c_before_the_viewer_is_one_line_and_leaves_no_file(sweep, tmp_path
     assert view.main([str(sweep), "--seed", "0"]) == 130
     err = capsys.readouterr().err
     assert err == "interrupted: no viewer was started\n"
-    assert not list(Path(tempfile.gettempdir()).glob("boxpush-view-*/*half*"))
+    (out,) = written
+    assert not out.exists() and not out.parent.exists()  # the temporary folder went too
 
 
 def test_a_save_that_cannot_be_written_is_one_line_exit_2(sweep, tmp_path, monkeypatch, capsys):

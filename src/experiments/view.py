@@ -217,18 +217,22 @@ def _pause_quietly(port: int, stop: threading.Event, answered: threading.Event) 
               file=sys.stderr)
 
 
-def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
+def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> bool:
     """End the viewer's whole process group and wait until it is gone.
 
     ``python -m rerun`` runs the viewer binary as a child, which outlives the wrapper when
-    only the wrapper is killed (or has died), so the group is signalled in any case:
-    SIGTERM, then SIGKILL after ``timeout_s``. Further Ctrl-Cs and SIGTERMs wait.
+    only the wrapper is killed (or has died), so the group is signalled even after the
+    wrapper ended: SIGTERM, then SIGKILL after ``timeout_s``. A Ctrl-C, SIGTERM or SIGHUP
+    meanwhile does not cut this short; True when one came (the caller may stop too).
     """
     if proc.pid <= 0:  # a stand-in, not a process (killpg(0) would signal our own group)
-        return
+        return False
+    if proc.returncode is not None and not _group_running(proc.pid):
+        return False  # all gone already: the number may belong to another group by now
+    came: list[int] = []
     in_main_thread = threading.current_thread() is threading.main_thread()
-    held = ({sig: signal.signal(sig, signal.SIG_IGN) for sig in _ENDING_SIGNALS}
-            if in_main_thread else {})
+    held = ({sig: signal.signal(sig, lambda signum, frame: came.append(signum))
+             for sig in _ENDING_SIGNALS} if in_main_thread else {})
     try:
         for sig in (signal.SIGTERM, signal.SIGKILL):
             try:
@@ -248,6 +252,7 @@ def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> None:
     finally:
         for sig, previous in held.items():
             signal.signal(sig, previous)
+    return bool(came)
 
 
 def _group_running(pgid: int) -> bool:
@@ -375,8 +380,9 @@ def main(argv: Sequence[str]) -> int:
     in_main_thread = threading.current_thread() is threading.main_thread()
     # SIGTERM and a closed terminal (SIGHUP: the viewer is in its own session and would not
     # get it) end like Ctrl-C: the viewer is ended and the temporary file removed
-    previous = ({sig: signal.signal(sig, _terminate) for sig in _ENDING_SIGNALS}
-                if in_main_thread else {})
+    # (a signal the caller ignores, as under nohup or in a background job, stays ignored)
+    previous = ({sig: signal.signal(sig, _terminate) for sig in _ENDING_SIGNALS
+                 if signal.getsignal(sig) is not signal.SIG_IGN} if in_main_thread else {})
     try:
         return _main(argv)
     except KeyboardInterrupt:
