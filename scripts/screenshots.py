@@ -35,7 +35,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -135,8 +134,8 @@ def screenshot_headless(rrd: Path, png: Path, at: int | None) -> None:
 
 def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
     port = viewer_control.free_port()
-    cmd = [sys.executable, "-m", "rerun", "--headless", "--port", str(port), "--bind",
-           viewer_control.HOST, "--window-size", WINDOW, str(rrd)]
+    cmd = view.viewer_command(rrd, control_port=port,
+                              options=["--headless", "--window-size", WINDOW])
     env = {**os.environ, "RUST_LOG": "error"}  # no "headless viewer running" toast
     proc = subprocess.Popen(cmd, env=env, start_new_session=True, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
@@ -144,22 +143,15 @@ def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
         if not viewer_control.place_cursor_within(port, at=at, timeout_s=120):
             return f"the viewer did not show {rrd.name} within 120 s"
         time.sleep(1.0)  # a frame or two drawn at the new time
-        failed: list[BaseException] = []
-
-        def save() -> None:
-            try:
-                viewer_control.client_class().connect(viewer_control.url(port)).save_screenshot(
-                    str(png))
-            except Exception as exc:  # noqa: BLE001 - the viewer crashed, timed out, ...
-                failed.append(exc)
-
+        client = viewer_control.client_class()
         # a viewer that stalls could block the call for good: the shot is given up instead
-        saver = threading.Thread(target=save, daemon=True)
-        saver.start()
-        saver.join(60.0)
-        if saver.is_alive():
-            return "the viewer did not save the screenshot within 60 s"
-        return f"{type(failed[0]).__name__}: {failed[0]}" if failed else None
+        viewer_control.call_within(
+            lambda: client.connect(viewer_control.url(port)).save_screenshot(str(png)), 60.0)
+        return None
+    except TimeoutError:
+        return "the viewer did not save the screenshot within 60 s"
+    except Exception as exc:  # noqa: BLE001 - the viewer crashed, or refused the call
+        return f"{type(exc).__name__}: {exc}"
     finally:
         if view.end_viewer(proc):  # a Ctrl-C while the viewer was being ended
             raise KeyboardInterrupt

@@ -295,8 +295,8 @@ def test_view_pauses_its_viewer_and_a_sigterm_ends_the_viewer(sweep, monkeypatch
     port = viewer_control.free_port()
     monkeypatch.setattr(viewer_control, "free_port", lambda: port)
     command = view.viewer_command
-    monkeypatch.setattr(view, "viewer_command", lambda *a, **k: (
-        lambda cmd: cmd[:3] + ["--headless"] + cmd[3:])(command(*a, **k)))
+    monkeypatch.setattr(view, "viewer_command",
+                        lambda *a, **k: command(*a, options=["--headless"], **k))
     seen: dict[str, object] = {}
     returned = threading.Event()
 
@@ -356,8 +356,9 @@ def test_a_taken_control_port_falls_back_to_a_new_viewer_in_one_line(sweep, monk
     def commands(*a, control_port=None, **k):
         # the real rerun on the taken port; a stand-in for the fallback viewer (a real one
         # would need a window, or could crash on a loaded machine)
-        cmd = command(*a, control_port=control_port, **k)
-        return cmd[:3] + ["--headless"] + cmd[3:] if control_port else sleeper + cmd[-1:]
+        if control_port is None:
+            return sleeper + [str(a[0])]
+        return command(*a, control_port=control_port, options=["--headless"], **k)
 
     monkeypatch.setattr(view, "viewer_command", commands)
     real_popen = subprocess.Popen

@@ -7,7 +7,7 @@ import contextlib
 import multiprocessing
 import signal
 import threading
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
 
 
@@ -85,3 +85,23 @@ def interrupts_outside_omegaconf() -> Iterator[None]:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old_alarm)
         signal.signal(signal.SIGINT, old_int)
+
+
+@contextlib.contextmanager
+def handled(signals: Sequence[int], handler: Callable[[int, FrameType | None], object]
+            ) -> Iterator[None]:
+    """``handler`` for ``signals`` inside the block, the previous handlers after it.
+
+    In the main thread only (Python delivers signals there; elsewhere this does nothing). A
+    signal the process ignores (nohup, a background job) stays ignored.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, handler) for sig in signals
+                if signal.getsignal(sig) is not signal.SIG_IGN}
+    try:
+        yield
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)

@@ -24,7 +24,6 @@ import json
 import os
 import re
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -38,7 +37,8 @@ from typing import Any
 from boxpush.errors import InputError, Typed
 
 from . import viewer_control
-from .runfiles import RECORDING, SUMMARY
+from .interrupts import handled
+from .runfiles import RECORDING, SUMMARY, atomic_write
 
 USAGE = """\
 usage: python -m experiments view DIR [--arena NAME] [--seed N] [--runs NAME,...]
@@ -189,13 +189,15 @@ def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
 
 
 def viewer_command(path: Path, *, web: bool = False, web_port: int = 9090,
-                   grpc_port: int = 9876, control_port: int | None = None) -> list[str]:
+                   grpc_port: int = 9876, control_port: int | None = None,
+                   options: Sequence[str] = ()) -> list[str]:
     """The rerun command that shows ``path``: a new native viewer, or the web viewer.
 
     With ``control_port`` (a free port) the new viewer listens there, on the local address
     only, for :mod:`viewer_control` (rerun refuses ``--new`` together with ``--port``).
+    ``options`` go to rerun as well (e.g. ``--headless``).
     """
-    base = [sys.executable, "-m", "rerun"]
+    base = [sys.executable, "-m", "rerun", *options]
     if web:
         return base + ["--serve-web", "--web-viewer-port", str(web_port), "--port",
                        str(grpc_port), str(path)]
@@ -211,7 +213,7 @@ def _pause_quietly(port: int, stop: threading.Event, answered: threading.Event) 
     except Exception as exc:  # noqa: BLE001 - a background nicety must not raise
         paused, reason = False, f": {type(exc).__name__}: {exc}"
     else:
-        reason = " within 60 s"
+        reason = f" within {viewer_control.PAUSE_TIMEOUT_S:g} s"
     if not paused and not stop.is_set():
         print(f"note: could not pause the viewer at the start{reason}; it plays",
               file=sys.stderr)
@@ -230,10 +232,7 @@ def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> bool:
     if proc.returncode is not None and not _group_running(proc.pid):
         return False  # all gone already: the number may belong to another group by now
     came: list[int] = []
-    in_main_thread = threading.current_thread() is threading.main_thread()
-    held = ({sig: signal.signal(sig, lambda signum, frame: came.append(signum))
-             for sig in _ENDING_SIGNALS} if in_main_thread else {})
-    try:
+    with handled(_ENDING_SIGNALS, lambda signum, frame: came.append(signum)):
         for sig in (signal.SIGTERM, signal.SIGKILL):
             try:
                 os.killpg(proc.pid, sig)
@@ -249,9 +248,6 @@ def end_viewer(proc: subprocess.Popen, timeout_s: float = 5.0) -> bool:
                 continue  # still there: SIGKILL
             break
         proc.wait()
-    finally:
-        for sig, previous in held.items():
-            signal.signal(sig, previous)
     return bool(came)
 
 
@@ -275,17 +271,6 @@ def _group_running(pgid: int) -> bool:
     return False
 
 
-def _bindable(port: int) -> bool:
-    """Whether ``port`` is free at the viewer's address (a viewer that failed on a free port
-    failed for another reason, e.g. no display, and a second one would fail alike)."""
-    try:
-        with socket.socket() as s:
-            s.bind((viewer_control.HOST, port))
-        return True
-    except OSError:
-        return False
-
-
 def show(cmd: list[str], *, control_port: int | None = None,
          fallback: list[str] | None = None) -> int:
     """Run the viewer until it is closed; the viewer's exit code (130 on Ctrl-C or SIGTERM).
@@ -304,7 +289,7 @@ def show(cmd: list[str], *, control_port: int | None = None,
                              daemon=True).start()
         code = proc.wait()
         if (control_port is not None and code != 0 and not answered.is_set() and fallback
-                and not _bindable(control_port)):
+                and not viewer_control.port_is_free(control_port)):
             stop.set()  # the pausing thread gives up silently
             print(f"note: the viewer could not listen on port {control_port} (exit {code}); "
                   "starting one with --new, which plays", file=sys.stderr)
@@ -377,20 +362,14 @@ def main(argv: Sequence[str]) -> int:
     Ctrl-C (or SIGTERM) ends the viewer and removes the temporary file: exit 130, and one
     line ``interrupted`` when it came before the viewer was up.
     """
-    in_main_thread = threading.current_thread() is threading.main_thread()
     # SIGTERM and a closed terminal (SIGHUP: the viewer is in its own session and would not
     # get it) end like Ctrl-C: the viewer is ended and the temporary file removed
-    # (a signal the caller ignores, as under nohup or in a background job, stays ignored)
-    previous = ({sig: signal.signal(sig, _terminate) for sig in _ENDING_SIGNALS
-                 if signal.getsignal(sig) is not signal.SIG_IGN} if in_main_thread else {})
     try:
-        return _main(argv)
+        with handled(_ENDING_SIGNALS, _terminate):
+            return _main(argv)
     except KeyboardInterrupt:
         print("interrupted: no viewer was started", file=sys.stderr)
         return 130
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def _main(argv: Sequence[str]) -> int:
@@ -439,13 +418,7 @@ def _write(runs: Sequence[Run], single: Path | None, save: Path | None, tmp: Pat
     if single is not None:
         if save is None:
             return single
-        part = save.with_name(save.name + ".part")  # never a half-copied file
-        try:
-            part.write_bytes(single.read_bytes())
-            os.replace(part, save)
-        finally:
-            part.unlink(missing_ok=True)
-        return save
+        return atomic_write(save, lambda tmp: tmp.write_bytes(single.read_bytes()))
     name = "_vs_".join(_part(r.name) for r in runs)
     target = save or tmp / f"{name}.rrd"
     combine(runs, target, recording_id=f"view_{name}")

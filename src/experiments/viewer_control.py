@@ -12,9 +12,13 @@ from __future__ import annotations
 import socket
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 HOST = "127.0.0.1"  # the viewer is started with --bind HOST: its control API stays local
+PAUSE_TIMEOUT_S = 60.0  # [s] how long a viewer may take to listen and show its file
+
+T = TypeVar("T")
 
 
 _METHODS = ("connect", "get_state", "set_time", "save_screenshot")  # the ones used here
@@ -49,12 +53,48 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+def port_is_free(port: int) -> bool:
+    """Whether ``port`` can be bound at ``HOST`` now."""
+    try:
+        with socket.socket() as s:
+            s.bind((HOST, port))
+        return True
+    except OSError:
+        return False
+
+
+def call_within(fn: Callable[[], T], timeout_s: float) -> T:
+    """``fn()`` on a worker thread: its result, or its exception raised here.
+
+    TimeoutError after ``timeout_s`` (the worker, a daemon, is left to itself): a viewer
+    that accepts a connection and never answers blocks a control call for good.
+    """
+    outcome: list[tuple[bool, Any]] = []
+
+    def work() -> None:
+        try:
+            outcome.append((True, fn()))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller below
+            outcome.append((False, exc))
+
+    worker = threading.Thread(target=work, daemon=True)
+    worker.start()
+    worker.join(timeout_s)
+    if not outcome:
+        raise TimeoutError(f"no answer within {timeout_s:g} s")
+    ok, value = outcome[0]
+    if not ok:
+        raise value
+    return value
+
+
 def url(port: int) -> str:
     return f"rerun+http://{HOST}:{port}/proxy"
 
 
 def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
-                 timeout_s: float = 60.0, answered: threading.Event | None = None) -> bool:
+                 timeout_s: float = PAUSE_TIMEOUT_S,
+                 answered: threading.Event | None = None) -> bool:
     """Pause the viewer on ``port`` at ``at`` on the ``evaluations`` timeline (None: its start).
 
     Retries until the viewer listens and shows a recording with that timeline, until
@@ -88,14 +128,14 @@ def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
     return False
 
 
-def place_cursor_within(port: int, *, at: int | None = None, timeout_s: float = 60.0) -> bool:
+def place_cursor_within(port: int, *, at: int | None = None,
+                        timeout_s: float = PAUSE_TIMEOUT_S) -> bool:
     """:func:`place_cursor` on a worker thread, given up after ``timeout_s`` in any case."""
     stop = threading.Event()
-    placed: list[bool] = []
-    worker = threading.Thread(
-        target=lambda: placed.append(place_cursor(port, stop, at=at, timeout_s=timeout_s)),
-        daemon=True)
-    worker.start()
-    worker.join(timeout_s + 1.0)
-    stop.set()
-    return bool(placed and placed[0])
+    try:
+        return call_within(lambda: place_cursor(port, stop, at=at, timeout_s=timeout_s),
+                           timeout_s + 1.0)
+    except TimeoutError:
+        return False
+    finally:
+        stop.set()
