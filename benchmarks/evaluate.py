@@ -5,23 +5,30 @@ pose next to an obstacle, with the default euclidean distance and with the latti
 harmonic mean over the poses of a real map1 run (issue 9's measure: batches of 100, near
 obstacles included), each pose also with the pre-issue-9 sweep kernel that
 tests/reference_sweep.py keeps, interleaved in this run so that the ratio holds under load;
-and the fraction of one NSGA-II step (and one MOPSO step) spent inside evaluation. All CPU
-time, on one core. Usage:
-    python benchmarks/evaluate.py [--repeats N]
+the same poses with this kernel against itself computing its angles and exponentials with
+numpy's functions instead of boxpush.portable_math's (issue 16's measure: what the same bits
+on every CPU cost), interleaved; and the fraction of one NSGA-II step (and one MOPSO step)
+spent inside evaluation. All CPU time, on one core. Usage:
+    python benchmarks/evaluate.py [--repeats N] [--only-portable]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import tempfile
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.optimize import minimize
 
+import boxpush.clearance
+import boxpush.geometry
+import boxpush.kinematics
 import boxpush.problem
 from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
 from boxpush.lattice import LatticeSettings
@@ -66,6 +73,27 @@ def paired_rates(problems: list[StepProblem], X: np.ndarray, rounds: int = 7,
     return [len(X) / b for b in best]
 
 
+# numpy's (and libm's) functions where the model now calls boxpush.portable_math's
+NUMPY_MATH = SimpleNamespace(sin=np.sin, cos=np.cos, arctan2=np.arctan2, arccos=np.arccos,
+                             exp2=np.exp2, sin1=math.sin, cos1=math.cos)
+_MATH_USERS = (boxpush.clearance, boxpush.geometry, boxpush.kinematics, boxpush.problem)
+
+
+class NumpyMathProblem(StepProblem):
+    """StepProblem evaluated with numpy's sin, cos, arctan2, arccos and exp2 (not the same
+    bits on every CPU): the model as it was before issue 16, for the speed comparison."""
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        saved = [m.pm for m in _MATH_USERS]
+        for m in _MATH_USERS:
+            m.pm = NUMPY_MATH
+        try:
+            super()._evaluate(X, out, *args, **kwargs)
+        finally:
+            for m, old in zip(_MATH_USERS, saved, strict=True):
+                m.pm = old
+
+
 class TimedProblem(StepProblem):
     """StepProblem that adds up the CPU time spent in _evaluate."""
 
@@ -89,12 +117,37 @@ def step_share(arena, pose, algorithm, evaluations: int, seeds: range) -> tuple[
     return total / len(seeds), inside / total
 
 
+def portable_ratio(arena, path, rng: np.random.Generator) -> None:
+    """Issue 16's measure: the cost of boxpush.portable_math against numpy's functions."""
+    print(f"Issue 16's measure: the same {len(path)} poses, batches of 100, this kernel with "
+          "boxpush.portable_math and with numpy's functions, interleaved, best of 7 rounds:")
+    print("| pose (x, y, heading) | portable candidates/s | numpy-math candidates/s | ratio |")
+    print("|---|---|---|---|")
+    port, nump = [], []
+    for pose in path:
+        problem = StepProblem(arena, pose)
+        X = problem.xl + rng.random((100, 5)) * (problem.xu - problem.xl)
+        a, b = paired_rates([problem, NumpyMathProblem(arena, pose)], X)
+        port.append(a)
+        nump.append(b)
+        print(f"| ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) | {a:,.0f} | {b:,.0f} | "
+              f"{a / b:.3f} |")
+    hm_p, hm_n = len(port) / sum(1 / r for r in port), len(nump) / sum(1 / r for r in nump)
+    print(f"| harmonic mean | {hm_p:,.0f} | {hm_n:,.0f} | {hm_p / hm_n:.3f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="seeds per optimiser step")
     parser.add_argument("--evaluations", type=int, default=10_000, help="budget per step")
+    parser.add_argument("--only-portable", action="store_true",
+                        help="only issue 16's measure (portable math against numpy's)")
     args = parser.parse_args()
     arena = load_arena("map1")
+    if args.only_portable:
+        path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+        portable_ratio(arena, path, np.random.default_rng(0))
+        return
     rng = np.random.default_rng(0)
     poses = {"start pose (open space)": arena.start_pose,
              "next to obstacle 1": np.array([5.2, 4.6, 0.69])}
@@ -146,6 +199,7 @@ def main() -> None:
     print(f"| harmonic mean | - | {hm_new:,.0f} | {hm_old:,.0f} | {hm_new / hm_old:.2f} |")
     print(f"| slowest pose | - | {min(new):,.0f} | {min(old):,.0f} | - |")
     print()
+    portable_ratio(arena, path, rng)
     print(f"Optimiser steps ({args.evaluations} evaluations, population 100, "
           f"{args.repeats} seeds, CPU time):")
     print("| pose | algorithm | s per step | share inside evaluation |")

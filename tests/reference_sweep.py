@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from boxpush import portable_math as pm  # the angles: the package's portable ones (were numpy's)
+
 from boxpush.arena import Arena
 from boxpush.clearance import StepSweep as _LiveSweep
 from boxpush.clearance import pose_clearance  # the static kernel: not what is compared here
@@ -73,7 +75,7 @@ def _arc_segment(rho: np.ndarray, th0: np.ndarray, sign: np.ndarray, sweep: np.n
     gap = np.where(far & seg["on_seg"] & (xf <= sweep), h - rho, np.inf)
     # the crossing points sit at +-ang from the foot: positions in [-pi, 3 pi), on the arc
     # iff in [0, sweep] or [2 pi, 2 pi + sweep]
-    ang = (sign * orient) * np.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
+    ang = (sign * orient) * pm.arccos(np.minimum(h / np.maximum(rho, 1e-300), 1.0))
     half = np.sqrt(np.maximum(rho * rho - h * h, 0.0)) * seg["inv_len"]
     x_hi, x_lo = xf + ang, xf - ang
     t_hi, t_lo = tau + half, tau - half
@@ -101,7 +103,7 @@ def _segment_data(cx: np.ndarray, cy: np.ndarray, ax: np.ndarray, ay: np.ndarray
     fx = np.where(on_line, -ey, fx)
     fy = np.where(on_line, ex, fy)
     orient = np.where(fx * ey - fy * ex >= 0, 1.0, -1.0)
-    return {"tau": tau, "h": h, "th_foot": np.arctan2(fy, fx), "orient": orient,
+    return {"tau": tau, "h": h, "th_foot": pm.arctan2(fy, fx), "orient": orient,
             "on_seg": (tau >= 0) & (tau <= 1), "inv_len": inv_len}
 
 
@@ -169,7 +171,7 @@ class StepSweep:
         hl, hw = p.box_length_m / 2, p.box_width_m / 2
         bu, bv = self.body[:, 0], self.body[:, 1]
         xmin, ymin, xmax, ymax = self.arena.bounds
-        c, s = np.cos(mid[:, 2]), np.sin(mid[:, 2])  # (n,)
+        c, s = pm.cos(mid[:, 2]), pm.sin(mid[:, 2])  # (n,)
         cx, cy = mid[:, 0], mid[:, 1]
         tx, ty = end[:, 0] - cx, end[:, 1] - cy  # translation
         mx = cx[:, None] + c[:, None] * bu - s[:, None] * bv  # footprint after the turn (n, K)
@@ -183,7 +185,7 @@ class StepSweep:
         px, py = pivot[:, 0], pivot[:, 1]
         dx0, dy0 = self.p0[:, 0] - px[:, None], self.p0[:, 1] - py[:, None]  # (n, K)
         rho = np.sqrt(dx0 * dx0 + dy0 * dy0)
-        th0 = np.arctan2(dy0, dx0)
+        th0 = pm.arctan2(dy0, dx0)
         sign = np.where(alpha >= 0, 1.0, -1.0)[:, None]
         sweep = np.abs(alpha)[:, None]
         wrap = sweep - 2 * np.pi
@@ -220,7 +222,7 @@ class StepSweep:
             # the edge's start vertex seen from the pivot, against the footprint's arcs
             vx, vy = ax - pxp, ay - pyp
             dv = np.sqrt(vx * vx + vy * vy)
-            thv = np.arctan2(vy, vx)
+            thv = pm.arctan2(vy, vx)
             d_pa = np.where(_inside(thv, th_p, sg, sw, wr), np.abs(dv - rho_p), np.inf)
             seg = _segment_data(pxp, pyp, ax, ay, ex, ey, il2, il)
             d_as = _arc_segment(rho_p, th_p, sg, sw, wr, seg)
@@ -261,7 +263,14 @@ class StepSweep:
                                   1.0 / np.maximum(tk * tk + tyk * tyk, 1e-300))
             vals = np.minimum(vals, (np.sqrt(sq) - r[4:]).min(-1))
             best[sj, nj] = np.minimum(best[sj, nj], vals)
-        return np.minimum(swept, best.min(0)), final
+        if not len(best):
+            return swept, final
+        # edge by edge in a fixed order, as the package now does (numpy's best.min(0) runs in
+        # its vector width's order, which decides a zero's sign for a batch of one)
+        least = best[0]
+        for row in best[1:]:
+            least = np.minimum(least, row)
+        return np.minimum(swept, least), final
 
     def _edge_distance(self, qx: np.ndarray, qy: np.ndarray) -> np.ndarray:
         """Distance from points (n,) to each sweep-set edge -> (M, n)."""

@@ -92,20 +92,68 @@ def test_factory_builds_fresh_operators_every_call():
 
 
 def test_nsga2_config_builds_what_the_paper_runs_used():
-    # the previous hard-coded factory: NSGA2(pop_size, SBX(eta=15, prob=0.9), PM(eta=20))
+    # NSGA2(pop_size, SBX(eta=15, prob=0.9), PM(eta=20)) with the operators and survival that
+    # give the same bits on every CPU (boxpush.operators)
     from pymoo.algorithms.moo.nsga2 import NSGA2
-    from pymoo.operators.crossover.sbx import SBX
-    from pymoo.operators.mutation.pm import PM
+
+    from boxpush.operators import PM, SBX, RankAndCrowding
 
     arena = load_arena("map1")
     node = OmegaConf.to_container(_compose(CONF_DIR, "algorithm=nsga2").algorithm)
     new = plan(arena, algorithm_factory(node), 3, evaluations=500, max_steps=2,
                keep_history=False)
     old = plan(arena, lambda: NSGA2(pop_size=100, crossover=SBX(eta=15.0, prob=0.9),
-                                    mutation=PM(eta=20.0)), 3, evaluations=500, max_steps=2,
-               keep_history=False)
+                                    mutation=PM(eta=20.0), survival=RankAndCrowding()), 3,
+               evaluations=500, max_steps=2, keep_history=False)
     for s, t in zip(new.steps, old.steps, strict=True):
         np.testing.assert_array_equal(s.front_F, t.front_F)
+
+
+def test_portable_operators_are_pymoos_up_to_the_last_bits():
+    # boxpush.operators are pymoo's SBX, PM and survivals with a portable power and stable tie
+    # breaking: the same random draws, so the offspring agree with pymoo's to ~1e-12
+    from pymoo.core.problem import Problem
+    from pymoo.operators.crossover.sbx import SBX as PymooSBX
+    from pymoo.operators.mutation.pm import PM as PymooPM
+
+    from boxpush.operators import PM, SBX
+
+    problem = Problem(n_var=5, xl=np.zeros(5), xu=np.full(5, 3.0))
+    X = np.random.default_rng(1).uniform(0, 3, (2, 50, 5))
+    a = SBX(eta=15.0, prob=1.0)._do(problem, X, random_state=np.random.default_rng(7))
+    b = PymooSBX(eta=15.0, prob=1.0)._do(problem, X, random_state=np.random.default_rng(7))
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    assert not np.array_equal(a, X)  # it did cross
+    Y = X[0]
+    a = PM(eta=20.0, prob=1.0)._do(problem, Y, random_state=np.random.default_rng(8))
+    b = PymooPM(eta=20.0, prob=1.0)._do(problem, Y, random_state=np.random.default_rng(8))
+    np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+    assert not np.array_equal(a, Y)
+
+
+def test_stable_survival_breaks_ties_the_same_way_as_a_stable_sort():
+    from pymoo.core.population import Population
+    from pymoo.core.problem import Problem
+
+    from boxpush.operators import RankAndCrowding, randomized_argsort
+
+    # many equal keys: a stable sort after the permutation, whatever numpy's quicksort does
+    keys = np.array([1.0, 0.0, 1.0, 1.0, 0.0, np.inf, np.inf, 2.0] * 8)
+    idx = randomized_argsort(keys, np.random.default_rng(5))
+    perm = np.random.default_rng(5).permutation(len(keys))
+    stable = perm[[int(i) for i in sorted(range(len(keys)), key=lambda i: keys[perm][i])]]
+    np.testing.assert_array_equal(idx, stable)
+    # the survival keeps n_survive members, infeasible ones by violation, ties stably
+    problem = Problem(n_var=1, n_obj=2, n_ieq_constr=1, xl=0.0, xu=1.0)
+    F = np.array([[0.0, 1.0], [1.0, 0.0], [0.5, 0.5], [0.2, 0.9], [0.3, 0.3], [0.4, 0.6]])
+    G = np.array([[-1.0], [-1.0], [0.5], [0.5], [0.5], [-1.0]])
+    pop = Population.new(X=np.zeros((6, 1)), F=F, G=G)
+    pop.apply(lambda ind: ind.evaluated.update({"F", "G", "CV"}))
+    from pymoo.core.individual import calc_cv
+    pop.set("CV", calc_cv(G=G)[:, None])
+    kept = RankAndCrowding().do(problem, pop, n_survive=4, random_state=np.random.default_rng(0))
+    rows = {tuple(ind.F) for ind in kept}
+    assert {(0.0, 1.0), (1.0, 0.0), (0.4, 0.6)} <= rows and (0.5, 0.5) in rows  # first tied
 
 
 # ----------------------------------------------------------------------------- overlays

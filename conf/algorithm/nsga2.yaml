@@ -9,9 +9,11 @@ name: nsga2
 label: NSGA-II         # display name in tables
 pop_size: 100          # population (same key and default as MOPSO's swarm)
 crossover:
-  _target_: pymoo.operators.crossover.sbx.SBX
+  _target_: boxpush.operators.SBX   # pymoo's SBX, power portable
   eta: 15.0            # SBX distribution index (pymoo default)
   prob: 0.9            # SBX crossover probability (pymoo default)
 mutation:
-  _target_: pymoo.operators.mutation.pm.PM
+  _target_: boxpush.operators.PM     # pymoo's PM, power portable
   eta: 20.0            # polynomial mutation distribution index (pymoo default)
+survival:              # pymoo's, ties sorted stably: the same on every CPU (boxpush.operators)
+  _target_: boxpush.operators.RankAndCrowding

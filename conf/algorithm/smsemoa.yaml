@@ -13,12 +13,14 @@ name: smsemoa
 label: SMS-EMOA        # display name in tables
 pop_size: 100          # population (same key and default as the others)
 crossover:
-  _target_: pymoo.operators.crossover.sbx.SBX
+  _target_: boxpush.operators.SBX   # pymoo's SBX, power portable
   eta: 15.0            # SBX distribution index (pymoo default)
   prob: 0.9            # SBX crossover probability (pymoo default)
 mutation:
-  _target_: pymoo.operators.mutation.pm.PM
+  _target_: boxpush.operators.PM     # pymoo's PM, power portable
   eta: 20.0            # polynomial mutation distribution index (pymoo default)
 n_offsprings: null     # offspring per generation; null: pop_size
 normalize: true        # normalise objectives before the hypervolume contributions
 eliminate_duplicates: true
+survival:              # pymoo's, ties sorted stably: the same on every CPU (boxpush.operators)
+  _target_: boxpush.operators.LeastHypervolumeContributionSurvival

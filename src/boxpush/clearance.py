@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import portable_math as pm
 from .arena import Arena
 from .geometry import (
     convex_overlap,
@@ -127,7 +128,8 @@ class StepSweep:
         cannot place farther than min_clearance_m apart (all pairs with ``cull=False``), so
         the swept value is exact wherever it is below min_clearance_m and above it
         otherwise: the constraint it feeds is exact. The final-pose clearance is always
-        exact. The loops are compiled (boxpush.sweep_kernels); the angles are numpy's.
+        exact. The loops are compiled (boxpush.sweep_kernels); the angles are
+        portable_math's, so the bits are the same on every CPU.
         """
         n = len(alpha)
         if np.shape(alpha) != (n,) or np.shape(pivot) != (n, 2) or not (
@@ -136,7 +138,7 @@ class StepSweep:
             raise ValueError(f"StepSweep.evaluate: pivot {np.shape(pivot)}, alpha "
                              f"{np.shape(alpha)}, mid {np.shape(mid)}, end {np.shape(end)}; "
                              f"expected ({n}, 2), ({n},), ({n}, 3), ({n}, 3)")
-        c, s = np.cos(mid[:, 2]), np.sin(mid[:, 2])
+        c, s = pm.cos(mid[:, 2]), pm.sin(mid[:, 2])
         # float64, as step_poses makes them (other dtypes are converted, not kept)
         pivot, alpha, mid, end = (np.ascontiguousarray(a, dtype=float)
                                   for a in (pivot, alpha, mid, end))
@@ -145,12 +147,10 @@ class StepSweep:
             pivot, alpha, mid, end, c, s, self.p0, self.body, self.radii, self._bounds,
             self.final_edges.table, self.sweep_edges.table, self.box_edges.table,
             self._consts, cull)
-        theta = np.arctan2(at_y, at_x)
-        acos = np.arccos(ratio)
+        theta = pm.arctan2(at_y, at_x)
+        acos = pm.arccos(ratio)
         swept, best = sweep_finish(pivot, alpha, self.radii, self._bounds,
                                    self.sweep_edges.table, self.box_edges.table, swept, best,
                                    mx, my, rho, pairs, pair_feet, box_feet, theta,
                                    acos)
-        if len(best):
-            swept = np.minimum(swept, best.min(0))
         return swept, final

@@ -74,14 +74,15 @@ class GeodesicDistance:
             both = free[i0, j0] & free[i1, j1]
             rows.append(idx[i0, j0][both])
             cols.append(idx[i1, j1][both])
-            wts.append(np.full(int(both.sum()), cell_m * np.hypot(di, dj)))
+            wts.append(np.full(int(both.sum()), cell_m * np.sqrt(di * di + dj * dj)))
         r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(wts)
         n = int(free.sum())
         graph = coo_matrix((np.concatenate([w, w]), (np.concatenate([r, c]),
                                                      np.concatenate([c, r]))), shape=(n, n))
         dist_free = dijkstra(graph.tocsr(), indices=int(idx[tuple(goal_ij)]))
         field = np.full((nx, ny), np.inf)
-        field[free] = dist_free + np.hypot(*(pts[tuple(goal_ij)] - self.goal))
+        gx, gy = pts[tuple(goal_ij)] - self.goal
+        field[free] = dist_free + np.sqrt(gx * gx + gy * gy)  # not libm's hypot: portable
         known = np.isfinite(field)
         # unreachable or blocked nodes: nearest reachable node's value plus the gap to it
         gap, (ni, nj) = ndimage.distance_transform_edt(~known, sampling=cell_m,

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import portable_math as pm
+
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """z-component of a x b; (..., 2), (..., 2) -> (...)."""
@@ -20,7 +22,8 @@ def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def rotate(v: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     """Rotate vectors counter-clockwise; v (..., 2), angle broadcast to (...) -> (..., 2)."""
-    c, s = np.cos(angle), np.sin(angle)
+    angle = np.asarray(angle, dtype=float)
+    c, s = pm.cos(angle), pm.sin(angle)  # the same bits on every CPU (portable_math)
     return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 

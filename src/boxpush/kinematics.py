@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import portable_math as pm
 from .geometry import rotate
 from .params import ModelParams
 
@@ -71,12 +72,13 @@ def step_poses(pose: np.ndarray, X: np.ndarray,
     X = np.atleast_2d(np.asarray(X, dtype=float))
     alpha, d1, d = X[:, 0], X[:, 1], X[:, 4]
     hl, off = params.box_length_m / 2, params.contact_offset_m
-    c0, s0 = np.cos(pose[2]), np.sin(pose[2])
+    # cos and sin of portable_math: the same bits on every CPU, unlike numpy's
+    c0, s0 = pm.cos1(float(pose[2])), pm.sin1(float(pose[2]))
     # pivot in the body frame is (-L/2, offset - d1); written out per coordinate for speed
     lat = off - d1
     ix = pose[0] - hl * c0 - s0 * lat
     iy = pose[1] - hl * s0 + c0 * lat
-    ca, sa = np.cos(alpha), np.sin(alpha)
+    ca, sa = pm.cos(alpha), pm.sin(alpha)
     vx, vy = pose[0] - ix, pose[1] - iy
     cx = ix + ca * vx - sa * vy  # corrected eqs. (1)-(2)
     cy = iy + sa * vx + ca * vy
@@ -87,5 +89,5 @@ def step_poses(pose: np.ndarray, X: np.ndarray,
     mid = np.empty((len(X), 3))
     mid[:, 0], mid[:, 1], mid[:, 2] = cx, cy, heading
     end = np.empty((len(X), 3))
-    end[:, 0], end[:, 1], end[:, 2] = cx + d * np.cos(heading), cy + d * np.sin(heading), heading
+    end[:, 0], end[:, 1], end[:, 2] = cx + d * pm.cos(heading), cy + d * pm.sin(heading), heading
     return pivot, mid, end

@@ -34,6 +34,7 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from . import portable_math as pm
 from .arena import Arena
 from .clearance import pose_clearance
 from .errors import CacheNotWritten, InputError
@@ -41,7 +42,7 @@ from .geometry import point_segment_distance
 from .kinematics import body_points
 from .params import ModelParams
 
-LATTICE_VERSION = 5  # bump when the construction changes: old cache files are not reused
+LATTICE_VERSION = 6  # bump when the construction changes: old cache files are not reused
 CACHE_ENV = "BOXPUSH_LATTICE_CACHE"
 SAMPLE_M = 0.1  # [m] samples along a primitive: footprint points move at most ~this between them
 TURN_ROOM_M = 0.5  # [m] a turn with less clearance than this costs more ...
@@ -239,20 +240,20 @@ def _motion_samples(theta: float, prim: tuple[float, float, float], model: Model
     """Poses (k, 3) relative to the start position along one primitive, and its path length."""
     alpha, lat, d = prim
     hl = model.box_length_m / 2
-    c, s = math.cos(theta), math.sin(theta)
+    c, s = pm.cos1(theta), pm.sin1(theta)
     # pivot relative to the centre, in the world frame
     px, py = -hl * c - lat * s, -hl * s + lat * c
-    rho = math.hypot(px, py)
+    rho = math.sqrt(px * px + py * py)  # portable (libm's hypot picks a build by CPU)
     n_turn = max(1, math.ceil(rho * abs(alpha) / step_m)) if alpha else 0
     out = [(0.0, 0.0, theta)]
     for f in np.linspace(0, 1, n_turn + 1)[1:]:
         a = alpha * f
-        ca, sa = math.cos(a), math.sin(a)
+        ca, sa = pm.cos1(a), pm.sin1(a)
         out.append((px + ca * -px - sa * -py, py + sa * -px + ca * -py, theta + a))
     x0, y0, th = out[-1]
     n_push = max(1, math.ceil(d / step_m)) if d else 0
     for f in np.linspace(0, 1, n_push + 1)[1:]:
-        out.append((x0 + f * d * math.cos(th), y0 + f * d * math.sin(th), th))
+        out.append((x0 + f * d * pm.cos1(th), y0 + f * d * pm.sin1(th), th))
     return np.array(out), rho * abs(alpha) + d
 
 
@@ -339,7 +340,8 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
                     np.minimum.at(room, pe, exact)
                 ok[ei[~good], ej[~good]] = False
             # the centre's path, never less than the nodes' distance (so S >= straight line)
-            base = max(length, math.hypot(end[0] * hx, end[1] * hy), 1e-6)
+            ex, ey = end[0] * hx, end[1] * hy
+            base = max(length, math.sqrt(ex * ex + ey * ey), 1e-6)  # not libm's hypot
             cost = np.full(ok.shape, base)
             if prim[0] != 0 and len(ei):
                 # a turn with little room is one an optimiser rarely finds (alpha and the
@@ -352,10 +354,10 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
     # a super-source (index n) linked to the free nodes within epsilon of the goal
     gx, gy = arena.goal
     dx, dy = xs[:, None] - gx, ys[None, :] - gy
-    dist = np.hypot(dx, dy)
+    dist = np.sqrt(dx * dx + dy * dy)
     radius = model.epsilon_m
     if not np.any((dist <= radius)[..., None] & free):
-        radius = model.epsilon_m + 0.75 * math.hypot(hx, hy)
+        radius = model.epsilon_m + 0.75 * math.sqrt(hx * hx + hy * hy)
     gi, gj, gk = np.nonzero((dist <= radius)[..., None] & free)
     frm.append(node[gi, gj, gk])
     to.append(np.full(len(gi), n, dtype=np.int64))

@@ -17,6 +17,7 @@ from pymoo.termination.max_eval import MaximumFunctionCallTermination
 from pymoo.termination.max_gen import MaximumGenerationTermination
 from pymoo.util.display.multi import MultiObjectiveOutput
 
+from . import portable_math as pm
 from .errors import InputError, Typed
 
 __all__ = [
@@ -326,7 +327,7 @@ def swarm_generations(budget: int, pop_size: int, reevaluate: int) -> int:
 
 def mutation_probability(it: float, max_it: float, exponent: float) -> float:
     """Coello's decaying rate (1 - it / max_it) ** exponent, clipped to [0, 1]."""
-    return float(np.clip(1.0 - it / max_it, 0.0, 1.0) ** exponent)
+    return pm.pow1(float(np.clip(1.0 - it / max_it, 0.0, 1.0)), float(exponent))
 
 
 def coello_mutation(
@@ -378,10 +379,11 @@ def polynomial_mutation(
     left = u <= 0.5
     val = np.where(
         left,
-        2.0 * u + (1.0 - 2.0 * u) * (1.0 - d1) ** (eta + 1.0),
-        2.0 * (1.0 - u) + 2.0 * (u - 0.5) * (1.0 - d2) ** (eta + 1.0),
+        2.0 * u + (1.0 - 2.0 * u) * pm.power(1.0 - d1, eta + 1.0),
+        2.0 * (1.0 - u) + 2.0 * (u - 0.5) * pm.power(1.0 - d2, eta + 1.0),
     )
-    dq = np.where(left, val**mp - 1.0, 1.0 - val**mp)
+    vmp = pm.power(val, mp)  # portable_math: numpy's power differs on AVX-512
+    dq = np.where(left, vmp - 1.0, 1.0 - vmp)
     out = X.copy()
     out[rows, cols] = np.clip(x + dq * width, lo, hi)
     return out

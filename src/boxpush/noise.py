@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from . import portable_math as pm
 from .errors import InputError, reject_unknown_keys
 from .problem import StepProblem
 
@@ -76,7 +77,7 @@ def noise_rng(seed: int) -> np.random.Generator:
 
 def perceive(pose: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
     """The pose (3,) the robots believe, drawn around the true one."""
-    e = rng.standard_normal(3)
+    e = pm.standard_normal(rng, 3)
     return np.asarray(pose, dtype=float) + e * [noise.pose_xy_m, noise.pose_xy_m,
                                                 noise.pose_heading_rad]
 
@@ -84,7 +85,7 @@ def perceive(pose: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> 
 def act(decision: np.ndarray, noise: NoiseParams, rng: np.random.Generator) -> np.ndarray:
     """The executed decision (5,): the turn and push deviate from the commanded ones."""
     x = np.array(decision, dtype=float)
-    e = rng.standard_normal(2)
+    e = pm.standard_normal(rng, 2)
     x[0] = x[0] * (1.0 + noise.alpha_rel * e[0])
     x[4] = max(0.0, x[4] * (1.0 + noise.d_rel * e[1]))
     return x
@@ -107,13 +108,13 @@ class NoisyStepProblem(StepProblem):
         c = self.components(X)
         n = len(c["f1"])
         m, nz = self.model, self.noise
-        dc = nz.clearance_m * self.rng.standard_normal(n)
-        e4 = m.k_penalty * np.exp2(np.minimum(-(c["clearance"] + dc), 64.0))
+        dc = nz.clearance_m * pm.standard_normal(self.rng, n)
+        e4 = m.k_penalty * pm.exp2(np.minimum(-(c["clearance"] + dc), 64.0))
         f1 = c["f1"]
         f2 = c["f2"] - c["e4"] + e4
         if nz.objective_rel > 0:
-            f1 = f1 * (1.0 + nz.objective_rel * self.rng.standard_normal(n))
-            f2 = f2 * (1.0 + nz.objective_rel * self.rng.standard_normal(n))
+            f1 = f1 * (1.0 + nz.objective_rel * pm.standard_normal(self.rng, n))
+            f2 = f2 * (1.0 + nz.objective_rel * pm.standard_normal(self.rng, n))
         out["F"] = np.column_stack([f1, f2])
         need = nz.planning_clearance(m.min_clearance_m)
         out["G"] = (need - (c["swept_clearance"] + dc))[:, None]

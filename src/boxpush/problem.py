@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 from pymoo.core.problem import Problem
 
+from . import portable_math as pm
 from .arena import Arena
 from .clearance import StepSweep
 from .distance import Distance, EuclideanDistance
@@ -64,7 +65,7 @@ class StepProblem(Problem):
         swept, final = self.sweep.evaluate(pivot, alpha, mid, end)
         # the exponent is capped so an absurd move (d_max_m=1e6 into a wall) stays finite;
         # no clearance of a real arena comes near -64 m, so ordinary values are unchanged
-        e4 = m.k_penalty * np.exp2(np.minimum(-final, 64.0))
+        e4 = m.k_penalty * pm.exp2(np.minimum(-final, 64.0))
         values = {"t1": t1, "t2": t2, "t3": t3, "f1": t1 + t2 + t3, "e1": e1, "e2": e2,
                   "e3": e3, "e4": e4, "f2": e1 + e2 + e3 + e4, "clearance": final,
                   "distance_to_goal": s}

@@ -2,16 +2,18 @@
 
 numba compiles the arithmetic of StepSweep.evaluate, one loop over (move, point, edge)
 instead of numpy's many calls on small arrays, whose fixed cost per call dominated. The
-angles (arctan2) and arc-crossing angles (arccos) are left to numpy, between the two
-compiled stages, because numpy's are not libm's on every machine (SIMD builds differ in
-the last bit): so every value is the same, bit for bit, as numpy's kernel gave, which
-tests/test_clearance_equivalence.py checks against the kernel kept in tests/.
+angles (arctan2) and arc-crossing angles (arccos) are computed between the two compiled
+stages by boxpush.portable_math, whose bits are the same on every CPU (numpy's are not:
+its SIMD kernels differ in the last bit between AVX2 and AVX-512 machines);
+tests/test_clearance_equivalence.py checks every value against the numpy kernel kept in
+tests/, which uses the same angle functions.
 
 Each scalar expression is written in the order numpy's kernel evaluated it, and every
 minimum and maximum follows numpy's rule (the second operand on ties, so the sign of a zero
-is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fuses. The
-last minimum, over the sweep edges, is numpy's too (clearance.StepSweep.evaluate): numpy
-reduces an (M, 1) array in SIMD order, which decides a zero's sign for a batch of one.
+is the same too; NaN propagates). No fast-math: LLVM neither reassociates nor fuses, so
+IEEE 754 gives the same bits on every machine. The last minimum, over the sweep edges, runs
+here too, edge by edge: numpy's minimum.reduce goes in its vector width's order, which
+decided a zero's sign for a batch of one.
 """
 
 from __future__ import annotations
@@ -358,10 +360,9 @@ def sweep_prepare(pivot, alpha, mid, end, c, s, p0, body, radii, bounds, final_e
 def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, best, mx, my,
                  rho, pairs, pair_feet, box_feet, theta, acos):
     """Second stage: the turn's terms, given theta = arctan2(at_y, at_x) and acos =
-    arccos(ratio) of sweep_prepare's outputs. Returns the swept minimum with the walls'
-    arc terms (n,) and the least term per (sweep edge, move) (M, n): the caller takes
-    best.min(0) with numpy, whose order of minima (SIMD on a contiguous (M, 1)) decides
-    the sign of a zero for a batch of one."""
+    arccos(ratio) of sweep_prepare's outputs. Returns the swept minimum (n,), with the
+    walls' arc terms and the least term over the sweep edges, and the least term per
+    (sweep edge, move) (M, n)."""
     n, K = alpha.shape[0], rho.shape[1]
     M, P = sweep_edges.shape[0], pairs.shape[0]
     xmin, ymin, xmax, ymax = bounds[0], bounds[1], bounds[2], bounds[3]
@@ -427,4 +428,11 @@ def sweep_finish(pivot, alpha, radii, bounds, sweep_edges, box_edges, swept, bes
                              box_edges[j, IL], acos[K * P + 4 * p + j])
             vb = v if j == 0 else _mn(vb, v)
         best[m, i] = _mn(_mn(vals, vb), best[m, i])
+    # the least term over the sweep edges, edge by edge in a fixed order (numpy's
+    # minimum.reduce runs in the vector width's order, which decided a zero's sign)
+    for i in range(n):
+        v = best[0, i]
+        for m in range(1, M):
+            v = _mn(v, best[m, i])
+        out[i] = _mn(out[i], v)
     return out, best

@@ -128,18 +128,18 @@ class MopsoConfig(AlgorithmConfig):
 
 @dataclass
 class SBXConfig:
-    """pymoo's simulated binary crossover (its defaults)."""
+    """pymoo's simulated binary crossover (its defaults; boxpush.operators: portable power)."""
 
-    _target_: str = "pymoo.operators.crossover.sbx.SBX"
+    _target_: str = "boxpush.operators.SBX"
     eta: float = 15.0  # distribution index
     prob: float = 0.9  # probability that a pair of parents is crossed
 
 
 @dataclass
 class PMConfig:
-    """pymoo's polynomial mutation (its defaults)."""
+    """pymoo's polynomial mutation (its defaults; boxpush.operators: portable power)."""
 
-    _target_: str = "pymoo.operators.mutation.pm.PM"
+    _target_: str = "boxpush.operators.PM"
     eta: float = 20.0  # distribution index
 
 
@@ -152,11 +152,26 @@ class GeneticConfig(AlgorithmConfig):
 
 
 @dataclass
+class RankAndCrowdingConfig:
+    """NSGA-II's survival: pymoo's RankAndCrowding, ties sorted stably (boxpush.operators)."""
+
+    _target_: str = "boxpush.operators.RankAndCrowding"
+
+
+@dataclass
+class HypervolumeSurvivalConfig:
+    """SMS-EMOA's survival: pymoo's, the feasibility split sorted stably (boxpush.operators)."""
+
+    _target_: str = "boxpush.operators.LeastHypervolumeContributionSurvival"
+
+
+@dataclass
 class NSGA2Config(GeneticConfig):
     """pymoo NSGA2 with its default operators."""
 
     _target_: str = "pymoo.algorithms.moo.nsga2.NSGA2"
     label: str = "NSGA-II"
+    survival: RankAndCrowdingConfig = field(default_factory=RankAndCrowdingConfig)
 
 
 @dataclass
@@ -168,6 +183,7 @@ class SMSEMOAConfig(GeneticConfig):
     n_offsprings: int | None = None  # offspring per generation; None: pop_size (pymoo)
     normalize: bool = True  # normalise objectives before the hypervolume contributions
     eliminate_duplicates: bool = True
+    survival: HypervolumeSurvivalConfig = field(default_factory=HypervolumeSurvivalConfig)
 
 
 @dataclass

@@ -24,12 +24,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from boxpush import Arena, ModelParams, pose_clearance
+from boxpush import portable_math as pm
 
 N_LINE = 6  # states along the start-goal segment
 N_OBSTACLE = 6  # states next to obstacles
 GAP_M = 0.3  # [m] footprint-to-obstacle distance of an obstacle state
 _RAY_STEP_M = 0.02  # [m] resolution of the search along the ray
 _TURNS = (0.0, math.pi / 4, -math.pi / 4, math.pi / 2, -math.pi / 2)
+
+
+def _norm(v: np.ndarray) -> float:
+    """|v| of a 2-vector, as sqrt(x^2 + y^2) (the same bits on every CPU)."""
+    return math.sqrt(float(v[0]) * float(v[0]) + float(v[1]) * float(v[1]))
 
 
 @dataclass(frozen=True)
@@ -44,18 +50,21 @@ class State:
 
 def _segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
     ab = b - a
-    t = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
+    # written out, not np.dot / np.linalg.norm: BLAS picks its kernel by CPU
+    w = p - a
+    t = float(np.clip((w[0] * ab[0] + w[1] * ab[1]) / max(float(ab[0] * ab[0] + ab[1] * ab[1]),
+                                                         1e-12), 0.0, 1.0))
+    return _norm(p - (a + t * ab))
 
 
 def _heading_to(goal: np.ndarray, xy: np.ndarray) -> float:
     d = goal - xy
-    return float(math.atan2(d[1], d[0]))
+    return float(pm.atan2_1(d[1], d[0]))
 
 
 def _ok(arena: Arena, pose: np.ndarray, model: ModelParams) -> bool:
     room = float(pose_clearance(arena, pose, model))
-    far = float(np.linalg.norm(pose[:2] - arena.goal_xy)) > model.epsilon_m
+    far = _norm(pose[:2] - arena.goal_xy) > model.epsilon_m
     return room >= 2.0 * model.min_clearance_m and far
 
 
@@ -65,14 +74,14 @@ def _obstacle_pose(arena: Arena, k: int, model: ModelParams) -> np.ndarray | Non
     alone = Arena(name="one", bounds=(-1e6, -1e6, 1e6, 1e6), obstacles=(poly,),
                   start=arena.start, goal=arena.goal)
     back = arena.start_pose[:2] - c
-    base = math.atan2(back[1], back[0]) if np.linalg.norm(back) > 0 else 0.0
-    reach = float(np.max(np.linalg.norm(poly - c, axis=1)))
+    base = pm.atan2_1(back[1], back[0]) if _norm(back) > 0 else 0.0
+    reach = float(np.max(np.sqrt(((poly - c) ** 2).sum(axis=1))))
     reach += model.box_length_m + model.robot_radius_m * 2 + GAP_M + 1.0
     s = np.arange(0.0, reach, _RAY_STEP_M)
     for turn in _TURNS:
-        u = np.array([math.cos(base + turn), math.sin(base + turn)])
+        u = np.array([pm.cos1(base + turn), pm.sin1(base + turn)])
         xy = c + s[:, None] * u
-        heading = np.arctan2(arena.goal_xy[1] - xy[:, 1], arena.goal_xy[0] - xy[:, 0])
+        heading = pm.arctan2(arena.goal_xy[1] - xy[:, 1], arena.goal_xy[0] - xy[:, 0])
         poses = np.column_stack([xy, heading])
         clear = pose_clearance(alone, poses, model)
         hit = np.flatnonzero(clear >= GAP_M)

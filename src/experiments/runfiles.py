@@ -77,7 +77,8 @@ SUMMARY_METRICS: tuple[str, ...] = (
     "total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s", "steps",
 )
 VERSION_PACKAGES: tuple[str, ...] = (
-    "boxpush", "numpy", "pandas", "pymoo", "hydra-core", "omegaconf", "rerun-sdk",
+    "boxpush", "numpy", "scipy", "numba", "pandas", "pymoo", "moocore", "hydra-core",
+    "omegaconf", "rerun-sdk",
 )
 
 
@@ -163,7 +164,8 @@ def config_hash(config: Mapping[str, Any]) -> str:
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of python and the packages a result depends on ("unknown" when missing)."""
+    """Versions of python and the packages a result depends on ("unknown" when missing), and
+    what else decides the bits: the machine architecture and numpy's SIMD dispatch level."""
     import platform
     from importlib.metadata import PackageNotFoundError, version
 
@@ -173,7 +175,21 @@ def package_versions() -> dict[str, str]:
             out[name] = version(name)
         except PackageNotFoundError:
             out[name] = "unknown"
+    out["machine"] = platform.machine()
+    out["numpy_simd"] = numpy_simd()
     return out
+
+
+def numpy_simd() -> str:
+    """numpy's SIMD levels in use here, baseline first (e.g. "X86_V2 X86_V3"): the CPU's
+    vector instructions less those disabled by NPY_DISABLE_CPU_FEATURES."""
+    import numpy as np
+
+    try:
+        simd = np.show_config(mode="dicts").get("SIMD Extensions", {})
+    except Exception:  # noqa: BLE001 - an old or unusual numpy build: say so, do not fail
+        return "unknown"
+    return " ".join([*simd.get("baseline", []), *simd.get("found", [])]) or "none"
 
 
 def _finite_or_none(v: float) -> float | None:
