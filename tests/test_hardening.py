@@ -426,3 +426,94 @@ def test_an_unwritable_lattice_cache_is_one_warning_line_and_the_run_completes(t
     assert len(lines) == 1 and f"in {folder} (Not a directory)" in lines[0]
     assert "[WARNING]" in lines[0] and "Traceback" not in out and "UserWarning" not in out
     assert (tmp_path / "r" / "summary.json").is_file()
+
+
+# ----------------------------------------------------------------- issue 18: values, report
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    ("algorithm.w=nan", "algorithm.w"),
+    ("algorithm.grid_fitness_x=inf", "algorithm.grid_fitness_x"),
+    ("algorithm.pm_eta=-inf", "algorithm.pm_eta"),
+])
+def test_non_finite_algorithm_options_are_refused_before_any_run(tmp_path, override, key,
+                                                                 capsys):
+    res = _in_process(override, f"hydra.run.dir={tmp_path / 'run'}", *TINY, capsys=capsys)
+    line = _one_error_line(res, f"{key}=")
+    assert "finite" in line
+    assert not (tmp_path / "run").exists()
+
+
+def test_non_finite_operator_options_are_refused(tmp_path, capsys):
+    res = _in_process("algorithm=nsga2", "algorithm.crossover.eta=inf",
+                      f"hydra.run.dir={tmp_path / 'run'}", *TINY, capsys=capsys)
+    assert "finite" in _one_error_line(res, "algorithm.crossover.eta=")
+
+
+@pytest.mark.parametrize("seed", ["99999999999999999999", "9223372036854775808"])
+def test_seeds_beyond_what_numpy_and_the_report_take_are_refused(tmp_path, seed, capsys):
+    res = _in_process(f"seed={seed}", f"hydra.run.dir={tmp_path / 'run'}", *TINY,
+                      capsys=capsys)
+    assert "2^63" in _one_error_line(res, f"seed={seed}")
+
+
+def test_the_largest_seed_runs_and_reports(tmp_path):
+    sweep = tmp_path / "sweep"
+    res = _run("-m", "seed=9223372036854775807", "arena=map1", "algorithm=mopso",
+               f"hydra.sweep.dir={sweep}", *TINY, cwd=ROOT)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert (sweep / "report.md").is_file() and "Traceback" not in res.stderr
+
+
+def _report(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "experiments", "report", *args], cwd=ROOT,
+                          env=_env(), capture_output=True, text=True, timeout=300)
+
+
+def test_report_of_a_read_only_folder_is_one_line_and_out_writes_elsewhere(tmp_path):
+    import shutil
+
+    sweep = tmp_path / "sweep"
+    shutil.copytree(ROOT / "results" / "reference", sweep,
+                    ignore=shutil.ignore_patterns("*.png", "*.md", "*.csv"))
+    before = sorted(p.relative_to(sweep) for p in sweep.rglob("*"))
+    ro = _read_only(sweep)
+    try:
+        res = _report(str(sweep))
+        assert res.returncode == 2, res.stderr[-2000:]
+        line = res.stderr.strip().splitlines()[-1]
+        assert line.startswith("error: ") and "--out" in line and "Traceback" not in res.stderr
+        assert sorted(p.relative_to(sweep) for p in sweep.rglob("*")) == before
+        out = tmp_path / "elsewhere"
+        res = _report(str(sweep), "--out", str(out))
+        assert res.returncode == 0, res.stderr[-2000:]
+        assert (out / "report.md").is_file() and (out / "table3.csv").is_file()
+        assert sorted(p.relative_to(sweep) for p in sweep.rglob("*")) == before
+    finally:
+        ro.undo()
+
+
+class _ReadOnly:
+    def __init__(self, root: Path, mount: bool) -> None:
+        self.root, self.mount = root, mount
+
+    def undo(self) -> None:
+        if self.mount:
+            subprocess.run(["umount", str(self.root)], check=False)
+        else:
+            for p in [self.root, *self.root.rglob("*")]:
+                p.chmod(0o755 if p.is_dir() else 0o644)
+
+
+def _read_only(root: Path) -> _ReadOnly:
+    """Make a folder read-only, for root too (a read-only bind mount), else by its modes."""
+    if os.geteuid() == 0:
+        ok = subprocess.run(["mount", "--bind", str(root), str(root)],
+                            capture_output=True).returncode == 0 and subprocess.run(
+            ["mount", "-o", "remount,bind,ro", str(root)], capture_output=True).returncode == 0
+        if ok:
+            return _ReadOnly(root, True)
+        pytest.skip("root cannot make a read-only folder here (no bind mount)")
+    for p in [*root.rglob("*"), root]:
+        p.chmod(0o555 if p.is_dir() else 0o444)
+    return _ReadOnly(root, False)

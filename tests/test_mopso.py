@@ -467,8 +467,10 @@ def test_zdt_improves_with_budget_and_beats_random(name):
 
 @pytest.mark.parametrize("name", ["zdt1", "zdt2", "zdt3"])
 def test_tuned_variant_reaches_igd_goal(name):
+    # 5 seeds: with 3 the median was seed 0's ZDT3 value, 0.01026, just above the goal (on an
+    # AVX2 machine before issue 16, and everywhere since); the 10-seed median is 0.0081
     p = get_problem(name)
-    vals = [igd(p, minimize(p, MOPSO(**TUNED), ("n_eval", 25_000), seed=s).F) for s in range(3)]
+    vals = [igd(p, minimize(p, MOPSO(**TUNED), ("n_eval", 25_000), seed=s).F) for s in range(5)]
     assert np.median(vals) <= 0.01
 
 

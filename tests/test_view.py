@@ -247,12 +247,27 @@ def test_pausing_gives_up_quietly_when_no_viewer_listens():
         assert time.monotonic() - t0 < 5
 
 
+VULKAN_ICD_DIRS = ("/usr/share/vulkan/icd.d", "/etc/vulkan/icd.d")
+
+
 def _client():
     # the control API is used where the blueprint cannot pause a file (rerun 0.45+); older
     # releases' experimental ViewerClient has other methods
     if not viewer_control.needs_pausing():
         pytest.skip(f"rerun {rr.__version__}: the blueprint pauses the file, view runs --new")
     return viewer_control.client_class()
+
+
+def _headless_client():
+    """_client(), where a headless viewer can render: rerun's headless viewer needs a Vulkan
+    driver (Mesa's lavapipe: Debian's mesa-vulkan-drivers, which .ci/run installs as root);
+    without one it starts, then panics at its first frame ("Failed to get render context")."""
+    client = _client()
+    if sys.platform.startswith("linux") and not any(
+            Path(d).is_dir() and any(Path(d).glob("*.json")) for d in VULKAN_ICD_DIRS):
+        pytest.skip("no Vulkan driver here (apt-get install mesa-vulkan-drivers): rerun's "
+                    "headless viewer cannot render")
+    return client
 
 
 def _cursor(client, port):
@@ -264,7 +279,7 @@ def _cursor(client, port):
 @pytest.fixture
 def headless_viewer():
     """A headless rerun viewer (rerun >= 0.45 and a Vulkan adapter, e.g. Mesa's lavapipe)."""
-    client = _client()
+    client = _headless_client()
     port = viewer_control.free_port()
     try:
         viewer = client.spawn(headless=True, port=port, hide_welcome_screen=True,
@@ -291,7 +306,7 @@ def test_a_file_that_opens_playing_is_paused_at_its_start(headless_viewer, sweep
 
 def test_view_pauses_its_viewer_and_a_sigterm_ends_the_viewer(sweep, monkeypatch, capsys):
     # the real path of view.main on rerun >= 0.45, with a headless viewer for a window
-    client = _client()
+    client = _headless_client()
     port = viewer_control.free_port()
     monkeypatch.setattr(viewer_control, "free_port", lambda: port)
     command = view.viewer_command
@@ -345,7 +360,7 @@ def test_view_pauses_its_viewer_and_a_sigterm_ends_the_viewer(sweep, monkeypatch
 
 def test_a_taken_control_port_falls_back_to_a_new_viewer_in_one_line(sweep, monkeypatch,
                                                                       capsys):
-    _client()
+    _headless_client()
     taken = socket.socket()  # bound, not listening: rerun finds no viewer there, cannot bind
     taken.bind((viewer_control.HOST, 0))
     port = taken.getsockname()[1]

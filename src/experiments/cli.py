@@ -436,7 +436,7 @@ def cmd_run(argv: Sequence[str]) -> int:
     return _after_sweep(launch, command) if multirun else 0
 
 
-REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME]"
+REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME] [--out DIR]"
 
 
 def cmd_report(argv: Sequence[str]) -> int:
@@ -447,18 +447,22 @@ def cmd_report(argv: Sequence[str]) -> int:
     args = list(argv)
     if any(a in ("-h", "--help") for a in args):
         print(f"{REPORT_USAGE}\n\n  --baseline NAME  algorithm.name every other algorithm is "
-              "compared with\n                   (default: the runs' report.baseline, nsga2)")
+              "compared with\n                   (default: the runs' report.baseline, nsga2)"
+              "\n  --out DIR        write the report into DIR instead of SWEEP_DIR (for a "
+              "sweep\n                   folder that cannot be written)")
         return 0
-    baseline = None
-    for i, a in enumerate(args):
-        if a == "--baseline" or a.startswith("--baseline="):
-            value = a.partition("=")[2] if "=" in a else (args[i + 1] if i + 1 < len(args)
-                                                           else "")
-            if not value or value.startswith("-"):
-                raise UsageError(f"--baseline: needs an algorithm name ({REPORT_USAGE})")
-            baseline = value
-            del args[i:i + (1 if "=" in a else 2)]
-            break
+    options: dict[str, str | None] = {"--baseline": None, "--out": None}
+    for flag, what in (("--baseline", "an algorithm name"), ("--out", "a folder")):
+        for i, a in enumerate(args):
+            if a == flag or a.startswith(f"{flag}="):
+                value = a.partition("=")[2] if "=" in a else (args[i + 1] if i + 1 < len(args)
+                                                               else "")
+                if not value or value.startswith("-"):
+                    raise UsageError(f"{flag}: needs {what} ({REPORT_USAGE})")
+                options[flag] = value
+                del args[i:i + (1 if "=" in a else 2)]
+                break
+    baseline, out = options["--baseline"], options["--out"]
     if len(args) != 1 or args[0].startswith("-"):
         raise UsageError(f"report {' '.join(argv)}: needs exactly one sweep directory "
                          f"({REPORT_USAGE})")
@@ -471,7 +475,7 @@ def cmd_report(argv: Sequence[str]) -> int:
     except ImportError as exc:
         raise UsageError(f"report: experiments.report is not available ({exc})") from None
     try:
-        result = write_report(sweep, baseline=baseline)
+        result = write_report(sweep, baseline=baseline, out=out)
     except ReportError as exc:
         raise UsageError(str(exc).splitlines()[0] if str(exc) else "report failed") from None
     except InputError as exc:  # the option the user typed, from the error's fields

@@ -22,6 +22,8 @@ from boxpush.noise import NoiseParams
 from .algorithms import algorithm_factory
 
 log = logging.getLogger(__name__)
+# numpy's SeedSequence takes any integer; the report reads seeds into 64-bit columns
+MAX_SEED = 2**63 - 1
 
 
 class ConfigError(InputError):
@@ -70,6 +72,19 @@ def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
     return data
 
 
+def check_finite_floats(node: Any, key: str) -> None:
+    """Refuse a NaN or an infinity anywhere in a config node (one line naming its key): such a
+    value would be planned with, then fail when the run's files are written."""
+    if isinstance(node, float) and not math.isfinite(node):
+        raise ConfigError(key, node, "must be a finite number")
+    if isinstance(node, Mapping):
+        for k, v in node.items():
+            check_finite_floats(v, f"{key}.{k}")
+    elif isinstance(node, (list, tuple)):
+        for i, v in enumerate(node):
+            check_finite_floats(v, f"{key}[{i}]")
+
+
 def _positive_int(value: Any, key: str) -> None:
     if isinstance(value, bool) or not isinstance(value, int) or value < 1:
         raise ConfigError(key, value, "must be a positive integer")
@@ -97,9 +112,13 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     seed = config["seed"]
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError("seed", seed, "must be a non-negative integer")
+    if seed > MAX_SEED:
+        raise ConfigError("seed", seed, "must be below 2^63 (the report reads seeds as 64-bit "
+                                        "integers)")
     evaluations = config["budget"]["evaluations"]
     _positive_int(evaluations, "budget.evaluations")
     alg = dict(config["algorithm"])
+    check_finite_floats(alg, "algorithm")  # every option, operators' included
     _positive_int(alg.get("pop_size"), "algorithm.pop_size")
     if evaluations < alg["pop_size"]:
         raise ConfigError("budget.evaluations", evaluations,

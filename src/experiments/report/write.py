@@ -15,7 +15,7 @@ from . import figures as fg
 from . import markdown as mdown
 from . import tables
 from .naming import DEFAULT_BASELINE, method_key, natural, safe_name, set_labels
-from .runs import Sweep, read_sweep, runs_frame
+from .runs import ReportError, Sweep, read_sweep, runs_frame
 from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
 
 STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
@@ -108,18 +108,45 @@ def _ranks_table(ranks: list[Ranks]) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _check_writable(folder: Path) -> None:
+    """Raise ReportError (one line) unless a file can be made in ``folder``."""
+    import tempfile
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=folder, prefix=".report-check-"):
+            pass
+    except OSError as exc:
+        raise ReportError(f"{folder}: the report cannot be written there "
+                          f"({exc.strerror or type(exc).__name__}); write it elsewhere with "
+                          "--out DIR") from None
+
+
 def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
-                 baseline: str | None = None) -> ReportResult:
-    """Write table3, stats, steps, runs, the figures and report.md into the sweep directory.
+                 baseline: str | None = None,
+                 out: str | os.PathLike[str] | None = None) -> ReportResult:
+    """Write table3, stats, steps, runs, the figures and report.md into the sweep directory
+    (or into ``out``, for a sweep directory that cannot be written).
 
     ``partial`` marks report.md as the report of an interrupted sweep. ``baseline`` (an
     algorithm.name of the sweep; default: the runs' report.baseline, else nsga2) is what
     every other algorithm is compared with. Damaged run files are named in the returned
     warnings, never fatal. Raises ReportError if the directory does not exist or holds no
-    run directories, InputError for a baseline that is not in the sweep (nothing written).
+    run directories or the report cannot be written (a read-only folder, a full disk: one
+    line), InputError for a baseline that is not in the sweep (nothing written).
     """
-    root = Path(sweep_dir)
-    sweep = read_sweep(root)
+    sweep = read_sweep(Path(sweep_dir))
+    root = Path(out) if out is not None else Path(sweep_dir)
+    _check_writable(root)
+    try:
+        return _write_all(sweep, root, partial, baseline)
+    except OSError as exc:  # written files are whole (atomic writes); say which one failed
+        raise ReportError(f"{exc.filename or root}: the report could not be written "
+                          f"({exc.strerror or type(exc).__name__}); write it elsewhere with "
+                          "--out DIR") from None
+
+
+def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) -> ReportResult:
     set_labels(_labels(sweep))
     baseline, note = resolve_baseline(sweep, baseline)
     if note:
