@@ -517,3 +517,53 @@ def _read_only(root: Path) -> _ReadOnly:
     for p in [*root.rglob("*"), root]:
         p.chmod(0o555 if p.is_dir() else 0o444)
     return _ReadOnly(root, False)
+
+
+# ----------------------------------------------------------------- issue 18: arena files
+
+
+def _laughs(levels: int = 12) -> str:
+    lines = ["name: laughs", "bounds: [0, 0, 20, 12]", "start: [2, 2, 0]", "goal: [15, 6]",
+             "a0: &a0 [[5, 5], [6, 5], [5, 6]]"]
+    lines += [f"a{i}: &a{i} [" + ", ".join([f"*a{i - 1}"] * 9) + "]" for i in range(1, levels)]
+    return "\n".join([*lines, f"obstacles: *a{levels - 1}"]) + "\n"
+
+
+def test_an_arena_file_with_aliases_is_refused_at_once(tmp_path):
+    path = _arena_file(tmp_path / "conf", "laughs", _laughs())
+    t0 = time.monotonic()
+    res = _run("arena=laughs", f"hydra.searchpath=[file://{tmp_path / 'conf'}]",
+               f"hydra.run.dir={tmp_path / 'out'}", cwd=tmp_path)
+    line = _one_error_line(res, "arena=laughs: uses YAML anchors or aliases")
+    assert line.endswith(f"({path})") and time.monotonic() - t0 < 60
+    assert not (tmp_path / "out").exists()
+    with pytest.raises(InputError, match="anchors or aliases"):
+        load_arena(path)  # the Python API reads it the same way
+
+
+def test_an_arena_file_over_the_size_limit_is_refused(tmp_path, monkeypatch):
+    path = _arena_file(tmp_path / "conf", "big", "# " + "x" * 1_100_000 + "\n")
+    with pytest.raises(InputError, match=r"1,100,003 bytes, over the limit of 1,000,000"):
+        load_arena(path)
+    monkeypatch.setenv("BOXPUSH_MAX_ARENA_BYTES", "2000000")  # raised: then read as usual
+    with pytest.raises(InputError, match="the arena file is empty"):
+        load_arena(path)
+    monkeypatch.setenv("BOXPUSH_MAX_ARENA_BYTES", "lots")
+    with pytest.raises(InputError, match="BOXPUSH_MAX_ARENA_BYTES=lots: must be a positive"):
+        load_arena(path)
+
+
+@pytest.mark.parametrize("how", ["searchpath", "env"])
+def test_an_arena_file_that_shadows_a_shipped_one_is_named_with_both_paths(tmp_path, how,
+                                                                            capsys):
+    mine = _arena_file(tmp_path / "conf", "slalom",
+                       (ROOT / "conf" / "arena" / "slalom.yaml").read_text())
+    args = ["-m", "arena=map1,slalom", "seed=0", f"hydra.sweep.dir={tmp_path / 'out'}"]
+    if how == "searchpath":
+        res = _in_process(*args, f"hydra.searchpath=[file://{tmp_path / 'conf'}]",
+                          capsys=capsys)
+    else:
+        res = _run(*args, cwd=tmp_path, env=_env(BOXPUSH_ARENA_DIR=str(tmp_path / "conf")))
+    line = _one_error_line(res, "arena=slalom: two arena files have this name: ")
+    assert str(ROOT / "conf" / "arena" / "slalom.yaml") in line and str(mine) in line
+    assert not (tmp_path / "out").exists()

@@ -223,10 +223,40 @@ def available_arenas() -> list[str]:
     return sorted(names)
 
 
+MAX_FILE_BYTES_ENV = "BOXPUSH_MAX_ARENA_BYTES"
+MAX_FILE_BYTES = 1_000_000  # the shipped arenas are under 2 kB; $BOXPUSH_MAX_ARENA_BYTES raises it
+
+
+def max_file_bytes() -> int:
+    """The largest arena file read: $BOXPUSH_MAX_ARENA_BYTES, else MAX_FILE_BYTES."""
+    raw = os.environ.get(MAX_FILE_BYTES_ENV, "")
+    if not raw:
+        return MAX_FILE_BYTES
+    if not raw.isdigit() or int(raw) < 1:
+        raise ArenaError(MAX_FILE_BYTES_ENV, Typed(raw), "must be a positive integer (bytes)")
+    return int(raw)
+
+
 def read_arena_file(path: Path) -> Any:
-    """The parsed YAML of an arena file; ArenaError naming the file if it cannot be read."""
+    """The parsed YAML of an arena file; ArenaError naming the file if it cannot be read.
+
+    Refused before parsing: a file over max_file_bytes(), and YAML anchors or aliases (a
+    few hundred bytes of nested aliases expand to gigabytes: "billion laughs").
+    """
+    name = Typed(Path(path).stem)
     try:
-        return yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+        size = Path(path).stat().st_size
+        limit = max_file_bytes()
+        if size > limit:
+            raise ArenaError("arena", name, f"the file has {size:,} bytes, over the limit of "
+                             f"{limit:,} (${MAX_FILE_BYTES_ENV} raises it)", str(path))
+        text = Path(path).read_text(encoding="utf-8")
+        for token in yaml.scan(text):
+            if isinstance(token, (yaml.AnchorToken, yaml.AliasToken)):
+                raise ArenaError("arena", name, "uses YAML anchors or aliases (& or *), which "
+                                 "arena files may not (an alias can expand without bound)",
+                                 str(path))
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ArenaError("arena", Typed(Path(path).stem), f"not valid YAML ({first})",

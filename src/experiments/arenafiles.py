@@ -30,10 +30,17 @@ def config_roots(searchpath: Sequence[str] = ()) -> list[Path]:
     return [CONF_DIR, *searchpath_roots(searchpath)]
 
 
-def find_arena_file(name: str, searchpath: Sequence[str] = ()) -> Path | None:
-    """The file Hydra composes for ``arena=name``, or None if there is none."""
+def arena_files(name: str, searchpath: Sequence[str] = ()) -> list[Path]:
+    """Every file of ``arena=name`` on the config roots, in Hydra's order (distinct files)."""
+    out: list[Path] = []
     for root in config_roots(searchpath):
         path = root / "arena" / f"{name}.yaml"
-        if path.is_file():
-            return path
-    return None
+        if path.is_file() and not any(path.samefile(p) for p in out):
+            out.append(path)
+    return out
+
+
+def find_arena_file(name: str, searchpath: Sequence[str] = ()) -> Path | None:
+    """The file Hydra composes for ``arena=name``, or None if there is none."""
+    found = arena_files(name, searchpath)
+    return found[0] if found else None

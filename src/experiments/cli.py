@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from boxpush.errors import InputError
+from boxpush.errors import InputError, Typed
 
 from .messages import error_line
 
@@ -141,16 +141,21 @@ def _precheck_arena_files(parsed: Sequence[Any], searchpath: Sequence[str]) -> N
     """
     from boxpush.arena import arena_from_mapping, read_arena_file
 
-    from .arenafiles import find_arena_file
+    from .arenafiles import arena_files
 
     for o in parsed:
         if o.key_or_group != "arena" or o.is_delete():
             continue
         names = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.value()]
         for name in names:
-            path = find_arena_file(str(name), searchpath)
-            if path is None:
+            found = arena_files(str(name), searchpath)
+            if not found:
                 continue  # Hydra reports an unknown arena with the available ones
+            if len(found) > 1:  # Hydra would take the first, silently
+                raise InputError("arena", Typed(str(name)), "two arena files have this name: "
+                                 f"{found[0]} and {found[1]} (rename one; Hydra would use "
+                                 "the first)")
+            path = found[0]
             data = read_arena_file(path)
             arena_from_mapping(data, source=str(path), name=str(name), check_free=False)
             got = data.get("name")
