@@ -567,3 +567,25 @@ def test_an_arena_file_that_shadows_a_shipped_one_is_named_with_both_paths(tmp_p
     line = _one_error_line(res, "arena=slalom: two arena files have this name: ")
     assert str(ROOT / "conf" / "arena" / "slalom.yaml") in line and str(mine) in line
     assert not (tmp_path / "out").exists()
+
+
+# ----------------------------------------------------------------- issue 18: nothing lost
+
+
+def test_a_complete_run_of_another_config_is_never_replaced_unasked(tmp_path):
+    out = tmp_path / "run"
+    first = _run(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    results = ("summary.json", "steps.csv", "fronts.csv")
+    before = {name: (out / name).read_bytes() for name in results}
+    again = _run(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)  # the same config: skipped
+    assert again.returncode == 0 and "skipped, complete" in again.stdout + again.stderr
+    other = _run(*TINY, "seed=1", "model.k_time=21", f"hydra.run.dir={out}", cwd=tmp_path)
+    line = _one_error_line(other, f"hydra.run.dir={out}: holds a complete run of another "
+                                  "config (differs in: ")
+    assert "model.k_time, seed" in line and "--replace" in line
+    assert {name: (out / name).read_bytes() for name in results} == before
+    replaced = _run(*TINY, "seed=1", "model.k_time=21", f"hydra.run.dir={out}", "--replace",
+                    cwd=tmp_path)
+    assert replaced.returncode == 0, replaced.stderr[-2000:]
+    assert json.loads((out / "summary.json").read_text())["seed"] == 1

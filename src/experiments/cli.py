@@ -105,6 +105,7 @@ class Launch:
     jobs: list[tuple[str, list[str]]]  # (run directory name, the job's overrides)
     output_dir: Path  # the sweep directory (-m) or the run directory, absolute
     searchpath: list[str]  # hydra.searchpath, including $BOXPUSH_ARENA_DIR's roots
+    config: dict[str, Any] | None = None  # a single run's plain config (None for -m)
 
 
 def _compose(overrides: list[str], config_name: str, typed: Sequence[str]) -> Any:
@@ -244,9 +245,12 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             base = _compose(fixed, config_name, typed)
             output_dir = Path(str(base.hydra.sweep.dir if multirun else base.hydra.run.dir))
             if not multirun:
+                from .validation import plain_config
+
                 arena, algorithm = _validated(base, typed)
                 return Launch(jobs=[(run_name(arena, algorithm, base.seed), overrides)],
-                              output_dir=_absolute(output_dir), searchpath=searchpath)
+                              output_dir=_absolute(output_dir), searchpath=searchpath,
+                              config=plain_config(base))
             try:
                 jobs = sweep_jobs([o for o in overrides
                                    if not o.startswith("hydra.searchpath=")] + extra,
@@ -383,6 +387,10 @@ def cmd_run(argv: Sequence[str]) -> int:
     """Validate, then hand the (range-rewritten) arguments to the Hydra app."""
     from hydra._internal.utils import get_args_parser
 
+    # --replace: ours, not Hydra's; a single run may then replace a complete run of another
+    # config in its folder (refused otherwise: nothing a finished run wrote is lost unasked)
+    replace = "--replace" in argv
+    argv = [a for a in argv if a != "--replace"]
     args_list = rewrite_ranges(argv)
     as_typed = dict(zip(args_list, argv, strict=True))
     try:
@@ -424,6 +432,16 @@ def cmd_run(argv: Sequence[str]) -> int:
         except InputError as exc:
             raise UsageError(exc.line()) from None
         kept = with_resume_sweeper(kept)
+    if not multirun and launch.config is not None and not replace:
+        from .runfiles import other_config_run
+
+        differ = other_config_run(launch.output_dir, launch.config)
+        if differ is not None:
+            shown = ", ".join(differ[:6]) + (f" and {len(differ) - 6} more" if len(differ) > 6
+                                             else "")
+            raise UsageError(f"hydra.run.dir={launch.output_dir}: holds a complete run of "
+                             f"another config (differs in: {shown or 'its hash'}); choose "
+                             "another folder, delete that run, or pass --replace")
     check_writable(launch.output_dir, key)
     extra.append(f"{key}={quote_value(str(launch.output_dir))}")
     command = finish_command(argv, launch.output_dir)

@@ -331,6 +331,33 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
     return summary
 
 
+def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    return {prefix: value}
+
+
+def other_config_run(run_dir: Path, config: Mapping[str, Any]) -> list[str] | None:
+    """The keys that differ, if ``run_dir`` holds a complete run of another config; else None.
+
+    Complete as complete_summary says (every summary key, steps.csv and fronts.csv there);
+    None too for an empty, incomplete or same-config folder. Keys in UNHASHED_KEYS do not
+    count (they do not make a run different).
+    """
+    summary = read_summary(Path(run_dir))
+    if summary is None or summary.get("config_hash") == config_hash(config):
+        return None
+    if complete_summary(Path(run_dir), str(summary.get("config_hash"))) is None:
+        return None
+    old = _flat({k: v for k, v in (summary.get("config") or {}).items()
+                 if k not in UNHASHED_KEYS})
+    new = _flat({k: v for k, v in config.items() if k not in UNHASHED_KEYS})
+    return sorted(k for k in old.keys() | new.keys() if old.get(k, "∅") != new.get(k, "∅"))
+
+
 # ---------------------------------------------------------------------------- readers
 
 def csv_float_kw() -> dict[str, Any]:
