@@ -117,22 +117,32 @@ def step_share(arena, pose, algorithm, evaluations: int, seeds: range) -> tuple[
     return total / len(seeds), inside / total
 
 
+def paired_over_path(arena, path, rng: np.random.Generator, other):
+    """Per pose of ``path``: (pose, problem, candidates/s of this model, of ``other(arena,
+    pose)``), the two interleaved on the same batch of 100 (paired_rates)."""
+    for pose in path:
+        problem = StepProblem(arena, pose)
+        X = problem.xl + rng.random((100, 5)) * (problem.xu - problem.xl)
+        a, b = paired_rates([problem, other(arena, pose)], X)
+        yield pose, problem, a, b
+
+
+def harmonic(rates: list[float]) -> float:
+    """Harmonic mean of rates: total candidates over total time at equal candidates each."""
+    return len(rates) / sum(1 / r for r in rates)
+
+
 def portable_ratio(arena, path, rng: np.random.Generator) -> None:
     """Issue 16's measure: the cost of boxpush.portable_math against numpy's functions."""
     print(f"Issue 16's measure: the same {len(path)} poses, batches of 100, this kernel with "
           "boxpush.portable_math and with numpy's functions, interleaved, best of 7 rounds:")
     print("| pose (x, y, heading) | portable candidates/s | numpy-math candidates/s | ratio |")
     print("|---|---|---|---|")
-    port, nump = [], []
-    for pose in path:
-        problem = StepProblem(arena, pose)
-        X = problem.xl + rng.random((100, 5)) * (problem.xu - problem.xl)
-        a, b = paired_rates([problem, NumpyMathProblem(arena, pose)], X)
-        port.append(a)
-        nump.append(b)
+    pairs = list(paired_over_path(arena, path, rng, NumpyMathProblem))
+    for pose, _, a, b in pairs:
         print(f"| ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) | {a:,.0f} | {b:,.0f} | "
               f"{a / b:.3f} |")
-    hm_p, hm_n = len(port) / sum(1 / r for r in port), len(nump) / sum(1 / r for r in nump)
+    hm_p, hm_n = harmonic([p[2] for p in pairs]), harmonic([p[3] for p in pairs])
     print(f"| harmonic mean | {hm_p:,.0f} | {hm_n:,.0f} | {hm_p / hm_n:.3f} |")
 
 
@@ -187,15 +197,12 @@ def main() -> None:
           "pre-issue-9 candidates/s | speed-up |")
     print("|---|---|---|---|---|")
     new, old = [], []
-    for pose in path:
-        problem = StepProblem(arena, pose)
-        X = problem.xl + rng.random((100, 5)) * (problem.xu - problem.xl)
-        a, b = paired_rates([problem, reference_problem(arena, pose)], X)
+    for pose, problem, a, b in paired_over_path(arena, path, rng, reference_problem):
         new.append(a)
         old.append(b)
         print(f"| ({pose[0]:.2f}, {pose[1]:.2f}, {pose[2]:.2f}) | "
               f"{problem.sweep.sweep_edges.size} | {a:,.0f} | {b:,.0f} | {a / b:.2f} |")
-    hm_new, hm_old = len(new) / sum(1 / r for r in new), len(old) / sum(1 / r for r in old)
+    hm_new, hm_old = harmonic(new), harmonic(old)
     print(f"| harmonic mean | - | {hm_new:,.0f} | {hm_old:,.0f} | {hm_new / hm_old:.2f} |")
     print(f"| slowest pose | - | {min(new):,.0f} | {min(old):,.0f} | - |")
     print()
