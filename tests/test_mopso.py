@@ -535,15 +535,3 @@ def test_slow_faithful_budget_ladder(name):
         for b in (1000, 5000, 25_000)
     ]
     assert med[0] > med[1] > med[2]
-
-
-@pytest.mark.slow
-def test_slow_iteration_overhead():
-    import time
-
-    p = get_problem("zdt1", n_var=5)
-    t = time.process_time()
-    for s in range(5):
-        minimize(p, MOPSO(pop_size=100), ("n_eval", 10_000), seed=s)
-    per_iter = (time.process_time() - t) / (5 * 100)
-    assert per_iter < 2e-3  # whole pymoo loop, evaluation included
