@@ -5,7 +5,6 @@ from __future__ import annotations
 import re
 import shlex
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -291,15 +290,11 @@ def _absolute(path: Path) -> Path:
 
 def check_writable(path: Path, key: str) -> None:
     """Create ``path`` (and parents) and write a probe file there, or raise UsageError."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"{key}={path}: cannot be created ({exc.strerror or exc})") from None
-    try:
-        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
-            pass
-    except OSError as exc:
-        raise UsageError(f"{key}={path}: cannot be written ({exc.strerror or exc})") from None
+    from .runfiles import unwritable
+
+    problem = unwritable(path)
+    if problem is not None:
+        raise UsageError(f"{key}={path}: cannot be {problem[0]} ({problem[1]})")
 
 
 def quote_value(text: str) -> str:

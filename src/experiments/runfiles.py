@@ -331,11 +331,30 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
     return summary
 
 
-def _flat(value: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(value, Mapping):
+def unwritable(path: Path) -> tuple[str, str] | None:
+    """Why ``path`` (made with its parents if missing) cannot take a new file: ("created" or
+    "written", the reason), or None when a probe file can be made there and removed."""
+    import tempfile
+
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return "created", str(exc.strerror or exc)
+    try:
+        with tempfile.NamedTemporaryFile(dir=path, prefix=".write-test-"):
+            pass
+    except OSError as exc:
+        return "written", str(exc.strerror or exc)
+    return None
+
+
+def flatten(prefix: str, value: Any) -> dict[str, Any]:
+    """Nested dicts as one dict of dotted keys under ``prefix`` ("" for none); a leaf as
+    {prefix: value}."""
+    if isinstance(value, dict):
         out: dict[str, Any] = {}
-        for k, v in value.items():
-            out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
+        for k in value:
+            out.update(flatten(f"{prefix}.{k}" if prefix else str(k), value[k]))
         return out
     return {prefix: value}
 
@@ -352,9 +371,9 @@ def other_config_run(run_dir: Path, config: Mapping[str, Any]) -> list[str] | No
         return None
     if complete_summary(Path(run_dir), str(summary.get("config_hash"))) is None:
         return None
-    old = _flat({k: v for k, v in (summary.get("config") or {}).items()
-                 if k not in UNHASHED_KEYS})
-    new = _flat({k: v for k, v in config.items() if k not in UNHASHED_KEYS})
+    old = flatten("", {k: v for k, v in (summary.get("config") or {}).items()
+                       if k not in UNHASHED_KEYS})
+    new = flatten("", {k: v for k, v in config.items() if k not in UNHASHED_KEYS})
     return sorted(k for k in old.keys() | new.keys() if old.get(k, "∅") != new.get(k, "∅"))
 
 

@@ -21,6 +21,7 @@ import pandas as pd
 from boxpush.trajectory import STATUSES as FINISHED  # the planner's statuses, collided too
 
 from .. import runfiles as rf
+from ..runfiles import flatten  # one flattening for run files and the report
 from .naming import method_key, natural, value_key
 
 STEPS_REQUIRED: tuple[str, ...] = (
@@ -107,15 +108,6 @@ class Sweep:
 def value_text(v: Any) -> str:
     """A config value as a group value: strings as they are, anything else as JSON."""
     return v if isinstance(v, str) else json.dumps(v, sort_keys=True)
-
-
-def flatten(prefix: str, value: Any) -> dict[str, Any]:
-    if isinstance(value, dict):
-        out: dict[str, Any] = {}
-        for k in value:
-            out.update(flatten(f"{prefix}.{k}" if prefix else str(k), value[k]))
-        return out
-    return {prefix: value}
 
 
 def _overrides(run_dir: Path) -> dict[str, str]:

@@ -10,7 +10,7 @@ import pandas as pd
 
 from boxpush.errors import InputError, Typed
 
-from ..runfiles import SUMMARY_METRICS, atomic_write_text
+from ..runfiles import SUMMARY_METRICS, atomic_write_text, unwritable
 from . import figures as fg
 from . import markdown as mdown
 from . import tables
@@ -110,16 +110,10 @@ def _ranks_table(ranks: list[Ranks]) -> pd.DataFrame:
 
 def _check_writable(folder: Path) -> None:
     """Raise ReportError (one line) unless a file can be made in ``folder``."""
-    import tempfile
-
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=folder, prefix=".report-check-"):
-            pass
-    except OSError as exc:
-        raise ReportError(f"{folder}: the report cannot be written there "
-                          f"({exc.strerror or type(exc).__name__}); write it elsewhere with "
-                          "--out DIR") from None
+    problem = unwritable(folder)
+    if problem is not None:
+        raise ReportError(f"{folder}: the report cannot be written there ({problem[1]}); "
+                          "write it elsewhere with --out DIR")
 
 
 def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
