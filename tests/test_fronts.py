@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import types
@@ -168,6 +169,12 @@ def test_fronts_command_writes_the_report_byte_identical_per_seed(tmp_path):
     for out in (one, two):
         res = _python_m(*args, f"hydra.sweep.dir={out}", cwd=tmp_path)
         assert res.returncode == 0, res.stderr
+        # like run -m: a [k/N] line per job, the report's path last
+        counted = sorted(int(m) for m in re.findall(r"^\[(\d)/4\] map1_", res.stdout, re.M))
+        assert counted == [1, 2, 3, 4], res.stdout
+        assert res.stdout.strip().splitlines()[-1] == f"report: {out / 'front_quality.md'}"
+    again = _python_m(*args, f"hydra.sweep.dir={one}", cwd=tmp_path)  # every job complete
+    assert again.returncode == 0 and again.stdout.count("skipped (complete)") == 4
     for name in ("front_quality.csv", "front_quality.md", "front_states.csv",
                  "front_anytime.csv", "fig_front_anytime_map1_euclidean.png",
                  "fig_front_eaf_map1_euclidean_mopso_vs_nsga2.png",

@@ -17,6 +17,7 @@ from boxpush import ModelParams, load_arena
 from boxpush.errors import InputError
 from boxpush.feasibility import goal_unreachable_reason
 from experiments import cli
+from experiments import runfiles as rf
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["budget.evaluations=200", "algorithm.pop_size=20", "planner.max_steps=2",
@@ -151,6 +152,180 @@ def test_ctrl_c_one_line_partial_report_exit_130_then_resume(tmp_path, launcher)
     assert len(list(sweep.glob("*/summary.json"))) == 8
     assert res.stdout.count("skipped (complete") == complete
     assert "PARTIAL" not in (sweep / "report.md").read_text()
+
+
+def _wait_for(path: Path, proc: subprocess.Popen[str], timeout: float = 200) -> None:
+    t0 = time.time()
+    while not path.exists() and proc.poll() is None and time.time() - t0 < timeout:
+        time.sleep(0.05)
+    assert path.exists(), proc.communicate(timeout=60)
+
+
+def test_a_second_sweep_into_a_running_sweeps_folder_is_one_line(tmp_path):
+    sweep = tmp_path / "sweep"
+    args = ["-m", "seed=0..3", "arena=map1", "algorithm=mopso", "budget.evaluations=1000",
+            "planner.max_steps=3", "output.recording=false", "hydra/launcher=basic",
+            f"hydra.sweep.dir={sweep}"]
+    first = _start(args, tmp_path)
+    try:
+        _wait_for(sweep / "sweep.json", first)
+        plan = (sweep / "sweep.json").read_bytes()
+        second = _run(*args, cwd=tmp_path)
+        line = _one_error_line(second, f"hydra.sweep.dir={sweep}: another sweep is running "
+                                       f"into it (pid {first.pid} on ")
+        assert "wait for it to end, or choose another folder" in line
+        assert (sweep / "sweep.json").read_bytes() == plan  # the first sweep's plan is kept
+    finally:
+        out, err = first.communicate(timeout=300)
+    assert first.returncode == 0, err[-3000:]
+    assert out.count("[") >= 4 and "[5/4]" not in out  # counted once, by one sweep
+    assert not (sweep / ".sweep.lock").exists()
+
+
+def test_a_killed_sweep_leaves_no_lock_and_resumes(tmp_path):
+    sweep = tmp_path / "sweep"
+    args = ["-m", "seed=0..3", "arena=map1", "algorithm=mopso", "budget.evaluations=1000",
+            "planner.max_steps=3", "output.recording=false", "hydra/launcher=basic",
+            f"hydra.sweep.dir={sweep}"]
+    first = _start(args, tmp_path)
+    _wait_for(sweep / ".sweep.lock", first)
+    os.killpg(first.pid, signal.SIGKILL)
+    first.communicate(timeout=60)
+    again = _run(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert len(list(sweep.glob("*/summary.json"))) == 4
+
+
+def _procs() -> dict[int, tuple[int, str, str]]:
+    """pid -> (parent pid, state, command line) of every process, from /proc."""
+    out = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            state, ppid = stat.read_text().rsplit(")", 1)[1].split()[:2]
+            cmd = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, ValueError, IndexError):
+            continue
+        out[int(stat.parent.name)] = (int(ppid), state, cmd)
+    return out
+
+
+def _worker_pids(parent: int) -> list[int]:
+    """The joblib (loky) worker processes under the sweep's process ``parent``."""
+    procs = _procs()
+
+    def under(pid: int) -> bool:
+        while pid in procs and pid > 1:
+            pid = procs[pid][0]
+            if pid == parent:
+                return True
+        return False
+
+    return [pid for pid, (_, state, cmd) in procs.items()
+            if state != "Z" and under(pid) and "LokyProcess" in cmd]
+
+
+def _alive(pids: list[int]) -> list[int]:
+    procs = _procs()
+    return [p for p in pids if p in procs and procs[p][1] != "Z"]
+
+
+def _ended_like_ctrl_c(proc: subprocess.Popen[str], sweep: Path, head: str, code: int) -> str:
+    out, err = proc.communicate(timeout=300)
+    assert proc.returncode == code, err[-3000:]
+    assert "Traceback" not in err + out, err[-3000:]
+    last = err.strip().splitlines()[-1]
+    m = re.match(rf"{re.escape(head)}[^:]*: (\d+) of 8 runs complete in (.+?)"
+                 r"(; partial report .*)?; finish the sweep with: (.*)$", last)
+    assert m, last
+    assert int(m.group(1)) == len(list(sweep.glob("*/summary.json")))
+    return m.group(4)
+
+
+def _finish(command: str, cwd: Path, sweep: Path) -> None:
+    cmd = command.split()
+    res = subprocess.run([sys.executable, *cmd[1:]], cwd=cwd, env=_env(), capture_output=True,
+                         text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert len(list(sweep.glob("*/summary.json"))) == 8
+
+
+JOBLIB_SWEEP = ["-m", "seed=0..7", "arena=map1", "algorithm=mopso", "budget.evaluations=2000",
+                "planner.max_steps=6", "output.recording=false", "hydra/launcher=joblib"]
+
+
+@pytest.mark.slow
+def test_sigterm_ends_the_sweep_and_its_workers_in_one_line(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = _start([*JOBLIB_SWEEP, f"hydra.sweep.dir={sweep}"], tmp_path)
+    t0 = time.time()
+    while time.time() - t0 < 200 and proc.poll() is None:
+        if sweep.is_dir() and list(sweep.glob("*/summary.json")) and _worker_pids(proc.pid):
+            break
+        time.sleep(0.05)
+    workers = _worker_pids(proc.pid)
+    assert workers, "no joblib worker seen"
+    os.kill(proc.pid, signal.SIGTERM)  # the main process only, as a scheduler does
+    command = _ended_like_ctrl_c(proc, sweep, "terminated by SIGTERM", 143)
+    deadline = time.time() + 10
+    while time.time() < deadline and _alive(workers):
+        time.sleep(0.1)
+    assert not _alive(workers), f"workers outlived the sweep: {_alive(workers)}"
+    _finish(command, tmp_path, sweep)
+
+
+@pytest.mark.slow
+def test_a_killed_worker_ends_the_sweep_in_one_line_with_the_finishing_command(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = _start([*JOBLIB_SWEEP, f"hydra.sweep.dir={sweep}"], tmp_path)
+    t0 = time.time()
+    while time.time() - t0 < 200 and proc.poll() is None:
+        running = sweep / ".progress"
+        if running.is_dir() and any(p.name.endswith("-running") and any(p.iterdir())
+                                    for p in running.iterdir()) and _worker_pids(proc.pid):
+            break
+        time.sleep(0.05)
+    workers = _worker_pids(proc.pid)
+    assert workers, "no joblib worker seen"
+    os.kill(workers[0], signal.SIGKILL)
+    command = _ended_like_ctrl_c(proc, sweep, "error: a worker process died", 1)
+    _finish(command, tmp_path, sweep)
+
+
+def _tmpfs(path: Path, size: str) -> None:
+    path.mkdir()
+    res = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(path)],
+                         capture_output=True, text=True)
+    if res.returncode != 0:
+        pytest.skip(f"cannot mount a small file system here ({res.stderr.strip()})")
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="mounting a small tmpfs needs root")
+def test_a_full_disk_ends_the_sweep_in_one_line_and_keeps_the_complete_runs(tmp_path):
+    small = tmp_path / "small"
+    _tmpfs(small, "1m")
+    try:
+        sweep = small / "sweep"
+        args = ["-m", "seed=0..7", "arena=map1", "algorithm=mopso", "budget.evaluations=300",
+                "algorithm.pop_size=20", "planner.max_steps=3", "hydra/launcher=basic",
+                f"hydra.sweep.dir={sweep}"]  # with recordings: about 230 kB a run
+        res = _run(*args, cwd=tmp_path)
+        assert res.returncode == 1, res.stderr[-3000:]
+        assert "Traceback" not in res.stderr + res.stdout
+        last = res.stderr.strip().splitlines()[-1]
+        m = re.match(r"error: no space left on the device( writing \S+)?: (\d+) of 8 runs complete "
+                     rf"in {re.escape(str(sweep))}; report not written .*; finish the sweep "
+                     r"with: (.*)$", last)
+        assert m, last
+        complete = int(m.group(2))
+        assert 1 <= complete < 8
+        assert len(res.stderr.strip().splitlines()) == 1, res.stderr
+        for summary in sweep.glob("*/summary.json"):  # what is there is whole
+            assert rf.complete_summary(summary.parent, json.loads(summary.read_text())[
+                "config_hash"], recording=True) is not None
+        assert not (sweep / "report.md").exists()  # no half report that looks complete
+        assert not list(sweep.glob("*.tmp")) and not list(sweep.glob(".report-*"))
+    finally:
+        subprocess.run(["umount", str(small)], check=False)
 
 
 # ----------------------------------------------------------------------- bad input: one line
@@ -589,3 +764,25 @@ def test_a_complete_run_of_another_config_is_never_replaced_unasked(tmp_path):
                     cwd=tmp_path)
     assert replaced.returncode == 0, replaced.stderr[-2000:]
     assert json.loads((out / "summary.json").read_text())["seed"] == 1
+
+
+def test_a_damaged_result_file_is_named_and_resume_runs_it_again(tmp_path):
+    sweep = tmp_path / "sweep"
+    args = ["-m", "seed=0,1", "arena=map1", "algorithm=nsga2", *TINY,
+            f"hydra.sweep.dir={sweep}", "hydra/launcher=basic"]
+    first = _run(*args, cwd=tmp_path)
+    assert first.returncode == 0, first.stderr[-2000:]
+    runs = _run_dirs(sweep)
+    damaged = sweep / runs[1] / "steps.csv"
+    good = damaged.read_bytes()
+    i = good.index(b".") + 1  # one digit changed: the file still parses as a CSV
+    damaged.write_bytes(good[:i] + bytes([(good[i] - 47) % 10 + 48]) + good[i + 1:])
+    report = _report(str(sweep))
+    assert report.returncode == 0 and "Traceback" not in report.stderr
+    assert f"{sweep / runs[1]}: steps.csv differ(s) from the checksum" in report.stderr
+    again = _run(*args, cwd=tmp_path)
+    assert again.returncode == 0, again.stderr[-2000:]
+    text = again.stdout + again.stderr
+    assert "resume: 1 of 2 runs are complete" in text
+    assert f"steps.csv in {sweep / runs[1]} differ(s) from the checksum" in text
+    assert damaged.read_bytes() == good  # the same config and seed: the same bytes again

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 
 import numpy as np
@@ -85,8 +86,13 @@ def test_write_run_then_complete(traj, tmp_path):
     written = rf.write_run(tmp_path, traj, s)
     assert [p.name for p in written] == ["steps.csv", "fronts.csv", "summary.json"]
     assert not list(tmp_path.glob("*.tmp"))
-    assert json.loads((tmp_path / "summary.json").read_text()) == s
-    assert rf.complete_summary(tmp_path, s["config_hash"]) == s
+    written_summary = json.loads((tmp_path / "summary.json").read_text())
+    files = written_summary.pop(rf.CHECKSUMS)
+    assert written_summary == s
+    # the checksums are those of the bytes written, computed independently here
+    assert files == {name: hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
+                     for name in ("steps.csv", "fronts.csv")}
+    assert rf.complete_summary(tmp_path, s["config_hash"])[rf.CHECKSUMS] == files
     assert rf.complete_summary(tmp_path, "0" * 64) is None  # another config
     assert rf.complete_summary(tmp_path, s["config_hash"], recording=True) is None
     (tmp_path / "fronts.csv").unlink()
@@ -114,7 +120,38 @@ def test_failed_write_keeps_the_previous_run(traj, tmp_path):
     with pytest.raises(RuntimeError):
         rf.write_run(tmp_path, traj, new, recording=broken_recording)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before  # no .tmp left
-    assert rf.complete_summary(tmp_path, old["config_hash"]) == old
+    assert rf.complete_summary(tmp_path, old["config_hash"]) is not None
+
+
+@pytest.mark.parametrize("damage", ["flip", "truncate", "append", "swap"])
+def test_a_damaged_result_file_makes_the_run_incomplete(traj, tmp_path, damage):
+    s = _summary(traj)
+    rf.write_run(tmp_path, traj, s)
+    steps = tmp_path / "steps.csv"
+    data = steps.read_bytes()
+    if damage == "flip":  # one digit changed: the CSV still parses
+        i = data.index(b".") + 1
+        data = data[:i] + bytes([(data[i] - 48 + 1) % 10 + 48]) + data[i + 1:]
+    elif damage == "truncate":
+        data = data[: len(data) // 2]
+    elif damage == "append":
+        data = data + data.splitlines(keepends=True)[-1]
+    else:  # another run's file of the same name
+        data = (tmp_path / "fronts.csv").read_bytes()
+    steps.write_bytes(data)
+    assert rf.complete_summary(tmp_path, s["config_hash"]) is None
+    assert rf.damaged_files(tmp_path) == ["steps.csv"]
+    rf.write_run(tmp_path, traj, s)  # running it again repairs it
+    assert rf.complete_summary(tmp_path, s["config_hash"]) is not None
+    assert rf.damaged_files(tmp_path) == []
+
+
+def test_a_summary_without_checksums_is_complete_as_before(traj, tmp_path):
+    s = _summary(traj)
+    rf.write_run(tmp_path, traj, s)
+    (tmp_path / "summary.json").write_text(rf.summary_json(s))  # as older code wrote it
+    assert rf.complete_summary(tmp_path, s["config_hash"]) == s
+    assert rf.damaged_files(tmp_path) == []
 
 
 def test_unserialisable_summary_writes_nothing(traj, tmp_path):

@@ -58,6 +58,69 @@ def names(runs) -> list[str]:
     return [r.name for r in runs]
 
 
+@pytest.fixture(autouse=True)
+def a_display(monkeypatch):
+    """The tests fake or run headless viewers: a display is not needed (see the no-display
+    test for the check itself)."""
+    monkeypatch.setattr(view, "no_display", lambda: None)
+
+
+def _copy_sweep(sweep: Path, tmp_path: Path) -> Path:
+    copy = tmp_path / "sweep"
+    shutil.copytree(sweep, copy)
+    return copy
+
+
+def test_a_garbage_recording_in_a_sweep_is_named_and_left_out(sweep, tmp_path, monkeypatch,
+                                                              capsys):
+    copy = _copy_sweep(sweep, tmp_path)
+    bad = copy / "map1_nsga2_seed0" / "recording.rrd"
+    bad.write_bytes(os.urandom(4000))
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
+    out = tmp_path / "both.rrd"
+    assert cli.main(["view", str(copy), "--save", str(out)]) == 0
+    cap = capsys.readouterr()
+    assert cap.err.splitlines()[0].startswith(f"warning: {bad}: not a readable recording (")
+    assert "Traceback" not in cap.err
+    paths = {c.entity_path for c in RrdReader(out).stream().to_chunks()}
+    assert any(p.startswith("/map1_mopso_seed0/") for p in paths)
+    assert not any(p.startswith("/map1_nsga2_seed0/") for p in paths)
+
+
+@pytest.mark.parametrize("damage", ["garbage", "empty", "checksum"])
+def test_a_damaged_single_recording_is_one_line_exit_2(sweep, tmp_path, monkeypatch, capsys,
+                                                        damage):
+    copy = _copy_sweep(sweep, tmp_path)
+    run = copy / "map2_nsga2_seed0"
+    rec = run / "recording.rrd"
+    if damage == "garbage":
+        rec.write_bytes(os.urandom(4000))
+    elif damage == "empty":
+        rec.write_bytes(b"")
+    else:  # a readable file, but not the one the run wrote (its checksum says so)
+        summary = json.loads((run / "summary.json").read_text())
+        summary["files"] = {"recording.rrd": "0" * 64}
+        (run / "summary.json").write_text(json.dumps(summary))
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
+    assert cli.main(["view", str(run), "--save", str(tmp_path / "x.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: DIR={run}: its recording.rrd ") and err.count("\n") == 1
+    assert ("checksum" in err) == (damage == "checksum"), err
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_no_display_is_one_line_that_suggests_web_or_save(sweep, monkeypatch, capsys):
+    monkeypatch.undo()  # the real check
+    monkeypatch.setattr(sys, "platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(view.subprocess, "Popen", lambda *a, **k: pytest.fail("opened a viewer"))
+    assert cli.main(["view", str(sweep / "map2_nsga2_seed0")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: view: no display (neither DISPLAY")
+    assert "--web" in err and "--save" in err
+
+
 def test_find_runs_keeps_complete_runs_with_a_recording(sweep):
     assert names(view.find_runs(sweep)) == ["map1_mopso_seed0", "map1_mopso_seed1",
                                             "map1_nsga2_seed0", "map1_nsga2_seed1",
@@ -492,10 +555,12 @@ def test_ctrl_c_before_the_viewer_is_one_line_and_leaves_no_file(sweep, tmp_path
 
 
 def test_a_save_that_cannot_be_written_is_one_line_exit_2(sweep, tmp_path, monkeypatch, capsys):
-    def refuse(self, path, *a, **k):  # rerun's own error, as for a read-only folder
-        raise RuntimeError(f"Failed to create file: Permission denied (os error 13), path: {path}")
+    from experiments import recording
 
-    monkeypatch.setattr(rr.RecordingStream, "save", refuse)
+    def refuse(path, *a, **k):  # as for a read-only folder (root may write anywhere here)
+        raise PermissionError(13, "Permission denied", str(path))
+
+    monkeypatch.setattr(recording, "open", refuse, raising=False)
     out = tmp_path / "cmp.rrd"
     assert view.main([str(sweep), "--seed", "0", "--save", str(out)]) == 2
     err = capsys.readouterr().err

@@ -18,10 +18,18 @@ from boxpush.errors import InputError
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
 from .arenafiles import find_arena_file
+from .faults import fault_of
 from .interrupts import interruptible_job
-from .progress import mark_started, report_finished
+from .progress import hydra_sweep_dir, job_finished, job_started
 from .recording import write_recording
-from .runfiles import RECORDING, complete_summary, config_hash, summary_dict, write_run
+from .runfiles import (
+    RECORDING,
+    complete_summary,
+    config_hash,
+    damaged_files,
+    summary_dict,
+    write_run,
+)
 from .runnames import run_name
 from .validation import Checked, ConfigError, plain_config, run_distance, validate
 
@@ -36,40 +44,6 @@ def run_id(config: Mapping[str, Any], overrides: list[str] | None = None) -> str
     """The run's name (its sweep directory and recording id): see experiments.runnames."""
     return run_name(config["arena"]["name"], config["algorithm"]["name"], config["seed"],
                     overrides or [])
-
-
-def _sweep_dir() -> Path | None:
-    """The sweep folder of a multirun job, else None."""
-    if not HydraConfig.initialized():
-        return None
-    from hydra.types import RunMode
-
-    hc = HydraConfig.get()
-    return Path(str(hc.sweep.dir)) if hc.mode == RunMode.MULTIRUN else None
-
-
-def _mark_started(out: Path) -> Path | None:
-    """Mark this run in flight for the sweep's ETA (a courtesy: never fails the run)."""
-    sweep = _sweep_dir()
-    try:
-        return mark_started(sweep, out.name) if sweep is not None else None
-    except OSError as exc:
-        log.warning("progress not counted in %s: %s", sweep, exc)
-        return None
-
-
-def _progress(out: Path, summary: Mapping[str, Any], skipped: bool) -> None:
-    """Print the sweep's ``[k/N]`` line when this job is part of a planned sweep."""
-    sweep = _sweep_dir()
-    if sweep is None:
-        return
-    try:
-        line = report_finished(sweep, out.name, summary, skipped=skipped)
-    except OSError as exc:  # progress is a courtesy: never fail a finished run for it
-        log.warning("progress not counted in %s: %s", sweep, exc)
-        return
-    if line is not None:
-        print(line, flush=True)
 
 
 def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = None,
@@ -100,12 +74,16 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
     digest = config_hash(config)
     writer = write_recording if config["output"]["recording"] else None
     done = complete_summary(out, digest, recording=writer is not None)
+    damaged = damaged_files(out, recording=writer is not None) if done is None else []
+    if damaged:
+        log.warning("%s: %s in %s differ(s) from the checksum in its summary.json; "
+                    "running it again", rid, ", ".join(damaged), out)
     if done is not None:
         log.info("%s: skipped, complete (%s)", rid, out)
-        _progress(out, done, skipped=True)
+        job_finished(out, done, skipped=True)
         return done
 
-    marker = _mark_started(out)
+    marker = job_started(out)
     try:
         return _plan_and_write(config, checked, out, rid, digest, writer)
     finally:  # ended, run or failed: no longer in flight (report_finished removed it if run)
@@ -144,10 +122,12 @@ def _plan_and_write(config: dict[str, Any], checked: Checked, out: Path, rid: st
     if old is None and (out / "summary.json").is_file():
         log.warning("%s: replacing the incomplete or different-config run in %s", rid, out)
     write_run(out, traj, summary, recording)
+    # as written: with the files' checksums (and read back, so the files are verified too)
+    summary = complete_summary(out, digest, recording=writer is not None) or summary
     log.info("%s: %s after %d steps, energy %.1f J, time %.1f s, %.1f s wall%s", rid,
              traj.status, len(traj.steps), summary["total_energy_J"], summary["total_time_s"],
              wall, "" if writer else f" (no {RECORDING})")
-    _progress(out, summary, skipped=False)
+    job_finished(out, summary, skipped=False)
     return summary
 
 
@@ -160,3 +140,11 @@ def main(cfg: DictConfig) -> None:
     except InputError as exc:  # prevalidation catches these; a job started by hand may not
         print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)
+    except OSError as exc:  # a full disk: in a sweep the sweeper ends it (experiments.faults)
+        fault = fault_of(exc)
+        if fault is None or hydra_sweep_dir() is not None:
+            raise
+        out = HydraConfig.get().runtime.output_dir
+        print(f"error: {fault.reason}: the run was not finished, nothing complete in {out}; "
+              "run it again with the same command", file=sys.stderr)
+        sys.exit(1)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import re
 import shlex
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -198,13 +199,15 @@ def _seed_of(job: Sequence[str]) -> str | None:
 
 
 def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "config",
-                typed: Sequence[str] | None = None) -> Launch:
+                typed: Sequence[str] | None = None,
+                namer: Callable[[Any, str], str] | None = None) -> Launch:
     """Compose and validate every job a run command would start.
 
     Raises UsageError with a one-line message on the first bad job, or when two jobs would
     share a run directory. For a multirun, jobs that differ only in ``seed`` are composed
     once (each seed value is still checked). ``typed`` is ``overrides`` as the user typed
-    them (before range rewriting), used in messages.
+    them (before range rewriting), used in messages. ``namer(cfg, seed)`` names a job's
+    directory from its composed config (default: experiments.runnames.run_name).
     """
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
@@ -257,6 +260,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             except Exception as exc:  # noqa: BLE001
                 raise UsageError(error_line(exc, typed)) from None
             names: dict[tuple[str, ...], tuple[str, str]] = {}
+            composed: dict[tuple[str, ...], Any] = {}
             baselines: set[str] = set()
             launch: list[tuple[str, list[str]]] = []
             owner: dict[str, list[str]] = {}
@@ -266,11 +270,14 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 if rest not in names:
                     cfg = _compose(job, config_name, typed)
                     names[rest] = _validated(cfg, [as_typed.get(o, o) for o in job])
+                    composed[rest] = cfg
                     baselines.add(str(cfg.report.baseline))
                     seed = seed if seed is not None else str(cfg.seed)
                 arena, algorithm = names[rest]
                 task = [ov for ov in job if not ov.startswith("hydra.")]
-                name = run_name(arena, algorithm, seed if seed is not None else 0, task)
+                seed_text = seed if seed is not None else "0"
+                name = (run_name(arena, algorithm, seed_text, task) if namer is None
+                        else namer(composed[rest], seed_text))
                 if name in owner:
                     raise UsageError(
                         f"jobs [{' '.join(owner[name])}] and [{' '.join(task)}] would share the "
@@ -328,22 +335,31 @@ _SKIP_VALIDATION = ("help", "hydra_help", "version", "shell_completion", "experi
                     "config_dir", "config_path")
 
 
-def finish_command(typed_argv: Sequence[str], sweep_dir: Path) -> str:
+def finish_command(typed_argv: Sequence[str], sweep_dir: Path, subcommand: str = "run") -> str:
     """The command that finishes (or resumes) a sweep into ``sweep_dir``."""
     kept = [a for a in typed_argv if not a.startswith(("hydra.sweep.dir=", "-m", "--multirun"))]
-    return shlex.join(["python", "-m", "experiments", "run", "-m", *kept,
+    return shlex.join(["python", "-m", "experiments", subcommand, "-m", *kept,
                        f"hydra.sweep.dir={sweep_dir}"])
 
 
-def _interrupted(launch: Launch, multirun: bool, command: str) -> int:
-    """Ctrl-C: one line, the report of the complete runs marked partial, exit 130."""
+def _stopped(launch: Launch, multirun: bool, command: str,
+             stop: BaseException | None = None) -> int:
+    """Ctrl-C (``stop`` None or a KeyboardInterrupt), a signal or a fault (SweepStopped):
+    one line, the report of the complete runs marked partial, exit 130 (Ctrl-C) or the
+    SweepStopped's code."""
+    from .faults import SweepFault, SweepStopped
     from .progress import complete_runs
 
+    if isinstance(stop, SweepStopped):
+        head = f"error: {stop.reason}" if isinstance(stop, SweepFault) else stop.reason
+        code = stop.exit_code
+    else:
+        head, code = "interrupted", 130
     out = launch.output_dir
     if not multirun:
-        print(f"interrupted: the run was not finished, nothing complete in {out}; run it "
+        print(f"{head}: the run was not finished, nothing complete in {out}; run it "
               "again with the same command", file=sys.stderr)
-        return 130
+        return code
     done = complete_runs(out, [name for name, _ in launch.jobs])
     report = ""
     if done:
@@ -354,9 +370,9 @@ def _interrupted(launch: Launch, multirun: bool, command: str) -> int:
             report = f"; partial report {out / 'report.md'}"
         except BaseException:  # noqa: BLE001 - the runs are safe; the report can be redone
             report = f"; report not written (python -m experiments report {out})"
-    print(f"interrupted: {len(done)} of {len(launch.jobs)} runs complete in {out}{report}; "
+    print(f"{head}: {len(done)} of {len(launch.jobs)} runs complete in {out}{report}; "
           f"finish the sweep with: {command}", file=sys.stderr)
-    return 130
+    return code
 
 
 def _after_sweep(launch: Launch, command: str) -> int:
@@ -401,6 +417,7 @@ def cmd_run(argv: Sequence[str]) -> int:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
     from .app import main
+    from .faults import SweepStopped
     from .interrupts import interrupts_outside_omegaconf
 
     if any(getattr(args, name, None) for name in _SKIP_VALIDATION):
@@ -440,18 +457,35 @@ def cmd_run(argv: Sequence[str]) -> int:
     check_writable(launch.output_dir, key)
     extra.append(f"{key}={quote_value(str(launch.output_dir))}")
     command = finish_command(argv, launch.output_dir)
-    if multirun:
-        from .progress import write_sweep_plan
+    with contextlib.ExitStack() as stack:
+        if multirun:
+            from .progress import write_sweep_plan
 
-        write_sweep_plan(launch.output_dir, command,
-                         [{"name": n, "overrides": o} for n, o in launch.jobs])
-    sys.argv = ["python -m experiments run", *options, *kept, *extra]
+            stack.push(locked_sweep(launch.output_dir, command))
+            write_sweep_plan(launch.output_dir, command,
+                             [{"name": n, "overrides": o} for n, o in launch.jobs])
+        sys.argv = ["python -m experiments run", *options, *kept, *extra]
+        try:
+            with interrupts_outside_omegaconf():
+                main()
+        except KeyboardInterrupt:
+            return _stopped(launch, multirun, command)
+        except SweepStopped as exc:  # SIGTERM, SIGHUP, a killed worker, a full disk
+            return _stopped(launch, multirun, command, exc)
+        return _after_sweep(launch, command) if multirun else 0
+
+
+def locked_sweep(sweep_dir: Path, command: str) -> Any:
+    """The sweep folder's lock, held (experiments.sweeplock); a held one is a UsageError."""
+    from .sweeplock import SweepLock, SweepLocked, describe
+
+    lock = SweepLock(sweep_dir, command)
     try:
-        with interrupts_outside_omegaconf():
-            main()
-    except KeyboardInterrupt:
-        return _interrupted(launch, multirun, command)
-    return _after_sweep(launch, command) if multirun else 0
+        return lock.__enter__()
+    except SweepLocked as exc:
+        raise UsageError(f"hydra.sweep.dir={sweep_dir}: another sweep is running into it "
+                         f"({describe(exc.holder)}); wait for it to end, or choose another "
+                         "folder") from None
 
 
 REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME] [--out DIR]"

@@ -47,6 +47,7 @@ from .app import plain_config, validate
 from .config import CONF_DIR, Config
 from .front_states import State, arena_states
 from .interrupts import interruptible_job
+from .progress import job_finished, job_started
 from .runfiles import config_hash
 from .validation import run_distance
 
@@ -135,7 +136,20 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
     done = read_job(out)
     if done is not None and done.get("config_hash") == digest:
         log.info("%s: skipped, complete (%s)", job_name(config), out)
+        job_finished(out, {}, skipped=True, what="skipped (complete)")
         return done
+    marker = job_started(out)
+    try:
+        job = _run_states(config, checked, out, digest)
+    finally:  # ended, run or failed: no longer in flight (job_finished removed it if run)
+        if marker is not None:
+            marker.unlink(missing_ok=True)
+    return job
+
+
+def _run_states(config: dict[str, Any], checked: Any, out: Path, digest: str) -> dict[str, Any]:
+    """Run the optimiser at every state and write the job directory ``out``."""
+    t0 = time.perf_counter()
     opts = config.get("fronts") or {}
     evaluations = int(config["budget"]["evaluations"])
     pop = int(config["algorithm"]["pop_size"])
@@ -172,8 +186,11 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
            "config": config}
     _write_atomic(out / JOB_FILE,
                   lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
+    wall = time.perf_counter() - t0
     log.info("%s: %d states at %d evaluations into %s", job["name"], len(states), evaluations,
              out)
+    job_finished(out, {"wall_clock_s": wall}, skipped=False,
+                 what=f"{len(states)} states, {wall:.1f} s")
     return job
 
 
@@ -222,21 +239,93 @@ def main(cfg: DictConfig) -> None:
         sys.exit(2)
 
 
+def dir_name(cfg: Any, seed: str) -> str:
+    """A job directory's name from its composed config (conf/fronts.yaml's sweep subdir)."""
+    return (f"{cfg.arena.name}_{cfg.algorithm.name}_e{cfg.budget.evaluations}_"
+            f"{cfg.planner.distance}_seed{seed}")
+
+
+def complete_jobs(sweep_dir: Path) -> list[str]:
+    """The job directories in ``sweep_dir`` that hold a complete job (read_job)."""
+    return sorted(p.parent.name for p in Path(sweep_dir).glob(f"*/{JOB_FILE}")
+                  if read_job(p.parent) is not None)
+
+
 def cli_main(argv: Sequence[str]) -> int:
-    """``python -m experiments fronts [-m] [overrides]``: validate every job, then run."""
+    """``python -m experiments fronts [-m] [overrides]``: validate every job, then run.
+
+    A multirun works like ``run -m``: one sweep at a time per folder, a ``[k/N]`` line per
+    job, and a last line naming the report (or the jobs missing and the command that
+    finishes them; Ctrl-C says the same in one line, exit 130).
+    """
+    import contextlib
+
     from hydra._internal.utils import get_args_parser
 
-    from .cli import prevalidate, rewrite_ranges
+    from .cli import (
+        _is_override,
+        check_writable,
+        finish_command,
+        locked_sweep,
+        prevalidate,
+        quote_value,
+        rewrite_ranges,
+    )
+    from .faults import SweepFault, SweepStopped
+    from .interrupts import interrupts_outside_omegaconf
+    from .progress import write_sweep_plan
+    from .sweepdir import with_resume_sweeper
 
     args_list = rewrite_ranges(argv)
+    as_typed = dict(zip(args_list, argv, strict=True))
     try:
         parser = get_args_parser()
         parser.prog = "python -m experiments fronts"
         args = parser.parse_args(args_list)
     except SystemExit as exc:
         return int(exc.code or 2)
-    if not (args.help or args.hydra_help or args.cfg or args.info):
-        prevalidate(args.overrides, bool(args.multirun), "fronts")
-    sys.argv = ["python -m experiments fronts", *args_list]
-    main()
+    if args.help or args.hydra_help or args.cfg or args.info or not args.multirun:
+        if not (args.help or args.hydra_help or args.cfg or args.info):
+            prevalidate(args.overrides, bool(args.multirun), "fronts")
+        sys.argv = ["python -m experiments fronts", *args_list]
+        main()
+        return 0
+    overrides = list(args.overrides)
+    typed = [as_typed.get(o, o) for o in overrides]
+    launch = prevalidate(overrides, True, "fronts", typed=typed, namer=dir_name)
+    out = launch.output_dir
+    check_writable(out, "hydra.sweep.dir")
+    kept = [o for o in overrides if not o.startswith(("hydra.sweep.dir=", "hydra.searchpath="))]
+    kept = with_resume_sweeper(kept)  # its fault handling (fronts jobs skip themselves)
+    extra = [f"hydra.searchpath=[{','.join(launch.searchpath)}]"] if launch.searchpath else []
+    extra.append(f"hydra.sweep.dir={quote_value(str(out))}")  # ${now} is resolved once
+    options = [a for a in args_list if not _is_override(a)]
+    command = finish_command(argv, out, "fronts")
+    names = [name for name, _ in launch.jobs]
+    with contextlib.ExitStack() as stack:
+        stack.push(locked_sweep(out, command))
+        write_sweep_plan(out, command, [{"name": n, "overrides": o} for n, o in launch.jobs])
+        sys.argv = ["python -m experiments fronts", *options, *kept, *extra]
+        try:
+            with interrupts_outside_omegaconf():
+                main()
+        except (KeyboardInterrupt, SweepStopped) as exc:  # Ctrl-C, SIGTERM, a fault
+            head, code = "interrupted", 130
+            if isinstance(exc, SweepStopped):
+                head = f"error: {exc.reason}" if isinstance(exc, SweepFault) else exc.reason
+                code = exc.exit_code
+            done = complete_jobs(out)
+            print(f"{head}: {len(done)} of {len(names)} jobs complete in {out}; finish "
+                  f"the sweep with: {command}", file=sys.stderr)
+            return code
+    done = complete_jobs(out)
+    missing = [n for n in names if n not in set(done)]
+    if missing:
+        print(f"error: {len(missing)} of {len(names)} jobs missing in {out} (first: "
+              f"{missing[0]}); finish the sweep with: {command}", file=sys.stderr)
+        return 1
+    report = out / "front_quality.md"
+    print(f"report: {report}" if report.is_file() else
+          f"all {len(names)} jobs complete in {out}; front quality was not written (see the "
+          "error above)")
     return 0

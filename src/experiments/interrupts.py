@@ -57,8 +57,9 @@ def _in_omegaconf(frame: FrameType | None) -> bool:
 
 @contextlib.contextmanager
 def interrupts_outside_omegaconf() -> Iterator[None]:
-    """In the launching process: Ctrl-C raises KeyboardInterrupt as always, except while
-    omegaconf is building or changing a config.
+    """In the launching process: Ctrl-C raises KeyboardInterrupt as always (SIGTERM and
+    SIGHUP raise experiments.faults.Terminated), except while omegaconf is building or
+    changing a config.
 
     Under the basic launcher Hydra composes each job's config in this process. An interrupt
     inside omegaconf can leave a half-built node whose repair, in omegaconf's own cleanup,
@@ -70,21 +71,36 @@ def interrupts_outside_omegaconf() -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    from .faults import Terminated
+
+    pending: list[int] = []  # the signal held while omegaconf works
 
     def handler(signum: int, frame: FrameType | None) -> None:
+        if signum != signal.SIGALRM:
+            pending[:] = [signum]
         if _in_omegaconf(frame):
             signal.setitimer(signal.ITIMER_REAL, HOLD_RETRY_S)
             return
-        raise KeyboardInterrupt
+        signum = pending.pop() if pending else signal.SIGINT
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
+        raise Terminated(signum)
 
-    old_int = signal.signal(signal.SIGINT, handler)
-    old_alarm = signal.signal(signal.SIGALRM, handler)
+    # SIGTERM and SIGHUP end the sweep as Ctrl-C does (Terminated, exit 128 + signal): joblib
+    # kills its workers, which a SIGTERM to this process alone would leave running
+    ended = [signal.SIGTERM, signal.SIGHUP]
+    old = {sig: signal.getsignal(sig) for sig in [signal.SIGINT, signal.SIGALRM, *ended]}
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGALRM, handler)
+    for sig in ended:
+        if old[sig] is not signal.SIG_IGN:  # nohup: stays ignored
+            signal.signal(sig, handler)
     try:
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, old_alarm)
-        signal.signal(signal.SIGINT, old_int)
+        for sig, previous in old.items():
+            signal.signal(sig, previous)
 
 
 @contextlib.contextmanager

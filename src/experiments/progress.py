@@ -6,18 +6,22 @@ finished job (run or skipped because complete) claims the next number k by creat
 ``.progress/<token>/<k>`` with O_CREAT | O_EXCL, so k is unique across processes and
 machines that share the folder (any launcher), and prints one ``[k/N]`` line.
 
-The ETA is the mean duration of the runs that ran so far times the runs left, divided by
-the runs in flight: a job that starts planning leaves a marker in ``.progress/<token>-running``
-(removed when it ends, run or failed), so two joblib workers, or a Slurm array of 20,
-count as that many at once. (Elapsed time / runs done, the first estimate, was too high
-by about the parallelism until the sweep had run a while.) Early in a sweep of mixed run
-lengths it can be off either way: the first runs to finish are the short ones, and a live
-run longer than 5 x the longest finished one is taken for a dead job.
+The ETA (estimate_left_s) is the work left over the parallelism measured so far. Work
+left: every job not yet finished at the mean duration of the runs of its kind that ran
+(the same overrides but the seed; NSGA-II's runs take several times MOPSO's), else of all
+runs that ran. Parallelism: run-seconds spent (finished runs, and the runs in flight,
+which leave a marker in ``.progress/<token>-running`` while they plan) over the seconds
+since the first run started, so two joblib workers, or a Slurm array of 20, count as that
+many whatever their phase. (Dividing by the runs in flight at the moment of the line made
+the ETA swing by a factor of 2 on alternate lines, as two workers finished close together
+or apart.) A marker older than 5 x the longest finished run is a dead job's and is not
+counted. Early in a sweep it can still be off: the first kinds to finish are the short ones.
 """
 
 from __future__ import annotations
 
 import json
+import logging
 import os
 import time
 import uuid
@@ -27,6 +31,8 @@ from pathlib import Path
 from typing import Any
 
 from .runfiles import SUMMARY, atomic_write_text, read_summary
+
+log = logging.getLogger(__name__)
 
 SWEEP_FILE = "sweep.json"
 PROGRESS_DIR = ".progress"
@@ -106,31 +112,97 @@ def mark_started(sweep_dir: Path, name: str) -> Path | None:
     return path
 
 
-def _ran_durations(sweep_dir: Path, token: str) -> list[float]:
-    """Durations (s) of the runs of this launch that ran (not skipped), as claimed; a claim
-    still being written, or one without a duration, is left out."""
+@dataclass(frozen=True)
+class _Claim:
+    name: str | None  # None in claims written before names were recorded
+    ran_s: float | None  # duration of a run that ran; None for a skipped one
+    started_unix: float | None  # when a run that ran started
+
+
+def _claim_text(name: str, ran_s: float | None, started_unix: float | None) -> str:
+    return json.dumps({"name": name, "outcome": "skipped" if ran_s is None else "ran",
+                       "ran_s": ran_s, "started_unix": started_unix})
+
+
+def _parse_claim(text: str) -> _Claim | None:
+    if text.startswith("{"):
+        data = json.loads(text)
+        ran = data.get("ran_s")
+        return _Claim(str(data["name"]), None if ran is None else float(ran),
+                      None if ran is None else float(data["started_unix"]))
+    if text.startswith("ran "):  # an older version's "ran <seconds>"
+        return _Claim(None, float(text.split()[1]), None)
+    return _Claim(None, None, None) if text.startswith("skipped") else None
+
+
+def _claims(sweep_dir: Path, token: str) -> list[_Claim]:
+    """The finished jobs of this launch, as claimed; a claim still being written is left out."""
     folder = Path(sweep_dir) / PROGRESS_DIR / token
     out = []
     for p in folder.iterdir():
         try:
-            outcome, duration = p.read_text().split()
-            if outcome == "ran":
-                out.append(float(duration))
-        except (OSError, ValueError):
+            claim = _parse_claim(p.read_text(encoding="utf-8"))
+        except (OSError, ValueError, KeyError, TypeError, IndexError, UnicodeDecodeError):
             continue
+        if claim is not None:
+            out.append(claim)
     return out
 
 
-def _in_flight(sweep_dir: Path, token: str, longest_s: float) -> int:
-    """Runs marked started and not ended; a marker older than 5 x the longest run so far
-    is a job that died without removing it, and is not counted."""
-    now, n = time.time(), 0
+def _live_starts(sweep_dir: Path, token: str, longest_s: float) -> list[float]:
+    """Start times of the runs marked started and not ended; a marker older than 5 x the
+    longest run so far is a job that died without removing it, and is not counted."""
+    now, out = time.time(), []
     for p in _running_dir(sweep_dir, token).glob("*"):
         try:
-            n += now - float(p.read_text()) <= 5 * longest_s
+            started = float(p.read_text())
         except (OSError, ValueError):
-            pass
-    return n
+            continue
+        if now - started <= 5 * longest_s:
+            out.append(started)
+    return out
+
+
+def _kind(job: Mapping[str, Any]) -> tuple[str, ...]:
+    """What a job's run length depends on: its overrides but the seed."""
+    return tuple(sorted(str(o) for o in job.get("overrides") or ()
+                        if str(o).lstrip("+~").partition("=")[0] != "seed"))
+
+
+def estimate_left_s(plan: SweepPlan, claims: Sequence[_Claim], live_starts: Sequence[float],
+                    now: float) -> float | None:
+    """Seconds until the sweep ends: the runs not yet finished, each at the mean duration of
+    the runs of its kind (same overrides but the seed) that ran, else of all that ran,
+    divided by the parallelism measured so far (run-seconds spent / seconds since the
+    first run started: 2 for two busy workers, whatever their phase). None before a run
+    has run."""
+    ran = [c for c in claims if c.ran_s is not None]
+    if not ran:
+        return None
+    mean = sum(c.ran_s for c in ran) / len(ran)  # type: ignore[misc]
+    kinds = {j.get("name"): _kind(j) for j in plan.jobs}
+    by_kind: dict[tuple[str, ...], list[float]] = {}
+    for c in ran:
+        if c.name in kinds:
+            by_kind.setdefault(kinds[c.name], []).append(c.ran_s)  # type: ignore[arg-type]
+    claimed = {c.name for c in claims}
+    named = all(c.name is not None for c in claims)
+    if named:
+        left = [j for j in plan.jobs if j.get("name") not in claimed]
+        work = sum(sum(by_kind[k]) / len(by_kind[k]) if (k := _kind(j)) in by_kind else mean
+                   for j in left)
+        n_left = len(left)
+    else:  # claims of an older version: every run left at the mean
+        n_left = max(0, len(plan.jobs) - len(claims))
+        work = mean * n_left
+    if n_left == 0:
+        return 0.0
+    starts = [c.started_unix for c in ran if c.started_unix is not None] + list(live_starts)
+    busy = sum(c.ran_s for c in ran) + sum(now - t for t in live_starts)  # type: ignore[misc]
+    first = min(starts) if starts and named else now
+    parallel = busy / (now - first) if now > first else 1.0
+    parallel = max(1.0, min(float(n_left), parallel))  # no more at once than are left
+    return work / parallel
 
 
 def _duration(seconds: float) -> str:
@@ -141,43 +213,83 @@ def _duration(seconds: float) -> str:
 
 
 def progress_line(k: int, n: int, name: str, summary: Mapping[str, Any], *, skipped: bool,
-                  mean_run_s: float | None, in_flight: int) -> str:
-    """``[k/N] name: status, steps, wall time, ETA``: the ETA is the mean duration of the
-    runs that ran so far (None: none yet) times the runs left over the runs in flight."""
-    if skipped:
+                  left_s: float | None, what: str | None = None) -> str:
+    """``[k/N] name: status, steps, wall time; ETA`` (``left_s``: estimate_left_s; None:
+    nothing has run yet). ``what`` replaces the status, steps and time (a job that is not
+    a run says its own)."""
+    if what is None and skipped:
         what = f"skipped (complete: {summary.get('status')}, {summary.get('steps')} steps)"
-    else:
+    elif what is None:
         what = (f"{summary.get('status')}, {summary.get('steps')} steps, "
                 f"{float(summary.get('wall_clock_s', 0.0)):.1f} s")
-    left = n - k
-    if left <= 0:
+    if k >= n:
         eta = "done"
-    elif mean_run_s is not None:
-        eta = f"ETA {_duration(mean_run_s * left / max(1, min(in_flight, left)))}"
+    elif left_s is not None:
+        eta = f"ETA {_duration(left_s)}"
     else:
         eta = "ETA ?"
     return f"[{k}/{n}] {name}: {what}; {eta}"
 
 
 def report_finished(sweep_dir: Path, name: str, summary: Mapping[str, Any], *,
-                    skipped: bool) -> str | None:
+                    skipped: bool, what: str | None = None) -> str | None:
     """Claim k and return the progress line, or None outside a planned sweep."""
     plan = read_sweep_plan(sweep_dir)
     if plan is None:
         return None
-    outcome = "skipped"
+    ran_s = started = None
     if not skipped:
         marker = _running_dir(sweep_dir, plan.token) / name
         try:
             started = float(marker.read_text())
         except (OSError, ValueError):  # started before this version, or by hand
             started = time.time() - float(summary.get("wall_clock_s", 0.0))
-        outcome = f"ran {max(0.0, time.time() - started):.3f}"
+        ran_s = max(0.0, time.time() - started)
         marker.unlink(missing_ok=True)
-    k = claim_number(sweep_dir, plan.token, outcome)
-    durations = _ran_durations(sweep_dir, plan.token)
-    mean = sum(durations) / len(durations) if durations else None
-    # this run has ended: the others in flight, and the next job a worker takes up
-    in_flight = _in_flight(sweep_dir, plan.token, max(durations, default=0.0)) + 1
-    return progress_line(k, len(plan.jobs), name, summary, skipped=skipped,
-                         mean_run_s=mean, in_flight=in_flight)
+    k = claim_number(sweep_dir, plan.token, _claim_text(name, ran_s, started))
+    claims = _claims(sweep_dir, plan.token)
+    longest = max((c.ran_s for c in claims if c.ran_s is not None), default=0.0)
+    left_s = estimate_left_s(plan, claims, _live_starts(sweep_dir, plan.token, longest),
+                             time.time())
+    return progress_line(k, len(plan.jobs), name, summary, skipped=skipped, left_s=left_s,
+                         what=what)
+
+
+# ------------------------------------------------------------------ inside a Hydra job
+
+def hydra_sweep_dir() -> Path | None:
+    """The sweep folder of the Hydra multirun job this code runs in, else None."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    if not HydraConfig.initialized():
+        return None
+    hc = HydraConfig.get()
+    return Path(str(hc.sweep.dir)) if hc.mode == RunMode.MULTIRUN else None
+
+
+def job_started(out: Path) -> Path | None:
+    """Mark the job writing ``out`` in flight for the sweep's ETA; its marker, or None.
+    A courtesy: never fails the job."""
+    sweep = hydra_sweep_dir()
+    try:
+        return mark_started(sweep, out.name) if sweep is not None else None
+    except OSError as exc:
+        log.warning("progress not counted in %s: %s", sweep, exc)
+        return None
+
+
+def job_finished(out: Path, summary: Mapping[str, Any], *, skipped: bool,
+                 what: str | None = None) -> None:
+    """Print the sweep's ``[k/N]`` line when the job writing ``out`` is part of a planned
+    sweep (report_finished); never fails the job."""
+    sweep = hydra_sweep_dir()
+    if sweep is None:
+        return
+    try:
+        line = report_finished(sweep, out.name, summary, skipped=skipped, what=what)
+    except OSError as exc:
+        log.warning("progress not counted in %s: %s", sweep, exc)
+        return
+    if line is not None:
+        print(line, flush=True)

@@ -562,7 +562,7 @@ def write_recording(path: str | os.PathLike, arena: boxpush.Arena,
     rec = rr.RecordingStream(application_id="boxpush", recording_id=recording_id)
     try:
         rr.set_log_time_enabled(False, recording=rec)  # no wall-clock timeline in the file
-        rec.save(path)
+        memory = rec.memory_recording()  # written by write_rrd, see there
         # Active as well as default, so the file opens in this layout even when the viewer
         # remembers another layout for the "boxpush" application.
         rec.send_blueprint(blueprint(arena.bounds, trajectory.evaluations),
@@ -588,9 +588,27 @@ def write_recording(path: str | os.PathLike, arena: boxpush.Arena,
         _log_path(rec, poses, final=True)
         for entity in _PER_STEP:
             rec.log(entity, rr.Clear(recursive=False))
-        rec.flush()
-    except BaseException:
+        write_rrd(rec, memory, path)
+    finally:
         rec.disconnect()
-        path.unlink(missing_ok=True)
+
+
+def write_rrd(rec: rr.RecordingStream, memory: Any, path: Path) -> None:
+    """Write what ``rec`` logged into its memory sink (``rec.memory_recording()``) as the
+    .rrd file ``path``; on an exception no file is left.
+
+    Not rerun's file sink (``rec.save``): on a full disk its writer thread dies, logs the
+    error instead of raising it, and the next flush or disconnect waits forever (measured
+    with rerun 0.46 on a full tmpfs). Written here, a full disk is an OSError like any
+    other file's. A recording is a few MB, so holding it in memory costs little.
+    """
+    rec.flush()
+    data = memory.drain_as_bytes()
+    try:
+        with open(path, "wb") as fh:
+            fh.write(data)
+    except BaseException:
+        Path(path).unlink(missing_ok=True)
         raise
-    rec.disconnect()  # drops the file sink: writes the footer and closes the file
+
+

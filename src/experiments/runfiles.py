@@ -19,6 +19,8 @@ front sorted by f1 then f2), ``f1`` [s], ``f2`` [J], the decision ``alpha, d1, f
 f_trans, d`` and ``chosen`` (1 for the solution the step executed). Floats are written with
 ``repr`` (shortest exact round-trip), so the same config and seed give byte-identical files.
 Every file is written to ``<name>.tmp`` and renamed when complete; ``summary.json`` last.
+``summary.json``'s ``files`` holds the SHA-256 of each result file written beside it, so a
+file damaged after the run is told from an intact one (complete_summary, mismatched_files).
 """
 
 from __future__ import annotations
@@ -73,6 +75,7 @@ SUMMARY_REQUIRED: tuple[str, ...] = (
     "arena", "algorithm", "seed", "status", "steps", "total_energy_J", "total_time_s",
     "physical_energy_J", "physical_time_s",
 )
+CHECKSUMS = "files"  # summary.json's key: {file name: SHA-256 hex} of the files beside it
 SUMMARY_METRICS: tuple[str, ...] = (
     "total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s", "steps",
 )
@@ -245,6 +248,41 @@ def summary_json(summary: Mapping[str, Any]) -> str:
     return json.dumps(summary, indent=2, allow_nan=False) + "\n"
 
 
+def sha256_file(path: Path) -> str:
+    """The SHA-256 of a file's bytes, as hex."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def mismatched_files(run_dir: Path, summary: Mapping[str, Any],
+                     names: Iterable[str] | None = None) -> list[str]:
+    """The files that summary.json's ``files`` lists and that exist in ``run_dir`` with other
+    bytes (a file damaged or replaced after the run), sorted; ``names`` limits the check.
+
+    A summary without ``files`` (written before checksums were recorded) has none to
+    compare. A listed file that is absent is not a mismatch: the callers ask for the files
+    they need. An unreadable file counts as a mismatch.
+    """
+    listed = summary.get(CHECKSUMS)
+    if not isinstance(listed, dict):
+        return []
+    wanted = set(listed) if names is None else set(names) & set(listed)
+    bad = []
+    for name in sorted(wanted):
+        path = Path(run_dir) / name
+        if not path.is_file():
+            continue
+        try:
+            if sha256_file(path) != listed[name]:
+                bad.append(name)
+        except OSError:
+            bad.append(name)
+    return bad
+
+
 def _stage(path: Path, write: Callable[[Path], Any]) -> Path:
     """Write ``path``'s content to its tmp name, on disk; returns the tmp path."""
     tmp = tmp_path(path)
@@ -273,13 +311,19 @@ def write_run(run_dir: Path, traj: Trajectory, summary: Mapping[str, Any],
     ]
     if recording is not None:
         writers.append((run_dir / RECORDING, recording))
-    text = summary_json(summary)  # fails (NaN, non-JSON value) before anything is staged
-    writers.append((run_dir / SUMMARY, lambda p: p.write_text(text, encoding="utf-8")))
+    summary_json(summary)  # fails (NaN, non-JSON value) before anything is staged
     staged: list[tuple[Path, Path]] = []
     try:
         for final, write in writers:
             staged.append((_stage(final, write), final))
+        # the checksums of the bytes on disk, so summary.json vouches for what is there
+        sums = {final.name: sha256_file(tmp) for tmp, final in staged}
+        text = summary_json({**summary, CHECKSUMS: sums})
+        summary_path = run_dir / SUMMARY
+        staged.append((_stage(summary_path,
+                              lambda p: p.write_text(text, encoding="utf-8")), summary_path))
     except BaseException:
+        tmp_path(run_dir / SUMMARY).unlink(missing_ok=True)
         for final, _ in writers:
             tmp_path(final).unlink(missing_ok=True)
         raise
@@ -317,7 +361,8 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
     """The summary of a complete run of the config with ``expected_hash``, else None.
 
     Complete: summary.json parses, has every key of SUMMARY_KEYS and the same config_hash,
-    and steps.csv, fronts.csv (and recording.rrd if ``recording``) exist.
+    and steps.csv, fronts.csv (and recording.rrd if ``recording``) exist with the checksums
+    summary.json records for them (mismatched_files; older summaries record none).
     """
     run_dir = Path(run_dir)
     summary = read_summary(run_dir)
@@ -328,7 +373,19 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
     needed = [STEPS, FRONTS] + ([RECORDING] if recording else [])
     if not all((run_dir / name).is_file() for name in needed):
         return None
+    if mismatched_files(run_dir, summary, needed):
+        return None
     return summary
+
+
+def damaged_files(run_dir: Path, *, recording: bool = False) -> list[str]:
+    """The needed result files (as complete_summary needs them) whose bytes differ from the
+    checksums in ``run_dir``'s summary.json; [] when there is no summary or none differ."""
+    summary = read_summary(Path(run_dir))
+    if summary is None:
+        return []
+    return mismatched_files(run_dir, summary, [STEPS, FRONTS] + ([RECORDING] if recording
+                                                                  else []))
 
 
 def unwritable(path: Path) -> tuple[str, str] | None:

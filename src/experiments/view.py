@@ -91,6 +91,37 @@ def load_run(path: Path) -> Run | None:
     return Run(path.name, path, summary) if isinstance(summary, dict) else None
 
 
+def recording_problem(run_dir: Path) -> str | None:
+    """Why ``run_dir``'s recording.rrd cannot be shown, or None: it differs from the checksum
+    its summary.json records (changed after the run), or rerun cannot read it."""
+    import warnings
+
+    from .runfiles import first_line, mismatched_files, read_summary
+
+    summary = read_summary(run_dir)
+    if summary is not None and mismatched_files(run_dir, summary, [RECORDING]):
+        return "differs from the checksum in summary.json (changed after the run)"
+    try:
+        from rerun.chunk import RrdReader
+
+        with warnings.catch_warnings():  # a file without footer is read by a scan: fine
+            warnings.simplefilter("ignore")
+            next(iter(RrdReader(run_dir / RECORDING).stream()), None)
+    except (RuntimeError, OSError, ValueError) as exc:
+        why = first_line(exc).replace(f" at {run_dir / RECORDING}", "")
+        return f"not a readable recording ({why})"
+    return None
+
+
+def no_display() -> str | None:
+    """Why a native viewer cannot open a window here, or None (Linux: no X11 or Wayland
+    display in the environment; elsewhere the viewer is left to find out)."""
+    if sys.platform.startswith("linux") and not (os.environ.get("DISPLAY")
+                                                  or os.environ.get("WAYLAND_DISPLAY")):
+        return "no display (neither DISPLAY nor WAYLAND_DISPLAY is set)"
+    return None
+
+
 def find_runs(sweep: Path) -> list[Run]:
     """The sweep's complete runs with a recording, by name."""
     runs = [load_run(p) for p in sorted(sweep.iterdir()) if p.is_dir()]
@@ -163,13 +194,12 @@ def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
     import rerun as rr
     from rerun.chunk import RrdReader
 
+    from .recording import write_rrd
+
     rec = rr.RecordingStream(application_id="boxpush", recording_id=recording_id)
     try:
         rr.set_log_time_enabled(False, recording=rec)
-        try:
-            rec.save(out)
-        except RuntimeError as exc:  # rerun's own error for a file it cannot create
-            raise OSError(f"rerun cannot create {out}: {exc}") from exc
+        memory = rec.memory_recording()
         rec.send_blueprint(combined_blueprint(runs, play_state), make_active=True,
                            make_default=True)
         rec.send_recording_name(" vs ".join(r.name for r in runs))
@@ -179,12 +209,9 @@ def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
             # the file's recording properties stay the run's own; the combined file has its own
             rr.send_chunks([c.with_entity_path(_moved(c.entity_path, prefix)) for c in chunks
                             if not c.entity_path.startswith("/__properties")], recording=rec)
-        rec.flush()
-    except BaseException:
+        write_rrd(rec, memory, out)
+    finally:
         rec.disconnect()
-        out.unlink(missing_ok=True)
-        raise
-    rec.disconnect()
     return out
 
 
@@ -346,6 +373,10 @@ def plan_view(args: argparse.Namespace) -> tuple[list[Run], Path | None]:
         if args.arena or seed is not None or args.runs:
             raise InputError("DIR", Typed(args.dir), "is one run: --arena, --seed and --runs "
                              "need a sweep directory")
+        problem = recording_problem(directory)
+        if problem is not None:
+            raise InputError("DIR", Typed(args.dir), f"its {RECORDING} {problem}; run it again "
+                             "to remake it")
         return [], directory / RECORDING
     runs = find_runs(directory)
     if not runs:
@@ -353,7 +384,18 @@ def plan_view(args: argparse.Namespace) -> tuple[list[Run], Path | None]:
                          f"{SUMMARY} (a run or sweep directory written with "
                          "output.recording=true)")
     names = [n for n in (args.runs or "").split(",") if n] or None
-    return select(runs, arena=args.arena, seed=seed, names=names, source=str(directory)), None
+    chosen = select(runs, arena=args.arena, seed=seed, names=names, source=str(directory))
+    shown = []
+    for run in chosen:  # a damaged recording is named and left out
+        problem = recording_problem(run.path)
+        if problem is None:
+            shown.append(run)
+        else:
+            print(f"warning: {run.recording}: {problem}; left out", file=sys.stderr)
+    if not shown:
+        raise InputError("DIR", Typed(args.dir), "none of the chosen runs has a readable "
+                         f"{RECORDING} (see the warnings above); run them again to remake them")
+    return shown, None
 
 
 def main(argv: Sequence[str]) -> int:
@@ -402,6 +444,12 @@ def _main(argv: Sequence[str]) -> int:
         if args.save:
             print(f"wrote {target} ({shown})")
             return 0
+        reason = None if args.web else no_display()
+        if reason is not None:
+            print(f"error: view: {reason}, so the native viewer cannot open a window; use "
+                  "--web (rerun's web viewer, forward its ports) or --save FILE.rrd (open it "
+                  "elsewhere)", file=sys.stderr)
+            return 2
         control_port = (viewer_control.free_port()
                         if not args.web and viewer_control.needs_pausing() else None)
         cmd = viewer_command(target, web=args.web, web_port=web_port, grpc_port=grpc_port,

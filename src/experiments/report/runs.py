@@ -359,6 +359,14 @@ def _load_run(d: Path, names: frozenset[str], warn: list[str]) -> Run:
             problem = f"summary.json damaged: {exc}"
             warn.append(f"{summary_path}: {exc}")
         else:
+            bad = rf.mismatched_files(d, summary, [rf.STEPS, rf.FRONTS])
+            if bad:  # damaged after the run: incomplete, so that resume runs it again
+                problem = (f"{', '.join(bad)} differ(s) from the checksum in summary.json "
+                           "(changed after the run)")
+                warn.append(f"{d}: {problem}; counted as incomplete")
+                return Run(name=d.name, arena=summary["arena"], algorithm=summary["algorithm"],
+                           seed=summary["seed"], status="incomplete", problem=problem,
+                           overrides=_overrides(d), files=names)
             leftovers = sorted(n for n in names if n.endswith(".tmp"))
             if leftovers:
                 warn.append(f"{d}: leftover temporary file(s) {', '.join(leftovers)} "

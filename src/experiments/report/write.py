@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -132,12 +134,24 @@ def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
     sweep = read_sweep(Path(sweep_dir))
     root = Path(out) if out is not None else Path(sweep_dir)
     _check_writable(root)
+    # every file is made in a staging folder first and moved in only when all are written:
+    # a report that fails (a full disk) leaves the folder as it was, never half a report
+    staging = None
     try:
-        return _write_all(sweep, root, partial, baseline)
-    except OSError as exc:  # written files are whole (atomic writes); say which one failed
-        raise ReportError(f"{exc.filename or root}: the report could not be written "
+        staging = Path(tempfile.mkdtemp(prefix=".report-", dir=root))
+        result = _write_all(sweep, staging, partial, baseline)
+        for f in result.files:
+            os.replace(f, root / f.name)
+        result.files = [root / f.name for f in result.files]
+        return result
+    except OSError as exc:
+        shown = exc.filename if exc.filename and staging is None else root
+        raise ReportError(f"{shown}: the report could not be written "
                           f"({exc.strerror or type(exc).__name__}); write it elsewhere with "
                           "--out DIR") from None
+    finally:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) -> ReportResult:

@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
+import sys
 from pathlib import Path
 from typing import Any
 
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
 
 log = logging.getLogger(__name__)
@@ -38,6 +42,54 @@ class ResumeSweeper(BasicSweeper):
     already does to validate it), only when the sweep folder already exists.
     """
 
+    def sweep(self, arguments: list[str]) -> Any:
+        """The basic sweeper's loop; a killed worker or a full disk ends it as a SweepFault
+        (a BaseException: the launching command ends it like Ctrl-C, in one line)."""
+        from hydra.core.utils import JobStatus
+        from omegaconf import OmegaConf
+
+        from experiments.faults import fault_of
+
+        assert self.config is not None and self.launcher is not None
+        parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
+        overrides = parser.parse_overrides([*self._parse_config(), *arguments])
+        self.overrides = self.split_arguments(overrides, self.max_batch_size)
+        sweep_dir = Path(str(self.config.hydra.sweep.dir))
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        OmegaConf.save(self.config, sweep_dir / "multirun.yaml")
+        returns: list[Any] = []
+        initial_job_idx = 0
+        while not self.is_done():
+            batch = self.get_job_batch()
+            try:
+                results = self.launcher.launch(batch, initial_job_idx=initial_job_idx)
+            except Exception as exc:
+                fault = fault_of(exc)
+                if fault is None:
+                    raise
+                raise fault from exc
+            for r in results:
+                if r.status != JobStatus.FAILED:
+                    continue
+                said = io.StringIO()  # Hydra's "Error executing job" line: only for a bug
+                try:
+                    with contextlib.redirect_stderr(said):
+                        _ = r.return_value  # raises the job's exception
+                except Exception as exc:
+                    fault = fault_of(exc)
+                    if fault is None:
+                        sys.stderr.write(said.getvalue())
+                        raise
+                    raise fault from exc
+            initial_job_idx += len(batch)
+            returns.append(results)
+        return returns
+
+    def validate_batch_is_legal(self, batch: Any) -> None:
+        """Not again: ``python -m experiments`` composed and validated every distinct job
+        before the sweep started (Hydra's check composes every job, 0.3 s each: 14 minutes
+        before the first run of the 2,880-job extended grid)."""
+
     def split_arguments(self, overrides: list[Override],  # type: ignore[override]
                         max_batch_size: int | None) -> list[list[list[str]]]:
         jobs = BasicSweeper.split_arguments(overrides, None)[0]
@@ -62,7 +114,7 @@ class ResumeSweeper(BasicSweeper):
 
     def _complete(self, job: list[str]) -> bool:
         from experiments.progress import report_finished
-        from experiments.runfiles import complete_summary, config_hash
+        from experiments.runfiles import complete_summary, config_hash, damaged_files
         from experiments.validation import plain_config
 
         assert self.hydra_context is not None and self.config is not None
@@ -70,8 +122,13 @@ class ResumeSweeper(BasicSweeper):
         sweep_dir = Path(str(cfg.hydra.sweep.dir))
         out = sweep_dir / str(cfg.hydra.sweep.subdir)
         digest = config_hash(plain_config(cfg))
-        done = complete_summary(out, digest, recording=bool(cfg.output.recording))
+        recording = bool(cfg.output.recording)
+        done = complete_summary(out, digest, recording=recording)
         if done is None:
+            damaged = damaged_files(out, recording=recording)
+            if damaged:
+                log.warning("resume: %s in %s differ(s) from the checksum in its summary.json;"
+                            " running it again", ", ".join(damaged), out)
             return False
         try:  # counted in the [k/N] progress as a job that ran and skipped would count itself
             line = report_finished(sweep_dir, out.name, done, skipped=True)
