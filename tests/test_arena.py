@@ -81,3 +81,22 @@ def test_invalid_yaml_is_named(tmp_path):
     f.write_text("bounds: [0, 0, 10\n")
     with pytest.raises(ArenaError, match=r"^arena=broken: not valid YAML .*broken\.yaml\)$"):
         load_arena(f)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_room_on_grid_equals_the_clearance_everywhere(seed):
+    # the windowed test of the reachability check against the plain per-point clearance
+    from boxpush.feasibility import room_on_grid
+    from random_arenas import random_triangles
+
+    rng = np.random.default_rng(seed)
+    obstacles = random_triangles(rng, 40, [1.0, 1.0], [19.0, 11.0], 1.5, 0.05)
+    obstacles = [o for o in obstacles if all(0 < x < 20 and 0 < y < 12 for x, y in o)]
+    arena = arena_from_mapping({"name": "r", "bounds": [0, 0, 20, 12],
+                                "start": [0.5, 0.5, 0.0], "goal": [19.5, 11.5],
+                                "obstacles": obstacles}, check_free=False)
+    gx = np.sort(rng.uniform(-0.5, 20.5, 157))
+    gy = np.linspace(0.0, 12.0, 97)  # nodes on the walls and, by chance, on edges
+    clearance = arena.point_clearance(np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1))
+    for need in (-0.3, 0.0, 0.05, 0.45, 2.0, float(np.median(clearance))):
+        np.testing.assert_array_equal(room_on_grid(arena, gx, gy, need), clearance >= need)

@@ -581,7 +581,8 @@ def test_errors_carry_their_parts():
 
 
 @pytest.mark.parametrize("text", ["/tmp/a b,c", "back\\slash", "end\\", "it's", "q\\'x",
-                                  "/plain/path-1.2", "${x}"])
+                                  "/plain/path-1.2", "${x}", "/tmp/rü", "ärena_ü",
+                                  "/tmp/sw'ü"])
 def test_quoted_output_dir_reads_back_as_typed(text):
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
@@ -744,6 +745,18 @@ def test_an_arena_file_that_shadows_a_shipped_one_is_named_with_both_paths(tmp_p
     assert not (tmp_path / "out").exists()
 
 
+def test_an_arena_that_a_sweep_gets_from_its_overlay_is_checked_for_shadowing(tmp_path,
+                                                                              capsys):
+    # +experiment=extended sweeps its arenas from hydra.sweeper.params, not the command line
+    mine = _arena_file(tmp_path / "conf", "slalom",
+                       (ROOT / "conf" / "arena" / "slalom.yaml").read_text())
+    res = _in_process("-m", "+experiment=extended", "seed=0",
+                      f"hydra.searchpath=[file://{tmp_path / 'conf'}]",
+                      f"hydra.sweep.dir={tmp_path / 'out'}", capsys=capsys)
+    line = _one_error_line(res, "arena=slalom: two arena files have this name: ")
+    assert str(mine) in line and not (tmp_path / "out").exists()
+
+
 # ----------------------------------------------------------------- issue 18: nothing lost
 
 
@@ -786,3 +799,161 @@ def test_a_damaged_result_file_is_named_and_resume_runs_it_again(tmp_path):
     assert "resume: 1 of 2 runs are complete" in text
     assert f"steps.csv in {sweep / runs[1]} differ(s) from the checksum" in text
     assert damaged.read_bytes() == good  # the same config and seed: the same bytes again
+
+
+def test_the_fast_composition_of_a_grid_equals_hydras():
+    # prevalidate and the resume sweeper compose a grid's jobs by copying the first job of a
+    # kind and setting values: the configs must be exactly Hydra's own compositions
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    from experiments.config import CONF_DIR
+    from experiments.validation import plain_config
+
+    jobs = [["+experiment=extended", f"arena={a}", f"algorithm={g}",
+             f"budget.evaluations={e}", f"planner.distance={d}", f"seed={s}"]
+            for a in ("map1", "utrap") for g in ("mopso_tuned", "nsga2")
+            for e in (1000, 5000) for d in ("euclidean", "lattice") for s in (0, 7)]
+    jobs.append(["arena=map1", "algorithm=mopso", "algorithm.w=0.25", "seed=1"])
+    jobs.append(["arena=map1", "algorithm=mopso", "algorithm.w=0.75", "seed=2"])
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            fast = cli.Composer(lambda job: cli._compose(job, "config", job))
+            for job in jobs:
+                full = cli._compose(job, "config", job)
+                quick = fast(job)
+                assert plain_config(quick) == plain_config(full), job
+                for key in ("sweep.subdir", "overrides.task", "runtime.choices"):
+                    assert OmegaConf.select(quick.hydra, key) == OmegaConf.select(
+                        full.hydra, key), (key, job)
+            assert len(fast.first) == 5  # 2 arenas x 2 algorithms, and mopso: Hydra once each
+            # a value the schema refuses is left to Hydra, whose message names it
+            with pytest.raises(cli.UsageError, match="budget.evaluations"):
+                fast(["+experiment=extended", "arena=map1", "algorithm=nsga2",
+                      "budget.evaluations=many", "planner.distance=euclidean", "seed=0"])
+    finally:
+        GlobalHydra.instance().clear()
+
+
+def test_a_big_sweep_says_it_validates_before_its_first_run(tmp_path, capsys):
+    values = ",".join(str(100 * k) for k in range(1, 25)) + ",0"  # the 25th is refused
+    res = _in_process("-m", f"budget.evaluations={values}", "arena=map1", "algorithm=mopso",
+                      f"hydra.sweep.dir={tmp_path / 's'}", capsys=capsys)
+    _one_error_line(res, "budget.evaluations=0: must be a positive integer")
+    assert res.stdout.splitlines()[0].startswith(
+        "sweep of 25 jobs: validating its 25 distinct configs (about ")
+    assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("override, key", [
+    ("arena=ärena_ü", "arena"), ("hydra.sweep.dir=/tmp/sw'ü", "hydra.sweep.dir"),
+    ("hydra.run.dir=/tmp/rü", "hydra.run.dir")])
+def test_a_name_hydra_cannot_take_unquoted_says_how_to_quote_it(override, key, capsys):
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    res = _in_process(override, capsys=capsys)
+    line = _one_error_line(res, f"{override}: Hydra takes non-ASCII letters and quotes only "
+                                "inside a quoted value; write ")
+    suggested = line.split("; write ", 1)[1].split(" (quoted for the shell")[0]
+    parsed = OverridesParser.create().parse_override(suggested)
+    assert (parsed.key_or_group, parsed.value()) == (key, override.partition("=")[2])
+
+
+def test_a_quoted_non_ascii_run_folder_is_used_as_typed(tmp_path):
+    out = tmp_path / "rü n"
+    res = _run(*TINY, f"hydra.run.dir='{out}'", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert (out / "summary.json").is_file()
+
+
+@pytest.mark.parametrize("override, start", [
+    ("planner.lattice_headings=100000", "planner.lattice_headings=100000: the lattice of "),
+    ("planner.lattice_cell_m=0.001", "planner.lattice_cell_m=0.001: the lattice of ")])
+def test_a_too_large_lattice_names_the_key_that_was_set(tmp_path, capsys, override, start):
+    res = _in_process("planner.distance=lattice", override, f"hydra.run.dir={tmp_path / 'o'}",
+                      capsys=capsys)
+    assert "would have" in _one_error_line(res, start)
+
+
+def test_a_sweep_never_replaces_a_complete_run_of_another_config_unasked(tmp_path):
+    # the same overrides, but the config changed under them (here: an arena file edited
+    # between the sweep and its re-run), so the runs in the folder are of another config
+    arenas = tmp_path / "arenas"
+    path = _arena_file(arenas, "box1", (ROOT / "conf" / "arena" / "map1.yaml").read_text()
+                       .replace("name: map1", "name: box1"))
+    sweep = tmp_path / "sweep"
+    args = ["-m", "seed=0,1", "arena=box1", "algorithm=mopso", *TINY,
+            f"hydra.sweep.dir={sweep}", "hydra/launcher=basic"]
+    env = _env(BOXPUSH_ARENA_DIR=str(arenas / "arena"))
+    first = _run(*args, cwd=tmp_path, env=env)
+    assert first.returncode == 0, first.stderr[-2000:]
+    before = {p: p.read_bytes() for p in sweep.rglob("*") if p.is_file()}
+    path.write_text(path.read_text().replace("goal: [18.0, 10.0]", "goal: [17.0, 10.0]"))
+    again = _run(*args, cwd=tmp_path, env=env)
+    line = _one_error_line(again, f"hydra.sweep.dir={sweep}: 2 run folder(s) hold a complete "
+                                  "run of another config (first: box1_mopso_seed0")
+    assert "arena.goal" in line and "--replace" in line
+    assert {p: p.read_bytes() for p in sweep.rglob("*") if p.is_file()} == before
+    replaced = _run(*args, "--replace", cwd=tmp_path, env=env)
+    assert replaced.returncode == 0, replaced.stderr[-2000:]
+    assert json.loads((sweep / "box1_mopso_seed0_pop_size=20_evaluations=200_recording=False"
+                       "_max_steps=2" / "summary.json").read_text())["config"]["arena"][
+        "goal"] == [17.0, 10.0]
+
+
+def test_joblibs_worker_restart_warning_is_silenced_and_others_are_not():
+    import warnings
+
+    from experiments.sweepdir import quiet_worker_restarts
+
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        quiet_worker_restarts()
+        warnings.warn("A worker stopped while some jobs were given to the executor. This can "
+                      "be caused by a too short worker timeout or by a memory leak.",
+                      UserWarning, stacklevel=1)
+        warnings.warn("something else", UserWarning, stacklevel=1)
+    assert [str(w.message) for w in seen] == ["something else"]
+
+
+def _grid_arena_text(n: int, vertices: int = 4) -> str:
+    """An arena of ``n`` small obstacles on a lattice (regular ``vertices``-gons), start and
+    goal in free corners."""
+    import math
+
+    k = math.ceil(math.sqrt(n))
+    size = 4.0 * k + 4
+    lines = [f"name: many\nbounds: [0.0, 0.0, {size}, {size}]\nstart: [1.5, 1.5, 0.0]\n"
+             f"goal: [{size - 1.5}, {size - 1.5}]\nobstacles:"]
+    for m in range(n):
+        cx, cy = 4.5 + 4.0 * (m // k), 4.5 + 4.0 * (m % k)
+        pts = [[round(cx + 0.5 * math.cos(2 * math.pi * v / vertices), 9),
+                round(cy + 0.5 * math.sin(2 * math.pi * v / vertices), 9)]
+               for v in range(vertices)]
+        lines.append(f"  - {pts}")
+    return "\n".join(lines) + "\n"
+
+
+def test_an_arena_with_too_many_obstacles_or_vertices_is_one_line(tmp_path, monkeypatch,
+                                                                   capsys):
+    many = _arena_file(tmp_path / "conf", "many", _grid_arena_text(2_001))
+    with pytest.raises(InputError, match=r"^arena.obstacles=<2,001 obstacles>: more than "
+                                         r"2,000 obstacles \(\$BOXPUSH_MAX_ARENA_OBSTACLES"):
+        load_arena(many)
+    monkeypatch.setenv("BOXPUSH_MAX_ARENA_OBSTACLES", "3000")
+    assert len(load_arena(many).obstacles) == 2_001
+    round_one = _arena_file(tmp_path / "conf", "round", _grid_arena_text(2, vertices=300))
+    with pytest.raises(InputError, match=r"^arena.obstacles\[0\]=<300 vertices>: more than 256"):
+        load_arena(round_one)
+    monkeypatch.setenv("BOXPUSH_MAX_OBSTACLE_VERTICES", "400")
+    assert len(load_arena(round_one).obstacles[0]) == 300
+
+
+def test_the_reachability_check_of_thousands_of_obstacles_takes_seconds(tmp_path, monkeypatch):
+    # 2,000 obstacles: the check once took minutes (every obstacle against the whole grid)
+    from boxpush import ModelParams
+
+    arena = load_arena(_arena_file(tmp_path / "conf", "many", _grid_arena_text(2_000)))
+    assert goal_unreachable_reason(arena, ModelParams()) is None

@@ -293,3 +293,21 @@ def test_an_unwritable_cache_is_a_typed_warning_and_the_values_are_still_built(t
     assert len(str(w).splitlines()) == 1
     np.testing.assert_array_equal(values, load_or_build(EMPTY, M, LatticeSettings(
         cache_dir=str(tmp_path / "ok")))[0])
+
+
+def test_a_big_build_says_its_size_estimate_and_progress(monkeypatch, caplog):
+    import logging
+
+    from boxpush import lattice as lat
+
+    monkeypatch.setattr(lat, "TALK_NODES", 1)  # every build talks, every heading reports
+    monkeypatch.setattr(lat, "PROGRESS_EVERY_S", 0.0)
+    arena = load_arena("utrap")
+    settings = lat.LatticeSettings(cell_m=0.5, headings=8, turn_bins=1)
+    with caplog.at_level(logging.INFO, logger="boxpush.lattice"):
+        lat.build_cost_to_go(arena, ModelParams(), settings)
+    lines = [r.getMessage() for r in caplog.records if r.name == "boxpush.lattice"]
+    nx, ny, nh = lat._grid_shape(arena, settings)
+    assert lines[0].startswith(f"lattice of arena utrap: {nx * ny * nh:,} nodes ({nx} x {ny} "
+                               f"x {nh} headings), building it (about ")
+    assert [int(m.split("heading ")[1].split(" of")[0]) for m in lines[1:]] == list(range(1, nh))

@@ -139,8 +139,18 @@ def arena_from_mapping(data: Mapping[str, Any] | None, source: str = "<mapping>"
     if not isinstance(raw_obstacles, (list, tuple)) and not hasattr(raw_obstacles, "__len__"):
         raise _fail(source, "obstacles", _plain(raw_obstacles),
                     "must be a list of polygons ([[x, y], ...])")
+    limit = max_obstacles()
+    if len(raw_obstacles) > limit:
+        raise _fail(source, "obstacles", Typed(f"<{len(raw_obstacles):,} obstacles>"),
+                    f"more than {limit:,} obstacles (${MAX_OBSTACLES_ENV} raises the limit; "
+                    "a run's cost grows with the obstacle edges)")
+    most_vertices = max_vertices()
     for i, raw in enumerate(raw_obstacles):
         key = f"obstacles[{i}]"
+        if hasattr(raw, "__len__") and len(raw) > most_vertices:
+            raise _fail(source, key, Typed(f"<{len(raw):,} vertices>"),
+                        f"more than {most_vertices:,} vertices (${MAX_VERTICES_ENV} raises "
+                        "the limit)")
         try:
             poly = np.array(_plain(raw), dtype=float)
         except (TypeError, ValueError):
@@ -227,14 +237,37 @@ MAX_FILE_BYTES_ENV = "BOXPUSH_MAX_ARENA_BYTES"
 MAX_FILE_BYTES = 1_000_000  # the shipped arenas are under 2 kB; $BOXPUSH_MAX_ARENA_BYTES raises it
 
 
+# Each candidate's clearance is measured against every obstacle edge, so a run's cost grows
+# with them; the shipped arenas have at most 30 obstacles of at most 6 vertices.
+MAX_OBSTACLES_ENV = "BOXPUSH_MAX_ARENA_OBSTACLES"
+MAX_OBSTACLES = 2_000
+MAX_VERTICES_ENV = "BOXPUSH_MAX_OBSTACLE_VERTICES"
+MAX_VERTICES = 256
+
+
+def _env_limit(name: str, default: int, unit: str) -> int:
+    raw = os.environ.get(name, "")
+    if not raw:
+        return default
+    if not raw.isdigit() or int(raw) < 1:
+        raise ArenaError(name, Typed(raw), f"must be a positive integer ({unit})")
+    return int(raw)
+
+
 def max_file_bytes() -> int:
     """The largest arena file read: $BOXPUSH_MAX_ARENA_BYTES, else MAX_FILE_BYTES."""
-    raw = os.environ.get(MAX_FILE_BYTES_ENV, "")
-    if not raw:
-        return MAX_FILE_BYTES
-    if not raw.isdigit() or int(raw) < 1:
-        raise ArenaError(MAX_FILE_BYTES_ENV, Typed(raw), "must be a positive integer (bytes)")
-    return int(raw)
+    return _env_limit(MAX_FILE_BYTES_ENV, MAX_FILE_BYTES, "bytes")
+
+
+def max_obstacles() -> int:
+    """The most obstacles an arena may have: $BOXPUSH_MAX_ARENA_OBSTACLES, else MAX_OBSTACLES."""
+    return _env_limit(MAX_OBSTACLES_ENV, MAX_OBSTACLES, "obstacles")
+
+
+def max_vertices() -> int:
+    """The most vertices an obstacle may have: $BOXPUSH_MAX_OBSTACLE_VERTICES, else
+    MAX_VERTICES."""
+    return _env_limit(MAX_VERTICES_ENV, MAX_VERTICES, "vertices")
 
 
 def read_arena_file(path: Path) -> Any:

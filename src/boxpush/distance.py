@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from typing import Union
 
 import numpy as np
@@ -10,10 +11,14 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from .arena import Arena
+from .feasibility import room_on_grid
 from .lattice import LatticeDistance, LatticeSettings
 from .params import ModelParams
 
+log = logging.getLogger(__name__)
+
 DISTANCES = ("euclidean", "geodesic", "lattice")
+TALK_CELLS = 1_000_000  # a geodesic grid this large says it is being built (seconds)
 
 Distance = Union["EuclideanDistance", "GeodesicDistance", LatticeDistance]
 
@@ -59,7 +64,10 @@ class GeodesicDistance:
         gx = xmin + cell_m * np.arange(nx)
         gy = ymin + cell_m * np.arange(ny)
         pts = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)  # (nx, ny, 2)
-        free = arena.point_clearance(pts) >= inflate
+        if nx * ny >= TALK_CELLS:
+            log.info("geodesic grid of arena %s: %s cells (%d x %d), building", arena.name,
+                     f"{nx * ny:,}", nx, ny)
+        free = room_on_grid(arena, gx, gy, inflate)  # = point_clearance(pts) >= inflate
         goal_ij = np.round((self.goal - self.origin) / cell_m).astype(int)
         goal_ij = np.clip(goal_ij, 0, [nx - 1, ny - 1])
         free[tuple(goal_ij)] = True  # the goal itself is always a source

@@ -10,6 +10,7 @@ from scipy import ndimage
 from .arena import Arena, ArenaError
 from .clearance import pose_clearance
 from .errors import InputError
+from .geometry import point_in_convex, point_segment_distance, wall_distance
 from .params import ModelParams
 
 # Nodes of the coarse grid of the reachability check; its cell grows with the arena so
@@ -89,9 +90,10 @@ def goal_unreachable_reason(arena: Arena, model: ModelParams) -> str | None:
     slack = hf / math.sqrt(2)
     n = int(math.ceil((eps + slack) / hf))
     off = hf * np.arange(-n, n + 1)
-    pts = arena.goal_xy + np.stack(np.meshgrid(off, off, indexing="ij"), axis=-1).reshape(-1, 2)
-    pts = pts[np.hypot(*(pts - arena.goal_xy).T) <= eps + slack]
-    if not np.any(arena.point_clearance(pts) >= r - slack):
+    gx, gy = arena.goal_xy[0] + off, arena.goal_xy[1] + off
+    pts = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
+    near = np.hypot(pts[..., 0] - arena.goal_xy[0], pts[..., 1] - arena.goal_xy[1]) <= eps + slack
+    if not np.any(room_on_grid(arena, gx, gy, r - slack)[near]):
         return (f"no point within model.epsilon_m={eps} m of the goal has room for the box: "
                 f"a disc of radius {r:.3g} m (half the box's narrowest width plus "
                 "model.min_clearance_m) does not fit there (too close to a wall or obstacle)")
@@ -102,7 +104,7 @@ def goal_unreachable_reason(arena: Arena, model: ModelParams) -> str | None:
     gx = xmin + h * np.arange(nx)
     gy = ymin + h * np.arange(ny)
     grid = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
-    free = arena.point_clearance(grid) >= r - slack
+    free = room_on_grid(arena, gx, gy, r - slack)
     labels, _ = ndimage.label(free, structure=np.ones((3, 3), dtype=bool))
     start_ij = tuple(np.clip(np.round((arena.start_pose[:2] - [xmin, ymin]) / h).astype(int),
                              0, [nx - 1, ny - 1]))
@@ -114,6 +116,31 @@ def goal_unreachable_reason(arena: Arena, model: ModelParams) -> str | None:
                 f"for a disc of radius {r:.3g} m (half the box's narrowest width plus "
                 "model.min_clearance_m): the goal is enclosed by obstacles or walls")
     return None
+
+
+def room_on_grid(arena: Arena, gx: np.ndarray, gy: np.ndarray, need: float) -> np.ndarray:
+    """``arena.point_clearance(grid) >= need`` on the grid of sorted ``gx`` (nx,) x ``gy``
+    (ny,) (``meshgrid(..., indexing="ij")``): (nx, ny) bool, the same values.
+
+    Each obstacle is measured only at the nodes within ``need`` of its bounding box: a node
+    farther away is farther than ``need`` from the obstacle, so it cannot decide the test.
+    The cost follows the obstacles' area, not their number times the grid (10,000 small
+    obstacles: seconds, where the whole grid per obstacle took hours).
+    """
+    gx, gy = np.asarray(gx, dtype=float), np.asarray(gy, dtype=float)
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    free = wall_distance(X, Y, arena.bounds) >= need
+    reach = max(float(need), 0.0)
+    for o in arena.obstacles:
+        lo, hi = o.min(axis=0) - reach, o.max(axis=0) + reach
+        i0, i1 = np.searchsorted(gx, lo[0], "left"), np.searchsorted(gx, hi[0], "right")
+        j0, j1 = np.searchsorted(gy, lo[1], "left"), np.searchsorted(gy, hi[1], "right")
+        if i0 >= i1 or j0 >= j1:
+            continue
+        sub = np.stack((X[i0:i1, j0:j1], Y[i0:i1, j0:j1]), axis=-1)
+        d = point_segment_distance(sub[..., None, :], o, np.roll(o, -1, axis=0)).min(-1)
+        free[i0:i1, j0:j1] &= np.where(point_in_convex(sub, o), -d, d) >= need
+    return free
 
 
 def _reach_key(arena: Arena, model: ModelParams) -> tuple:

@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import tempfile
+import time
 import warnings
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -48,6 +50,12 @@ SAMPLE_M = 0.1  # [m] samples along a primitive: footprint points move at most ~
 TURN_ROOM_M = 0.5  # [m] a turn with less clearance than this costs more ...
 TURN_K = 3.0  # ... up to (1 + TURN_K) times its length, at no room to spare
 SNAP = 0.25  # a primitive's end lies within this many cells of the node it is rounded to
+# a build this large says so, with an estimate, and then its progress every PROGRESS_EVERY_S
+TALK_NODES = 1_000_000
+NODES_PER_S = 100_000  # measured: passage at a 0.07 m cell, 1,059,840 nodes in 10.5 s (2 cores)
+PROGRESS_EVERY_S = 10.0
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -288,7 +296,17 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
     n = nx * ny * nh
     node = np.arange(n, dtype=np.int64).reshape(nx, ny, nh)
     frm, to, wts = [], [], []  # the box can move from node frm to node to
+    started = last = time.monotonic()
+    if n >= TALK_NODES:
+        log.info("lattice of arena %s: %s nodes (%d x %d x %d headings), building it "
+                 "(about %.0f s; cached afterwards)", arena.name, f"{n:,}", nx, ny, nh,
+                 n / NODES_PER_S)
     for k in range(nh):
+        if k and n >= TALK_NODES and time.monotonic() - last >= PROGRESS_EVERY_S:
+            last = time.monotonic()
+            per = (last - started) / k
+            log.info("lattice of arena %s: heading %d of %d after %.0f s, about %.0f s left",
+                     arena.name, k, nh, last - started, per * (nh - k))
         for prim in _primitives(float(thetas[k]), model, settings, hx, hy):
             samples, length = _motion_samples(float(thetas[k]), prim, model, SAMPLE_M)
             x, y, th = samples[-1]

@@ -6,6 +6,7 @@ import contextlib
 import re
 import shlex
 import sys
+import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,7 +14,7 @@ from typing import Any
 
 from boxpush.errors import InputError, Typed
 
-from .messages import error_line
+from .messages import error_line, quote_value
 
 USAGE = """\
 usage: python -m experiments <command> [arguments]
@@ -117,6 +118,57 @@ def _compose(overrides: list[str], config_name: str, typed: Sequence[str]) -> An
         raise UsageError(error_line(exc, typed)) from None
 
 
+def _value_key(override: str) -> str | None:
+    """The key of an override that only sets a value (``budget.evaluations=1000``, ``seed=3``);
+    None for a config-group choice, an addition or deletion, or a Hydra setting."""
+    key, sep, _ = override.partition("=")
+    if (not sep or key.startswith(("+", "~", "hydra")) or "/" in key
+            or ("." not in key and key != "seed")):
+        return None
+    return key
+
+
+class Composer:
+    """Composes the jobs of a sweep, the way Hydra does, faster.
+
+    Jobs that choose the same config groups and set the same keys differ only in values.
+    The first such job is composed by Hydra (about 0.3 s); the others are copies of it with
+    their values set through OmegaConf, which checks them against the same structured schema
+    (about 0.05 s). Anything else, and any value the shortcut cannot set, is composed by
+    Hydra, so its error message is Hydra's. No shipped config interpolates a value outside
+    ``hydra.``, so a copy resolves as a composition would (tests/test_hardening.py compares
+    the two on the extended grid). The resume sweeper uses it too.
+    """
+
+    def __init__(self, compose: Callable[[list[str]], Any]) -> None:
+        self.compose = compose  # Hydra's composition of one job's overrides
+        self.first: dict[tuple[Any, ...], Any] = {}
+
+    def __call__(self, job: Sequence[str]) -> Any:
+        import copy
+
+        from hydra.core.override_parser.overrides_parser import OverridesParser
+        from omegaconf import OmegaConf, read_write
+
+        values = [ov for ov in job if _value_key(ov) is not None]
+        groups = tuple(ov for ov in job if _value_key(ov) is None)
+        kind = (groups, tuple(sorted(str(_value_key(ov)) for ov in values)))
+        if kind in self.first:
+            try:
+                cfg = copy.deepcopy(self.first[kind])
+                for o in OverridesParser.create().parse_overrides(values):
+                    OmegaConf.update(cfg, o.key_or_group, o.value(), merge=False)
+                with read_write(cfg.hydra):  # what the run directory's name is made of
+                    cfg.hydra.overrides.task = [ov for ov in job
+                                                if not ov.startswith(("hydra.", "hydra/"))]
+                return cfg
+            except Exception:  # noqa: BLE001, S110 - Hydra's composition says it properly
+                pass
+        cfg = self.compose(list(job))
+        self.first.setdefault(kind, cfg)
+        return cfg
+
+
 def _validated(cfg: Any, job: Sequence[str]) -> tuple[str, str]:
     """Validate one composed job; returns its (arena, algorithm) names."""
     from .arenafiles import find_arena_file
@@ -138,31 +190,36 @@ def _precheck_arena_files(parsed: Sequence[Any], searchpath: Sequence[str]) -> N
     """Read every arena file named on the command line with boxpush's own checks.
 
     Hydra would report a malformed file in its composition terms ("Missing mandatory
-    value: name"); this names the file and the key or value instead.
+    value: name"); this names the file and the key or value instead. The arenas a sweep
+    gets from its config (an overlay's sweeper params) are checked by prevalidate.
     """
-    from boxpush.arena import arena_from_mapping, read_arena_file
-
-    from .arenafiles import arena_files
-
     for o in parsed:
         if o.key_or_group != "arena" or o.is_delete():
             continue
         names = list(o.sweep_string_iterator()) if o.is_sweep_override() else [o.value()]
         for name in names:
-            found = arena_files(str(name), searchpath)
-            if not found:
-                continue  # Hydra reports an unknown arena with the available ones
-            if len(found) > 1:  # Hydra would take the first, silently
-                raise InputError("arena", Typed(str(name)), "two arena files have this name: "
-                                 f"{found[0]} and {found[1]} (rename one; Hydra would use "
-                                 "the first)")
-            path = found[0]
-            data = read_arena_file(path)
-            arena_from_mapping(data, source=str(path), name=str(name), check_free=False)
-            got = data.get("name")
-            if got != name:
-                raise InputError("arena.name", got, f"must equal the file's name {name!r}",
-                                 str(path))
+            check_arena_name(str(name), searchpath)
+
+
+def check_arena_name(name: str, searchpath: Sequence[str]) -> None:
+    """Raise InputError if two arena files have the name ``name`` (Hydra would take the first,
+    silently) or its file is malformed or names another arena."""
+    from boxpush.arena import arena_from_mapping, read_arena_file
+
+    from .arenafiles import arena_files
+
+    found = arena_files(name, searchpath)
+    if not found:
+        return  # Hydra reports an unknown arena with the available ones
+    if len(found) > 1:
+        raise InputError("arena", Typed(name), "two arena files have this name: "
+                         f"{found[0]} and {found[1]} (rename one; Hydra would use the first)")
+    path = found[0]
+    data = read_arena_file(path)
+    arena_from_mapping(data, source=str(path), name=name, check_free=False)
+    got = data.get("name")
+    if got != name:
+        raise InputError("arena.name", got, f"must equal the file's name {name!r}", str(path))
 
 
 def _searchpath(parsed: Sequence[Any]) -> list[str]:
@@ -196,6 +253,17 @@ def _seed_of(job: Sequence[str]) -> str | None:
                 raise UsageError(f"seed={value}: must be a non-negative integer")
             return value
     return None
+
+
+VALIDATION_TALK_CONFIGS = 20  # a sweep with this many distinct configs says it validates
+COMPOSE_S = 0.15  # [s] composing (Composer) and checking one config, 2-core machine
+PROGRESS_EVERY_S = 10.0
+
+
+def _duration(seconds: float) -> str:
+    from .progress import duration_text
+
+    return duration_text(seconds)
 
 
 def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "config",
@@ -261,6 +329,16 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 raise UsageError(error_line(exc, typed)) from None
             names: dict[tuple[str, ...], tuple[str, str]] = {}
             composed: dict[tuple[str, ...], Any] = {}
+            distinct = len({tuple(ov for ov in job if ov.partition("=")[0] != "seed")
+                            for job in jobs})
+            # composing a config costs about 0.3 s: a big grid says what it is doing
+            talk = distinct >= VALIDATION_TALK_CONFIGS
+            if talk:
+                print(f"sweep of {len(jobs)} jobs: validating its {distinct} distinct configs "
+                      f"(about {_duration(distinct * COMPOSE_S)})", flush=True)
+            t0 = last = time.monotonic()
+            compose_job = Composer(lambda job: _compose(job, config_name, typed))
+            arenas_checked: set[str] = set()
             baselines: set[str] = set()
             launch: list[tuple[str, list[str]]] = []
             owner: dict[str, list[str]] = {}
@@ -268,9 +346,20 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 seed = _seed_of(job)
                 rest = tuple(ov for ov in job if ov.partition("=")[0] != "seed")
                 if rest not in names:
-                    cfg = _compose(job, config_name, typed)
+                    cfg = compose_job(job)
+                    arena_choice = str(cfg.hydra.runtime.choices.get("arena"))
+                    if arena_choice not in arenas_checked:  # e.g. from an overlay's params
+                        arenas_checked.add(arena_choice)
+                        try:
+                            check_arena_name(arena_choice, searchpath)
+                        except InputError as exc:
+                            raise UsageError(exc.line()) from None
                     names[rest] = _validated(cfg, [as_typed.get(o, o) for o in job])
                     composed[rest] = cfg
+                    if talk and time.monotonic() - last >= PROGRESS_EVERY_S:
+                        last = time.monotonic()
+                        print(f"validated {len(names)} of {distinct} configs "
+                              f"({_duration(last - t0)})", flush=True)
                     baselines.add(str(cfg.report.baseline))
                     seed = seed if seed is not None else str(cfg.seed)
                 arena, algorithm = names[rest]
@@ -285,6 +374,9 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 owner[name] = task
                 launch.append((name, task))
             _check_baseline(overrides, {alg for _, alg in names.values()}, baselines)
+            if talk:
+                print(f"validated {distinct} configs in {_duration(time.monotonic() - t0)}; "
+                      "starting", flush=True)
     finally:
         GlobalHydra.instance().clear()
     return Launch(jobs=launch, output_dir=_absolute(output_dir), searchpath=searchpath)
@@ -302,18 +394,6 @@ def check_writable(path: Path, key: str) -> None:
     problem = unwritable(path)
     if problem is not None:
         raise UsageError(f"{key}={path}: cannot be {problem[0]} ({problem[1]})")
-
-
-def quote_value(text: str) -> str:
-    """A Hydra override value that stays one plain string (paths with spaces, commas...).
-
-    In Hydra's single-quoted strings a backslash is literal unless it precedes a quote or
-    ends the string: only those runs are doubled, and quotes are escaped.
-    """
-    if re.fullmatch(r"[\w./:@%+-]+", text):
-        return text
-    body = re.sub(r"(\\+)(?='|$)", lambda m: m.group(1) * 2, text).replace("'", "\\'")
-    return f"'{body}'"
 
 
 def _check_baseline(overrides: Sequence[str], algorithms: set[str], baselines: set[str]) -> None:
@@ -417,8 +497,9 @@ def cmd_run(argv: Sequence[str]) -> int:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
     from .app import main
-    from .faults import SweepStopped
+    from .faults import SweepRefused, SweepStopped
     from .interrupts import interrupts_outside_omegaconf
+    from .runfiles import atomic_write
 
     if any(getattr(args, name, None) for name in _SKIP_VALIDATION):
         sys.argv = ["python -m experiments run", *args_list]
@@ -437,7 +518,12 @@ def cmd_run(argv: Sequence[str]) -> int:
         main()
         return 0
     if multirun:  # the launcher's plugin is installed; a re-run sends only missing runs
-        from .sweepdir import check_launcher, with_resume_sweeper
+        from .sweepdir import check_launcher, quiet_worker_restarts, with_resume_sweeper
+
+        quiet_worker_restarts()
+        from hydra_plugins.boxpush_plugins.resume_sweeper import ResumeSweeper
+
+        ResumeSweeper.replace = replace
 
         try:
             check_launcher(overrides)
@@ -458,10 +544,13 @@ def cmd_run(argv: Sequence[str]) -> int:
     extra.append(f"{key}={quote_value(str(launch.output_dir))}")
     command = finish_command(argv, launch.output_dir)
     with contextlib.ExitStack() as stack:
+        previous_plan = None
         if multirun:
-            from .progress import write_sweep_plan
+            from .progress import SWEEP_FILE, write_sweep_plan
 
             stack.push(locked_sweep(launch.output_dir, command))
+            plan_file = launch.output_dir / SWEEP_FILE
+            previous_plan = plan_file.read_bytes() if plan_file.is_file() else b""
             write_sweep_plan(launch.output_dir, command,
                              [{"name": n, "overrides": o} for n, o in launch.jobs])
         sys.argv = ["python -m experiments run", *options, *kept, *extra]
@@ -470,6 +559,12 @@ def cmd_run(argv: Sequence[str]) -> int:
                 main()
         except KeyboardInterrupt:
             return _stopped(launch, multirun, command)
+        except SweepRefused as exc:  # before any job started: the folder as it was
+            if previous_plan:
+                atomic_write(plan_file, lambda tmp: tmp.write_bytes(previous_plan))
+            elif previous_plan is not None:
+                plan_file.unlink(missing_ok=True)
+            raise UsageError(exc.reason) from None
         except SweepStopped as exc:  # SIGTERM, SIGHUP, a killed worker, a full disk
             return _stopped(launch, multirun, command, exc)
         return _after_sweep(launch, command) if multirun else 0

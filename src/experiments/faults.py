@@ -44,6 +44,13 @@ class SweepFault(SweepStopped):
         super().__init__(reason, 1)
 
 
+class SweepRefused(SweepStopped):
+    """The sweep was refused before any job started (``reason`` is the one line)."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason, 2)
+
+
 def fault_of(exc: BaseException) -> SweepFault | None:
     """The SweepFault that ``exc`` (raised while launching or collecting jobs) means, or None
     for an error that is not a fault of the machine (a bug: left to its traceback)."""

@@ -274,7 +274,7 @@ def cli_main(argv: Sequence[str]) -> int:
     from .faults import SweepFault, SweepStopped
     from .interrupts import interrupts_outside_omegaconf
     from .progress import write_sweep_plan
-    from .sweepdir import with_resume_sweeper
+    from .sweepdir import quiet_worker_restarts, with_resume_sweeper
 
     args_list = rewrite_ranges(argv)
     as_typed = dict(zip(args_list, argv, strict=True))
@@ -297,6 +297,7 @@ def cli_main(argv: Sequence[str]) -> int:
     check_writable(out, "hydra.sweep.dir")
     kept = [o for o in overrides if not o.startswith(("hydra.sweep.dir=", "hydra.searchpath="))]
     kept = with_resume_sweeper(kept)  # its fault handling (fronts jobs skip themselves)
+    quiet_worker_restarts()
     extra = [f"hydra.searchpath=[{','.join(launch.searchpath)}]"] if launch.searchpath else []
     extra.append(f"hydra.sweep.dir={quote_value(str(out))}")  # ${now} is resolved once
     options = [a for a in args_list if not _is_override(a)]

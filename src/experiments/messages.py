@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import types
 import typing
 from collections.abc import Sequence
@@ -79,12 +80,36 @@ def omegaconf_line(cause: Any, overrides: Sequence[str]) -> str:
     return f"{key}={value}: {cause.msg}" if key else str(cause.msg)
 
 
+def quote_value(text: str) -> str:
+    """A Hydra override value that stays one plain string (paths with spaces, commas,
+    non-ASCII letters, quotes...).
+
+    Hydra's grammar takes only ASCII letters, digits and a few symbols unquoted. In its
+    single-quoted strings a backslash is literal unless it precedes a quote or ends the
+    string: only those runs are doubled, and quotes are escaped.
+    """
+    if re.fullmatch(r"[\w./:@%+-]+", text, flags=re.ASCII):
+        return text
+    body = re.sub(r"(\\+)(?='|$)", lambda m: m.group(1) * 2, text).replace("'", "\\'")
+    return f"'{body}'"
+
+
+def _needs_quotes(override: str) -> bool:
+    key, sep, value = override.partition("=")
+    return bool(sep) and bool(value) and value[0] not in "'\"[" and (
+        not value.isascii() or "'" in value or '"' in value)
+
+
 def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
     """One line for a Hydra composition or override-parsing error."""
     from hydra.errors import MissingConfigException, OverrideParseException
     from omegaconf.errors import OmegaConfBaseException
 
     if isinstance(exc, OverrideParseException):
+        if _needs_quotes(exc.override):  # a name or path with letters like ü, or a quote
+            key, _, value = exc.override.partition("=")
+            return (f"{exc.override}: Hydra takes non-ASCII letters and quotes only inside a "
+                    f"quoted value; write {key}={quote_value(value)} (quoted for the shell too)")
         return (f"{exc.override}: not a valid override (use key=value, key=A..B or key=a,b "
                 "with -m; see python -m experiments run --help)")
     if isinstance(exc, MissingConfigException) and exc.missing_cfg_file:

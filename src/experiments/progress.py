@@ -205,7 +205,8 @@ def estimate_left_s(plan: SweepPlan, claims: Sequence[_Claim], live_starts: Sequ
     return work / parallel
 
 
-def _duration(seconds: float) -> str:
+def duration_text(seconds: float) -> str:
+    """``1h02m``, ``3m05s`` or ``42s``."""
     seconds = int(round(seconds))
     h, rest = divmod(seconds, 3600)
     m, s = divmod(rest, 60)
@@ -225,7 +226,7 @@ def progress_line(k: int, n: int, name: str, summary: Mapping[str, Any], *, skip
     if k >= n:
         eta = "done"
     elif left_s is not None:
-        eta = f"ETA {_duration(left_s)}"
+        eta = f"ETA {duration_text(left_s)}"
     else:
         eta = "ETA ?"
     return f"[{k}/{n}] {name}: {what}; {eta}"

@@ -53,3 +53,19 @@ def with_resume_sweeper(overrides: Sequence[str]) -> list[str]:
     if _choice(overrides, "hydra/sweeper") is None:
         overrides.append(RESUME)
     return overrides
+
+
+def quiet_worker_restarts() -> None:
+    """Silence joblib's "A worker stopped while some jobs were given to the executor".
+
+    With psutil installed, loky restarts a worker whose memory grew by 300 MB since its
+    first job (its leak guard; our workers keep lattices and compiled kernels), starts a
+    new one and warns. The jobs queued for the old worker run on the new one: nothing is
+    lost, but the warning, often the sweep's last line, reads like an error. A worker that
+    dies is a different path (experiments.faults).
+    """
+    import warnings
+
+    warnings.filterwarnings("ignore", category=UserWarning,
+                            message="A worker stopped while some jobs were given to the "
+                                    "executor")

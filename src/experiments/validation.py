@@ -167,8 +167,29 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     if planner["distance"] == "geodesic":  # before anything that costs time on a huge arena
         check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"])
     if planner["distance"] == "lattice":  # cheap: counts the nodes, allocates nothing
-        lattice_size_check(arena, model, lattice_settings(planner))
+        try:
+            lattice_size_check(arena, model, lattice_settings(planner))
+        except InputError as exc:
+            raise _named_as_typed(exc, overrides, planner) from None
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
     return Checked(arena=arena, model=model, algorithm=factory, noise=noise,
                    resample_evaluations=resample)
+
+
+# the lattice's size follows from these keys; its error names the one the user set last
+LATTICE_SIZE_KEYS = ("planner.lattice_cell_m", "planner.lattice_headings")
+
+
+def _named_as_typed(exc: InputError, overrides: Sequence[str],
+                    planner: Mapping[str, Any]) -> InputError:
+    """A too-large lattice (boxpush names planner.lattice_cell_m) named by the size key the
+    command line set, if it set one: ``lattice_headings=100000`` is the culprit there."""
+    if exc.key != LATTICE_SIZE_KEYS[0]:
+        return exc
+    typed = [ov.lstrip("+~").partition("=")[0] for ov in overrides]
+    last = [k for k in typed if k in LATTICE_SIZE_KEYS]
+    if not last or last[-1] == exc.key:
+        return exc
+    key = last[-1]
+    return InputError(key, planner[key.partition(".")[2]], exc.rule, exc.source)

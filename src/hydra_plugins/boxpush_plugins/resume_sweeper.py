@@ -42,6 +42,12 @@ class ResumeSweeper(BasicSweeper):
     already does to validate it), only when the sweep folder already exists.
     """
 
+    _composer: Any = None  # experiments.cli.Composer, made on the first completeness check
+    # set by ``python -m experiments run -m --replace``: a run folder holding a complete run
+    # of another config is run again (its old files replaced); refused otherwise
+    replace: bool = False
+    _conflicts: list[tuple[Path, list[str]]]
+
     def sweep(self, arguments: list[str]) -> Any:
         """The basic sweeper's loop; a killed worker or a full disk ends it as a SweepFault
         (a BaseException: the launching command ends it like Ctrl-C, in one line)."""
@@ -99,9 +105,21 @@ class ResumeSweeper(BasicSweeper):
             known = finished_overrides(sweep_dir)
             # composing a job costs about 0.25 s: only the jobs whose overrides match a
             # finished run folder can be complete (a 2,880-job sweep took 12 minutes else)
+            self._conflicts = []
             todo = [job for job in jobs
                     if (known is not None and tuple(sorted(job)) not in known)
                     or not self._complete(job)]
+            if self._conflicts and not self.replace:
+                from experiments.faults import SweepRefused
+
+                out, differ = self._conflicts[0]
+                shown = ", ".join(differ[:6]) + (f" and {len(differ) - 6} more"
+                                                 if len(differ) > 6 else "")
+                raise SweepRefused(
+                    f"hydra.sweep.dir={sweep_dir}: {len(self._conflicts)} run folder(s) hold a "
+                    f"complete run of another config (first: {out.name}, differs in: "
+                    f"{shown or 'its hash'}); choose another folder, delete those runs, or "
+                    "pass --replace")
             if len(todo) < len(jobs):
                 log.info("resume: %d of %d runs are complete in %s; sending %d",
                          len(jobs) - len(todo), len(jobs), self.config.hydra.sweep.dir,
@@ -114,17 +132,32 @@ class ResumeSweeper(BasicSweeper):
 
     def _complete(self, job: list[str]) -> bool:
         from experiments.progress import report_finished
-        from experiments.runfiles import complete_summary, config_hash, damaged_files
+        from experiments.runfiles import (
+            complete_summary,
+            config_hash,
+            damaged_files,
+            other_config_run,
+        )
         from experiments.validation import plain_config
 
         assert self.hydra_context is not None and self.config is not None
-        cfg: Any = self.hydra_context.config_loader.load_sweep_config(self.config, list(job))
+        if self._composer is None:
+            from experiments.cli import Composer
+
+            context, master = self.hydra_context, self.config
+            self._composer = Composer(
+                lambda overrides: context.config_loader.load_sweep_config(master, overrides))
+        cfg: Any = self._composer(list(job))
         sweep_dir = Path(str(cfg.hydra.sweep.dir))
         out = sweep_dir / str(cfg.hydra.sweep.subdir)
         digest = config_hash(plain_config(cfg))
         recording = bool(cfg.output.recording)
         done = complete_summary(out, digest, recording=recording)
         if done is None:
+            differ = other_config_run(out, plain_config(cfg))
+            if differ is not None:  # never replaced unless the user asked (--replace)
+                self._conflicts.append((out, differ))
+                return False
             damaged = damaged_files(out, recording=recording)
             if damaged:
                 log.warning("resume: %s in %s differ(s) from the checksum in its summary.json;"
