@@ -288,6 +288,10 @@ def test_a_killed_worker_ends_the_sweep_in_one_line_with_the_finishing_command(t
     assert workers, "no joblib worker seen"
     os.kill(workers[0], signal.SIGKILL)
     command = _ended_like_ctrl_c(proc, sweep, "error: a worker process died", 1)
+    deadline = time.time() + 10
+    while time.time() < deadline and _alive(workers):
+        time.sleep(0.1)
+    assert not _alive(workers), f"workers outlived the sweep: {_alive(workers)}"
     _finish(command, tmp_path, sweep)
 
 
