@@ -311,3 +311,17 @@ def test_a_big_build_says_its_size_estimate_and_progress(monkeypatch, caplog):
     assert lines[0].startswith(f"lattice of arena utrap: {nx * ny * nh:,} nodes ({nx} x {ny} "
                                f"x {nh} headings), building it (about ")
     assert [int(m.split("heading ")[1].split(" of")[0]) for m in lines[1:]] == list(range(1, nh))
+
+
+def test_a_big_geodesic_grid_says_its_size_and_estimate(monkeypatch, caplog):
+    import logging
+
+    from boxpush import distance
+
+    monkeypatch.setattr(distance, "TALK_CELLS", 1)
+    with caplog.at_level(logging.INFO, logger="boxpush.distance"):
+        grid = distance.GeodesicDistance(load_arena("map1"), ModelParams(), cell_m=0.5)
+    nx, ny = grid.shape
+    (line,) = [r.getMessage() for r in caplog.records if r.name == "boxpush.distance"]
+    assert line.startswith(f"geodesic grid of arena map1: {nx * ny:,} cells ({nx} x {ny}), "
+                           "building it (about ")

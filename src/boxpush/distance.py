@@ -18,7 +18,10 @@ from .params import ModelParams
 log = logging.getLogger(__name__)
 
 DISTANCES = ("euclidean", "geodesic", "lattice")
-TALK_CELLS = 1_000_000  # a geodesic grid this large says it is being built (seconds)
+TALK_CELLS = 1_000_000  # a geodesic grid this large says it is being built, with an estimate
+# measured: arena large at a 0.03 m cell, 2,671,335 cells in 3.2 s (2 cores, beside tests);
+# the grid is capped by planner.geodesic_max_cells (4,000,000): one line is enough
+CELLS_PER_S = 800_000
 
 Distance = Union["EuclideanDistance", "GeodesicDistance", LatticeDistance]
 
@@ -65,8 +68,8 @@ class GeodesicDistance:
         gy = ymin + cell_m * np.arange(ny)
         pts = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)  # (nx, ny, 2)
         if nx * ny >= TALK_CELLS:
-            log.info("geodesic grid of arena %s: %s cells (%d x %d), building", arena.name,
-                     f"{nx * ny:,}", nx, ny)
+            log.info("geodesic grid of arena %s: %s cells (%d x %d), building it (about "
+                     "%.0f s)", arena.name, f"{nx * ny:,}", nx, ny, nx * ny / CELLS_PER_S)
         free = room_on_grid(arena, gx, gy, inflate)  # = point_clearance(pts) >= inflate
         goal_ij = np.round((self.goal - self.origin) / cell_m).astype(int)
         goal_ij = np.clip(goal_ij, 0, [nx - 1, ny - 1])
