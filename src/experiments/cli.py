@@ -331,7 +331,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             composed: dict[tuple[str, ...], Any] = {}
             distinct = len({tuple(ov for ov in job if ov.partition("=")[0] != "seed")
                             for job in jobs})
-            # composing a config costs about 0.3 s: a big grid says what it is doing
+            # checking a config costs about 0.1-0.3 s: a big grid says what it is doing
             talk = distinct >= VALIDATION_TALK_CONFIGS
             if talk:
                 print(f"sweep of {len(jobs)} jobs: validating its {distinct} distinct configs "
