@@ -427,14 +427,10 @@ def _stopped(launch: Launch, multirun: bool, command: str,
     """Ctrl-C (``stop`` None or a KeyboardInterrupt), a signal or a fault (SweepStopped):
     one line, the report of the complete runs marked partial, exit 130 (Ctrl-C) or the
     SweepStopped's code."""
-    from .faults import SweepFault, SweepStopped
+    from .faults import stop_head
     from .progress import complete_runs
 
-    if isinstance(stop, SweepStopped):
-        head = f"error: {stop.reason}" if isinstance(stop, SweepFault) else stop.reason
-        code = stop.exit_code
-    else:
-        head, code = "interrupted", 130
+    head, code = stop_head(stop)
     out = launch.output_dir
     if not multirun:
         print(f"{head}: the run was not finished, nothing complete in {out}; run it "

@@ -51,6 +51,17 @@ class SweepRefused(SweepStopped):
         super().__init__(reason, 2)
 
 
+def stop_head(stop: BaseException | None) -> tuple[str, int]:
+    """How a stopped sweep's line starts, and the exit code: Ctrl-C (None or a
+    KeyboardInterrupt) ``interrupted``, 130; a fault ``error: <reason>``, 1; a signal
+    ``terminated by SIGTERM``, 128 + the signal."""
+    if isinstance(stop, SweepFault):
+        return f"error: {stop.reason}", stop.exit_code
+    if isinstance(stop, SweepStopped):
+        return stop.reason, stop.exit_code
+    return "interrupted", 130
+
+
 def fault_of(exc: BaseException) -> SweepFault | None:
     """The SweepFault that ``exc`` (raised while launching or collecting jobs) means, or None
     for an error that is not a fault of the machine (a bug: left to its traceback)."""

@@ -271,7 +271,7 @@ def cli_main(argv: Sequence[str]) -> int:
         quote_value,
         rewrite_ranges,
     )
-    from .faults import SweepFault, SweepStopped
+    from .faults import SweepStopped, stop_head
     from .interrupts import interrupts_outside_omegaconf
     from .progress import write_sweep_plan
     from .sweepdir import quiet_worker_restarts, with_resume_sweeper
@@ -311,10 +311,7 @@ def cli_main(argv: Sequence[str]) -> int:
             with interrupts_outside_omegaconf():
                 main()
         except (KeyboardInterrupt, SweepStopped) as exc:  # Ctrl-C, SIGTERM, a fault
-            head, code = "interrupted", 130
-            if isinstance(exc, SweepStopped):
-                head = f"error: {exc.reason}" if isinstance(exc, SweepFault) else exc.reason
-                code = exc.exit_code
+            head, code = stop_head(exc)
             done = complete_jobs(out)
             print(f"{head}: {len(done)} of {len(names)} jobs complete in {out}; finish "
                   f"the sweep with: {command}", file=sys.stderr)

@@ -370,7 +370,7 @@ def complete_summary(run_dir: Path, expected_hash: str, *,
         return None
     if summary.get("config_hash") != expected_hash:
         return None
-    needed = [STEPS, FRONTS] + ([RECORDING] if recording else [])
+    needed = needed_files(recording)
     if not all((run_dir / name).is_file() for name in needed):
         return None
     if mismatched_files(run_dir, summary, needed):
@@ -384,8 +384,12 @@ def damaged_files(run_dir: Path, *, recording: bool = False) -> list[str]:
     summary = read_summary(Path(run_dir))
     if summary is None:
         return []
-    return mismatched_files(run_dir, summary, [STEPS, FRONTS] + ([RECORDING] if recording
-                                                                  else []))
+    return mismatched_files(run_dir, summary, needed_files(recording))
+
+
+def needed_files(recording: bool) -> list[str]:
+    """The result files a complete run has: steps.csv, fronts.csv, recording.rrd if asked."""
+    return [STEPS, FRONTS] + ([RECORDING] if recording else [])
 
 
 def unwritable(path: Path) -> tuple[str, str] | None:

@@ -432,6 +432,12 @@ def _main(argv: Sequence[str]) -> int:
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    reason = None if args.web or args.save else no_display()
+    if reason is not None:  # before anything is combined for a viewer that cannot open
+        print(f"error: view: {reason}, so the native viewer cannot open a window; use "
+              "--web (rerun's web viewer, forward its ports) or --save FILE.rrd (open it "
+              "elsewhere)", file=sys.stderr)
+        return 2
     with tempfile.TemporaryDirectory(prefix="boxpush-view-") as tmp:
         try:
             target = _write(runs, single, Path(args.save) if args.save else None, Path(tmp))
@@ -444,12 +450,6 @@ def _main(argv: Sequence[str]) -> int:
         if args.save:
             print(f"wrote {target} ({shown})")
             return 0
-        reason = None if args.web else no_display()
-        if reason is not None:
-            print(f"error: view: {reason}, so the native viewer cannot open a window; use "
-                  "--web (rerun's web viewer, forward its ports) or --save FILE.rrd (open it "
-                  "elsewhere)", file=sys.stderr)
-            return 2
         control_port = (viewer_control.free_port()
                         if not args.web and viewer_control.needs_pausing() else None)
         cmd = viewer_command(target, web=args.web, web_port=web_port, grpc_port=grpc_port,
