@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -161,11 +162,16 @@ def _wait_for(path: Path, proc: subprocess.Popen[str], timeout: float = 200) -> 
     assert path.exists(), proc.communicate(timeout=60)
 
 
+def _short_runs(sweep: Path, runs: int) -> list[str]:
+    """A sweep of ``runs`` short runs (about a second each) under the basic launcher."""
+    return ["-m", f"seed=0..{runs - 1}", "arena=map1", "algorithm=mopso",
+            "budget.evaluations=1000", "planner.max_steps=3", "output.recording=false",
+            "hydra/launcher=basic", f"hydra.sweep.dir={sweep}"]
+
+
 def test_a_second_sweep_into_a_running_sweeps_folder_is_one_line(tmp_path):
     sweep = tmp_path / "sweep"
-    args = ["-m", "seed=0..3", "arena=map1", "algorithm=mopso", "budget.evaluations=1000",
-            "planner.max_steps=3", "output.recording=false", "hydra/launcher=basic",
-            f"hydra.sweep.dir={sweep}"]
+    args = _short_runs(sweep, 16)  # long enough to outlast the second command's start
     first = _start(args, tmp_path)
     try:
         _wait_for(sweep / "sweep.json", first)
@@ -178,15 +184,13 @@ def test_a_second_sweep_into_a_running_sweeps_folder_is_one_line(tmp_path):
     finally:
         out, err = first.communicate(timeout=300)
     assert first.returncode == 0, err[-3000:]
-    assert out.count("[") >= 4 and "[5/4]" not in out  # counted once, by one sweep
+    assert out.count("[") >= 16 and "[17/16]" not in out  # counted once, by one sweep
     assert not (sweep / ".sweep.lock").exists()
 
 
 def test_a_killed_sweep_leaves_no_lock_and_resumes(tmp_path):
     sweep = tmp_path / "sweep"
-    args = ["-m", "seed=0..3", "arena=map1", "algorithm=mopso", "budget.evaluations=1000",
-            "planner.max_steps=3", "output.recording=false", "hydra/launcher=basic",
-            f"hydra.sweep.dir={sweep}"]
+    args = _short_runs(sweep, 4)
     first = _start(args, tmp_path)
     _wait_for(sweep / ".sweep.lock", first)
     os.killpg(first.pid, signal.SIGKILL)
@@ -253,23 +257,33 @@ JOBLIB_SWEEP = ["-m", "seed=0..7", "arena=map1", "algorithm=mopso", "budget.eval
                 "planner.max_steps=6", "output.recording=false", "hydra/launcher=joblib"]
 
 
-@pytest.mark.slow
-def test_sigterm_ends_the_sweep_and_its_workers_in_one_line(tmp_path):
-    sweep = tmp_path / "sweep"
-    proc = _start([*JOBLIB_SWEEP, f"hydra.sweep.dir={sweep}"], tmp_path)
+def _workers_once(proc: subprocess.Popen[str], ready: Callable[[], bool]) -> list[int]:
+    """The sweep's joblib workers, once ``ready()`` holds and a worker is seen (200 s at most)."""
     t0 = time.time()
     while time.time() - t0 < 200 and proc.poll() is None:
-        if sweep.is_dir() and list(sweep.glob("*/summary.json")) and _worker_pids(proc.pid):
+        if ready() and _worker_pids(proc.pid):
             break
         time.sleep(0.05)
     workers = _worker_pids(proc.pid)
     assert workers, "no joblib worker seen"
-    os.kill(proc.pid, signal.SIGTERM)  # the main process only, as a scheduler does
-    command = _ended_like_ctrl_c(proc, sweep, "terminated by SIGTERM", 143)
+    return workers
+
+
+def _assert_gone(workers: list[int]) -> None:
     deadline = time.time() + 10
     while time.time() < deadline and _alive(workers):
         time.sleep(0.1)
     assert not _alive(workers), f"workers outlived the sweep: {_alive(workers)}"
+
+
+@pytest.mark.slow
+def test_sigterm_ends_the_sweep_and_its_workers_in_one_line(tmp_path):
+    sweep = tmp_path / "sweep"
+    proc = _start([*JOBLIB_SWEEP, f"hydra.sweep.dir={sweep}"], tmp_path)
+    workers = _workers_once(proc, lambda: bool(list(sweep.glob("*/summary.json"))))
+    os.kill(proc.pid, signal.SIGTERM)  # the main process only, as a scheduler does
+    command = _ended_like_ctrl_c(proc, sweep, "terminated by SIGTERM", 143)
+    _assert_gone(workers)
     _finish(command, tmp_path, sweep)
 
 
@@ -277,21 +291,16 @@ def test_sigterm_ends_the_sweep_and_its_workers_in_one_line(tmp_path):
 def test_a_killed_worker_ends_the_sweep_in_one_line_with_the_finishing_command(tmp_path):
     sweep = tmp_path / "sweep"
     proc = _start([*JOBLIB_SWEEP, f"hydra.sweep.dir={sweep}"], tmp_path)
-    t0 = time.time()
-    while time.time() - t0 < 200 and proc.poll() is None:
-        running = sweep / ".progress"
-        if running.is_dir() and any(p.name.endswith("-running") and any(p.iterdir())
-                                    for p in running.iterdir()) and _worker_pids(proc.pid):
-            break
-        time.sleep(0.05)
-    workers = _worker_pids(proc.pid)
-    assert workers, "no joblib worker seen"
+
+    def a_run_in_flight() -> bool:
+        progress = sweep / ".progress"
+        return progress.is_dir() and any(p.name.endswith("-running") and any(p.iterdir())
+                                         for p in progress.iterdir())
+
+    workers = _workers_once(proc, a_run_in_flight)
     os.kill(workers[0], signal.SIGKILL)
     command = _ended_like_ctrl_c(proc, sweep, "error: a worker process died", 1)
-    deadline = time.time() + 10
-    while time.time() < deadline and _alive(workers):
-        time.sleep(0.1)
-    assert not _alive(workers), f"workers outlived the sweep: {_alive(workers)}"
+    _assert_gone(workers)
     _finish(command, tmp_path, sweep)
 
 
