@@ -24,7 +24,6 @@ import json
 import logging
 import math
 import os
-import tempfile
 import time
 import warnings
 from dataclasses import asdict, dataclass
@@ -38,6 +37,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from . import portable_math as pm
 from .arena import Arena
+from .atomic import atomic_write
 from .clearance import pose_clearance
 from .errors import CacheNotWritten, InputError
 from .geometry import point_segment_distance
@@ -389,6 +389,11 @@ def build_cost_to_go(arena: Arena, model: ModelParams,
     return value.reshape(nx, ny, nh)
 
 
+def _save_npy(path: Path, values: np.ndarray) -> None:
+    with open(path, "wb") as fh:  # a file object: np.save would append .npy to a name
+        np.save(fh, values, allow_pickle=False)
+
+
 def load_or_build(arena: Arena, model: ModelParams, settings: LatticeSettings
                   ) -> tuple[np.ndarray, bool]:
     """The cost-to-go from the disk cache, or built and stored; returns (values, was_hit).
@@ -410,14 +415,8 @@ def load_or_build(arena: Arena, model: ModelParams, settings: LatticeSettings
     values = build_cost_to_go(arena, model, settings)
     try:
         folder.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp", dir=folder)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                np.save(fh, values, allow_pickle=False)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        # a unique tmp name: parallel jobs may build the same lattice at once
+        atomic_write(path, lambda tmp: _save_npy(tmp, values), unique=True)
     except OSError as err:
         # an unwritable cache costs a rebuild next time, never the run: said, not raised
         warnings.warn(CacheNotWritten(str(folder), err.strerror or str(err)), stacklevel=2)
