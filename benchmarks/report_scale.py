@@ -24,9 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments import runfiles as rf
 from experiments.report import write_report
 from experiments.report.runs import read_sweep
+from experiments.rundir import runfiles as rf
 
 REFERENCE = Path(__file__).resolve().parents[1] / "results" / "reference"
 ALGORITHMS = ("nsga2", "mopso", "mopso_tuned")

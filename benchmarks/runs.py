@@ -15,7 +15,7 @@ import argparse
 import time
 
 from boxpush import load_arena, plan
-from experiments.algorithms import algorithm_config, algorithm_factory, algorithm_label
+from experiments.config.algorithms import algorithm_config, algorithm_factory, algorithm_label
 
 
 def main() -> None:

@@ -1,6 +1,6 @@
 # Experiment configuration: one box-pushing run (python -m experiments run) or, with -m,
 # the paper's sweep over arenas x algorithms x seeds (python -m experiments run -m seed=0..9).
-# Schema: experiments.config.Config (a mistyped key or a wrong type fails at composition).
+# Schema: experiments.config.schema.Config (a mistyped key or a wrong type fails at composition).
 defaults:
   - base_config            # the structured schema (experiments/config.py)
   - _self_
@@ -89,7 +89,7 @@ hydra:
       algorithm: mopso,nsga2
   callbacks:
     report:
-      _target_: experiments.callbacks.ReportCallback
+      _target_: experiments.run.callbacks.ReportCallback
   help:
     app_name: python -m experiments run
     header: |

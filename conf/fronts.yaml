@@ -2,7 +2,7 @@
 # Every optimiser at the same fixed states per arena (experiments/front_states.py), one job
 # per arena x algorithm x budget x distance x seed; at the end of the multirun the sweep
 # folder gets front_quality.csv / .md and figures (experiments/front_quality.py).
-# Schema: experiments.fronts.FrontsConfig (experiments.config.Config plus `fronts`).
+# Schema: experiments.fronts.app.FrontsConfig (experiments.config.schema.Config plus `fronts`).
 # The experiment overlays work here too: python -m experiments fronts -m +experiment=extended seed=0..9
 defaults:
   - fronts_base_config     # the structured schema (experiments/fronts.py)
@@ -38,7 +38,7 @@ hydra:
       algorithm: mopso,nsga2
   callbacks:
     front_quality:
-      _target_: experiments.fronts.FrontQualityCallback
+      _target_: experiments.fronts.app.FrontQualityCallback
   help:
     app_name: python -m experiments fronts
     header: |

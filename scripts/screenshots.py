@@ -22,7 +22,7 @@ mesa-vulkan-drivers; xdotool, optional, parks the pointer off the views), placed
 blueprint's play state; software rendering works, slowly (10-60 s per screenshot on a
 busy 2-core machine). rerun 0.45 and later have no play state in a blueprint: a headless
 viewer (``rerun --headless``; Mesa's lavapipe is enough, no X) is put at the shot's time
-and paused over rerun's viewer control API (experiments.viewer_control), then saves the
+and paused over rerun's viewer control API (experiments.viz.viewer_control), then saves the
 screenshot itself.
 """
 
@@ -43,7 +43,7 @@ import pyarrow.compute as pc
 import rerun as rr
 from rerun.chunk import Chunk, RrdReader
 
-from experiments import recording, view, viewer_control
+from experiments.viz import recording, view, viewer_control
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = "1600x1000"

@@ -54,8 +54,8 @@ def _model() -> dict[str, str]:
     from boxpush.lattice import LatticeSettings
     from boxpush.noise import NoiseParams, NoisyStepProblem, noise_rng
     from boxpush.params import ModelParams
-    from experiments.algorithms import algorithm_config, algorithm_factory
-    from experiments.front_states import arena_states
+    from experiments.config.algorithms import algorithm_config, algorithm_factory
+    from experiments.fronts.states import arena_states
 
     model = ModelParams()
     out: dict[str, str] = {}
@@ -106,7 +106,7 @@ def _high_noise(cls):
     """The shipped noise=high preset (conf/noise/high.yaml), as NoiseParams."""
     import yaml
 
-    from experiments.config import CONF_DIR
+    from experiments.config.schema import CONF_DIR
 
     node = yaml.safe_load((CONF_DIR / "noise" / "high.yaml").read_text())
     node.pop("resample_evaluations", None)  # the planner's, not the noise model's
@@ -114,7 +114,7 @@ def _high_noise(cls):
 
 
 def main() -> None:
-    from experiments.runfiles import numpy_simd
+    from experiments.rundir.runfiles import numpy_simd
 
     result = {"simd": numpy_simd(), "env": {k: os.environ.get(k) for k in (
         "NPY_DISABLE_CPU_FEATURES", "GLIBC_TUNABLES")},

@@ -13,9 +13,9 @@ from omegaconf import OmegaConf
 from boxpush import load_arena, plan
 from boxpush.errors import InputError
 from experiments import cli
-from experiments.algorithms import algorithm_factory, algorithm_label, build_algorithm
-from experiments.app import plain_config, validate
-from experiments.config import CONF_DIR
+from experiments.config.algorithms import algorithm_factory, algorithm_label, build_algorithm
+from experiments.config.schema import CONF_DIR
+from experiments.run.app import plain_config, validate
 
 
 @pytest.fixture()

@@ -14,9 +14,9 @@ import boxpush
 import boxpush.lattice
 from boxpush.errors import InputError
 from boxpush.mopso import MOPSO
-from experiments.algorithms import META_KEYS, build_algorithm
-from experiments.app import plain_config, validate
-from experiments.config import CONF_DIR, MopsoConfig, NSGA2Config
+from experiments.config.algorithms import META_KEYS, build_algorithm
+from experiments.config.schema import CONF_DIR, MopsoConfig, NSGA2Config
+from experiments.run.app import plain_config, validate
 
 
 @pytest.fixture()
@@ -40,7 +40,7 @@ def test_defaults_compose_to_the_paper_setup(cfg_of):
     assert cfg.hydra.sweep.subdir == "map1_mopso_seed0"  # named from the run, not job number
     assert cfg_of("seed=4", "algorithm=nsga2").hydra.sweep.subdir == "map1_nsga2_seed4"
     assert cfg.hydra.job.chdir is False
-    assert cfg.hydra.callbacks.report._target_ == "experiments.callbacks.ReportCallback"
+    assert cfg.hydra.callbacks.report._target_ == "experiments.run.callbacks.ReportCallback"
 
 
 def test_model_node_mirrors_every_model_param(cfg_of):

@@ -171,7 +171,7 @@ def test_bad_reevaluate_on_the_command_line_is_one_line_exit_2(value, line, tmp_
 
 
 def test_the_config_composes_and_runs_inside_the_planner_within_the_budget():
-    from experiments.algorithms import algorithm_config, algorithm_factory, algorithm_label
+    from experiments.config.algorithms import algorithm_config, algorithm_factory, algorithm_label
 
     node = algorithm_config("mopso_dynamic")
     assert node["reevaluate"] == 20 and algorithm_label(node) == "MOPSO (dynamic)"

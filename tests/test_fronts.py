@@ -20,13 +20,13 @@ from shapely.geometry import Point, Polygon
 from boxpush import ModelParams, load_arena
 from boxpush.kinematics import body_points, to_world
 from experiments import cli
-from experiments.front_quality import (
+from experiments.fronts.app import CPU_FILE, FRONTS_FILE, JOB_FILE, checkpoint_grid
+from experiments.fronts.quality import (
     REF_POINT,
     nondominated,
     write_front_quality,
 )
-from experiments.front_states import GAP_M, N_LINE, arena_states
-from experiments.fronts import CPU_FILE, FRONTS_FILE, JOB_FILE, checkpoint_grid
+from experiments.fronts.states import GAP_M, N_LINE, arena_states
 
 # ----------------------------------------------------------------------------- states
 

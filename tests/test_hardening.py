@@ -18,7 +18,7 @@ from boxpush import ModelParams, load_arena
 from boxpush.errors import InputError
 from boxpush.feasibility import goal_unreachable_reason
 from experiments import cli
-from experiments import runfiles as rf
+from experiments.rundir import runfiles as rf
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["budget.evaluations=200", "algorithm.pop_size=20", "planner.max_steps=2",
@@ -821,8 +821,8 @@ def test_the_fast_composition_of_a_grid_equals_hydras():
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
-    from experiments.config import CONF_DIR
-    from experiments.validation import plain_config
+    from experiments.config.schema import CONF_DIR
+    from experiments.config.validation import plain_config
 
     jobs = [["+experiment=extended", f"arena={a}", f"algorithm={g}",
              f"budget.evaluations={e}", f"planner.distance={d}", f"seed={s}"]
@@ -919,7 +919,7 @@ def test_a_sweep_never_replaces_a_complete_run_of_another_config_unasked(tmp_pat
 def test_joblibs_worker_restart_warning_is_silenced_and_others_are_not():
     import warnings
 
-    from experiments.sweepdir import quiet_worker_restarts
+    from experiments.launch.sweepdir import quiet_worker_restarts
 
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")

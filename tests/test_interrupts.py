@@ -10,7 +10,7 @@ import time
 import pytest
 from joblib import Parallel, delayed
 
-from experiments.interrupts import (
+from experiments.launch.interrupts import (
     in_pool_worker,
     interruptible_job,
     interrupts_outside_omegaconf,

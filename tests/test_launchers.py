@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from experiments import runfiles as rf
-from experiments.sweepdir import check_launcher, with_resume_sweeper
+from experiments.launch.sweepdir import check_launcher, with_resume_sweeper
+from experiments.rundir import runfiles as rf
 
 TINY = ["arena=map1", "algorithm=nsga2", "budget.evaluations=300", "algorithm.pop_size=20",
         "planner.max_steps=2", "output.recording=false"]

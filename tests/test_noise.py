@@ -163,7 +163,7 @@ def _noisy_run(seed, noise=HEAVY, resample=0):
 
 
 def test_noisy_runs_are_deterministic_per_seed():
-    from experiments.runfiles import NOISE_COLUMNS, steps_csv
+    from experiments.rundir.runfiles import NOISE_COLUMNS, steps_csv
 
     a, b, c = (steps_csv(_noisy_run(s)) for s in (0, 0, 1))
     assert a == b and a != c
@@ -171,7 +171,7 @@ def test_noisy_runs_are_deterministic_per_seed():
 
 
 def test_noise_free_runs_keep_the_paper_columns_and_values():
-    from experiments.runfiles import STEPS_COLUMNS, steps_csv
+    from experiments.rundir.runfiles import STEPS_COLUMNS, steps_csv
 
     off, zero = _noisy_run(0, NoiseParams()), _noisy_run(0, NoiseParams(margin_k=3.0))
     assert steps_csv(off) == steps_csv(zero)
@@ -183,7 +183,7 @@ def test_true_motion_rebuilt_from_steps_csv_agrees_with_shapely(tmp_path):
     import csv
     import io
 
-    from experiments.runfiles import steps_csv
+    from experiments.rundir.runfiles import steps_csv
 
     contacts = 0
     for seed in range(4):
@@ -239,9 +239,9 @@ def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_pat
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from experiments.app import run
-    from experiments.config import CONF_DIR
-    from experiments.runfiles import NOISE_COLUMNS
+    from experiments.config.schema import CONF_DIR
+    from experiments.run.app import run
+    from experiments.rundir.runfiles import NOISE_COLUMNS
 
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
@@ -265,7 +265,7 @@ def test_the_recording_shows_the_perceived_box_and_the_contacts(tmp_path):
     from rerun.chunk import RrdReader
 
     from boxpush import ModelParams as MP
-    from experiments.recording import write_recording
+    from experiments.viz.recording import write_recording
 
     traj = None
     for seed in range(4):

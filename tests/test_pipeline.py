@@ -15,12 +15,12 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 
 from boxpush.errors import InputError
-from experiments import runfiles as rf
-from experiments.app import run
-from experiments.config import CONF_DIR
+from experiments.config.schema import CONF_DIR
+from experiments.run.app import run
+from experiments.rundir import runfiles as rf
 
 TINY = ["budget.evaluations=300", "algorithm.pop_size=20", "planner.max_steps=3"]
-HAVE_RECORDING = importlib.util.find_spec("experiments.recording") is not None
+HAVE_RECORDING = importlib.util.find_spec("experiments.viz.recording") is not None
 HAVE_REPORT = importlib.util.find_spec("experiments.report") is not None
 
 
@@ -90,7 +90,7 @@ def test_other_config_into_the_same_dir_replaces_it(tmp_path):
     assert len((tmp_path / "steps.csv").read_text().splitlines()) == 1 + second["steps"]
 
 
-@pytest.mark.skipif(not HAVE_RECORDING, reason="experiments.recording not written yet")
+@pytest.mark.skipif(not HAVE_RECORDING, reason="experiments.viz.recording not written yet")
 def test_recording_is_written(tmp_path):
     _run(tmp_path, "planner.max_steps=1")
     assert (tmp_path / "recording.rrd").stat().st_size > 0

@@ -173,7 +173,7 @@ def test_front_history_reads_every_algorithm_through_opt(algorithm):
 
     from boxpush import StepProblem
     from boxpush.planner import _FrontHistory
-    from experiments.algorithms import build_algorithm
+    from experiments.config.algorithms import build_algorithm
 
     arena = load_arena("map1")
     problem = StepProblem(arena, np.array([5.2, 4.6, 0.69]))

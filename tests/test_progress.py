@@ -4,8 +4,8 @@ import json
 import os
 import time
 
-from experiments import progress
-from experiments.progress import mark_started, report_finished, write_sweep_plan
+from experiments.rundir import progress
+from experiments.rundir.progress import mark_started, report_finished, write_sweep_plan
 
 
 def _plan(tmp_path, n, kinds=None):

@@ -14,8 +14,8 @@ from shapely.geometry import LineString, Point, Polygon
 
 import boxpush
 from boxpush.kinematics import body_points, box_corners, contact_points, to_world
-from experiments import recording
-from experiments.recording import blueprint_holds_play_state, write_recording
+from experiments.viz import recording
+from experiments.viz.recording import blueprint_holds_play_state, write_recording
 
 STATIC = ("/world/arena/walls", "/world/arena/obstacles", "/world/goal", "/world/goal/epsilon",
           "/world/scale", "/run/summary")
@@ -557,8 +557,8 @@ def test_the_app_passes_the_summary_and_the_geodesic_cost_map(tmp_path):
     from hydra import compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from experiments.app import run as app_run
-    from experiments.config import CONF_DIR
+    from experiments.config.schema import CONF_DIR
+    from experiments.run.app import run as app_run
 
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

@@ -412,7 +412,7 @@ def test_sweep_of_only_unidentifiable_incomplete_runs_still_reports(tmp_path):
 
 
 def test_reads_what_experiments_runfiles_writes(pristine, tmp_path):
-    runfiles = pytest.importorskip("experiments.runfiles")
+    runfiles = pytest.importorskip("experiments.rundir.runfiles")
     arena = arena_from_mapping(NEAR, name="near")
     model = ModelParams()
     traj = plan(arena, NSGA2(pop_size=POP["nsga2"]), 1, model=model, evaluations=300,

@@ -17,9 +17,9 @@ from scipy import stats as ss
 from boxpush import ModelParams, load_arena
 from boxpush.errors import InputError
 from experiments import cli
-from experiments import runfiles as rf
 from experiments.report import ReportError, compare, read_sweep, write_report
 from experiments.report.stats import COLUMNS
+from experiments.rundir import runfiles as rf
 
 MAP1 = load_arena("map1").geometry()
 MODEL = ModelParams().to_dict()

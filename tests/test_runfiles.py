@@ -11,7 +11,7 @@ import pytest
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
 import boxpush
-from experiments import runfiles as rf
+from experiments.rundir import runfiles as rf
 
 
 @pytest.fixture(scope="module")

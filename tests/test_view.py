@@ -20,8 +20,9 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from rerun.chunk import RrdReader
 
 import boxpush
-from experiments import cli, view, viewer_control
-from experiments.recording import blueprint_holds_play_state, write_recording
+from experiments import cli
+from experiments.viz import view, viewer_control
+from experiments.viz.recording import blueprint_holds_play_state, write_recording
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -555,7 +556,7 @@ def test_ctrl_c_before_the_viewer_is_one_line_and_leaves_no_file(sweep, tmp_path
 
 
 def test_a_save_that_cannot_be_written_is_one_line_exit_2(sweep, tmp_path, monkeypatch, capsys):
-    from experiments import recording
+    from experiments.viz import recording
 
     def refuse(path, *a, **k):  # as for a read-only folder (root may write anywhere here)
         raise PermissionError(13, "Permission denied", str(path))

@@ -1,5 +1,5 @@
 # MOPSO of Coello, Pulido & Lechuga (2004) as in the paper: boxpush.mopso.MOPSO.
-# Schema: experiments.config.MopsoConfig (every key of MOPSO's constructor but max_iter,
+# Schema: experiments.config.schema.MopsoConfig (every key of MOPSO's constructor but max_iter,
 # which MOPSO derives from the planner's termination on budget.evaluations).
 # docs/mopso.md explains every key; the opt-in variant is algorithm=mopso_tuned.
 defaults:

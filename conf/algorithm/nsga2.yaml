@@ -1,5 +1,5 @@
 # NSGA-II (Deb et al. 2002) as implemented by pymoo: pymoo.algorithms.moo.nsga2.NSGA2.
-# Schema: experiments.config.NSGA2Config. Operators are nested _target_ nodes.
+# Schema: experiments.config.schema.NSGA2Config. Operators are nested _target_ nodes.
 defaults:
   - /nsga2_schema@_here_
   - _self_

@@ -3,7 +3,7 @@
 # the least hypervolume contribution; constraints by Deb's rules (feasible first, then
 # least violation) in the tournament and the survival. pymoo's default generation size
 # (n_offsprings = pop_size), not the original steady state (one offspring per generation,
-# which would be 10,000 generations per step). Schema: experiments.config.SMSEMOAConfig.
+# which would be 10,000 generations per step). Schema: experiments.config.schema.SMSEMOAConfig.
 defaults:
   - /smsemoa_schema@_here_
   - _self_

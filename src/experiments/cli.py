@@ -13,8 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from boxpush.errors import InputError, Typed
-
-from .messages import error_line, quote_value
+from experiments.launch.messages import error_line, quote_value
 
 USAGE = """\
 usage: python -m experiments <command> [arguments]
@@ -171,8 +170,8 @@ class Composer:
 
 def _validated(cfg: Any, job: Sequence[str]) -> tuple[str, str]:
     """Validate one composed job; returns its (arena, algorithm) names."""
-    from .arenafiles import find_arena_file
-    from .validation import plain_config, validate
+    from experiments.config.arenafiles import find_arena_file
+    from experiments.config.validation import plain_config, validate
 
     try:
         config = plain_config(cfg)
@@ -205,8 +204,7 @@ def check_arena_name(name: str, searchpath: Sequence[str]) -> None:
     """Raise InputError if two arena files have the name ``name`` (Hydra would take the first,
     silently) or its file is malformed or names another arena."""
     from boxpush.arena import arena_from_mapping, read_arena_file
-
-    from .arenafiles import arena_files
+    from experiments.config.arenafiles import arena_files
 
     found = arena_files(name, searchpath)
     if not found:
@@ -224,7 +222,7 @@ def check_arena_name(name: str, searchpath: Sequence[str]) -> None:
 
 def _searchpath(parsed: Sequence[Any]) -> list[str]:
     """The user's hydra.searchpath entries, then $BOXPUSH_ARENA_DIR's roots."""
-    from .arenafiles import env_searchpath
+    from experiments.config.arenafiles import env_searchpath
 
     user: list[str] = []
     for o in parsed:
@@ -261,7 +259,7 @@ PROGRESS_EVERY_S = 10.0
 
 
 def _duration(seconds: float) -> str:
-    from .progress import duration_text
+    from experiments.rundir.progress import duration_text
 
     return duration_text(seconds)
 
@@ -275,14 +273,14 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
     share a run directory. For a multirun, jobs that differ only in ``seed`` are composed
     once (each seed value is still checked). ``typed`` is ``overrides`` as the user typed
     them (before range rewriting), used in messages. ``namer(cfg, seed)`` names a job's
-    directory from its composed config (default: experiments.runnames.run_name).
+    directory from its composed config (default: experiments.rundir.runnames.run_name).
     """
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    from .config import CONF_DIR
-    from .runnames import run_name
+    from experiments.config.schema import CONF_DIR
+    from experiments.rundir.runnames import run_name
 
     overrides = list(overrides)
     typed = list(typed if typed is not None else overrides)
@@ -315,7 +313,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
             base = _compose(fixed, config_name, typed)
             output_dir = Path(str(base.hydra.sweep.dir if multirun else base.hydra.run.dir))
             if not multirun:
-                from .validation import plain_config
+                from experiments.config.validation import plain_config
 
                 arena, algorithm = _validated(base, typed)
                 return Launch(jobs=[(run_name(arena, algorithm, base.seed), overrides)],
@@ -389,7 +387,7 @@ def _absolute(path: Path) -> Path:
 
 def check_writable(path: Path, key: str) -> None:
     """Create ``path`` (and parents) and write a probe file there, or raise UsageError."""
-    from .runfiles import unwritable
+    from experiments.rundir.runfiles import unwritable
 
     problem = unwritable(path)
     if problem is not None:
@@ -427,8 +425,8 @@ def _stopped(launch: Launch, multirun: bool, command: str,
     """Ctrl-C (``stop`` None or a KeyboardInterrupt), a signal or a fault (SweepStopped):
     one line, the report of the complete runs marked partial, exit 130 (Ctrl-C) or the
     SweepStopped's code."""
-    from .faults import stop_head
-    from .progress import complete_runs
+    from experiments.launch.faults import stop_head
+    from experiments.rundir.progress import complete_runs
 
     head, code = stop_head(stop)
     out = launch.output_dir
@@ -453,7 +451,7 @@ def _stopped(launch: Launch, multirun: bool, command: str,
 
 def _after_sweep(launch: Launch, command: str) -> int:
     """The sweep's last line: the report to open, or which runs are missing."""
-    from .progress import complete_runs
+    from experiments.rundir.progress import complete_runs
 
     out = launch.output_dir
     names = [name for name, _ in launch.jobs]
@@ -492,10 +490,10 @@ def cmd_run(argv: Sequence[str]) -> int:
     if len(modes) > 1:
         raise UsageError(f"{' '.join(modes)}: only one of --run, -m/--multirun, --cfg, --info "
                          "and --shell-completion at a time")
-    from .app import main
-    from .faults import SweepRefused, SweepStopped
-    from .interrupts import interrupts_outside_omegaconf
-    from .runfiles import atomic_write
+    from experiments.launch.faults import SweepRefused, SweepStopped
+    from experiments.launch.interrupts import interrupts_outside_omegaconf
+    from experiments.run.app import main
+    from experiments.rundir.runfiles import atomic_write
 
     if any(getattr(args, name, None) for name in _SKIP_VALIDATION):
         sys.argv = ["python -m experiments run", *args_list]
@@ -514,7 +512,11 @@ def cmd_run(argv: Sequence[str]) -> int:
         main()
         return 0
     if multirun:  # the launcher's plugin is installed; a re-run sends only missing runs
-        from .sweepdir import check_launcher, quiet_worker_restarts, with_resume_sweeper
+        from experiments.launch.sweepdir import (
+            check_launcher,
+            quiet_worker_restarts,
+            with_resume_sweeper,
+        )
 
         quiet_worker_restarts()
         from hydra_plugins.boxpush_plugins.resume_sweeper import ResumeSweeper
@@ -527,7 +529,7 @@ def cmd_run(argv: Sequence[str]) -> int:
             raise UsageError(exc.line()) from None
         kept = with_resume_sweeper(kept)
     if not multirun and launch.config is not None and not replace:
-        from .runfiles import other_config_run
+        from experiments.rundir.runfiles import other_config_run
 
         differ = other_config_run(launch.output_dir, launch.config)
         if differ is not None:
@@ -542,7 +544,7 @@ def cmd_run(argv: Sequence[str]) -> int:
     with contextlib.ExitStack() as stack:
         previous_plan = None
         if multirun:
-            from .progress import SWEEP_FILE, write_sweep_plan
+            from experiments.rundir.progress import SWEEP_FILE, write_sweep_plan
 
             stack.push(locked_sweep(launch.output_dir, command))
             plan_file = launch.output_dir / SWEEP_FILE
@@ -567,8 +569,8 @@ def cmd_run(argv: Sequence[str]) -> int:
 
 
 def locked_sweep(sweep_dir: Path, command: str) -> Any:
-    """The sweep folder's lock, held (experiments.sweeplock); a held one is a UsageError."""
-    from .sweeplock import SweepLock, SweepLocked, describe
+    """The sweep folder's lock, held (experiments.launch.sweeplock); a held one is a UsageError."""
+    from experiments.launch.sweeplock import SweepLock, SweepLocked, describe
 
     lock = SweepLock(sweep_dir, command)
     try:
@@ -632,13 +634,13 @@ def cmd_report(argv: Sequence[str]) -> int:
 
 
 def cmd_view(argv: Sequence[str]) -> int:
-    from .view import main as view_main
+    from experiments.viz.view import main as view_main
 
     return view_main(argv)
 
 
 def cmd_fronts(argv: Sequence[str]) -> int:
-    from .fronts import cli_main
+    from experiments.fronts.app import cli_main
 
     return cli_main(argv)
 

@@ -1,6 +1,6 @@
 """Reading a sweep folder: its runs (complete, incomplete, duplicate, missing) and group keys.
 
-The file names, the summary checks and the CSV reader are the writer's (experiments.runfiles).
+The file names, the summary checks and the CSV reader are the writer's (experiments.rundir.runfiles).
 steps.csv files are parsed in one batch (one pandas parse for the whole sweep), so reading is
 linear in the number of runs; fronts.csv files are read only for the runs a figure draws.
 """
@@ -19,9 +19,9 @@ import numpy as np
 import pandas as pd
 
 from boxpush.trajectory import STATUSES as FINISHED  # the planner's statuses, collided too
+from experiments.rundir import runfiles as rf
+from experiments.rundir.runfiles import flatten  # one flattening for run files and the report
 
-from .. import runfiles as rf
-from ..runfiles import flatten  # one flattening for run files and the report
 from .naming import method_key, natural, value_key
 
 STEPS_REQUIRED: tuple[str, ...] = (

@@ -11,8 +11,8 @@ from pathlib import Path
 import pandas as pd
 
 from boxpush.errors import InputError, Typed
+from experiments.rundir.runfiles import SUMMARY_METRICS, atomic_write_text, unwritable
 
-from ..runfiles import SUMMARY_METRICS, atomic_write_text, unwritable
 from . import figures as fg
 from . import markdown as mdown
 from . import tables

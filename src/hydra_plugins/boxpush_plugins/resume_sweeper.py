@@ -20,7 +20,7 @@ def finished_overrides(sweep_dir: Path) -> set[tuple[str, ...]] | None:
     """The sorted task overrides (``.hydra/overrides.yaml``) of every run folder directly in
     ``sweep_dir`` that holds a summary.json; None when one of them has no readable list
     (then every job must be composed and checked)."""
-    from experiments.runfiles import SUMMARY, read_overrides
+    from experiments.rundir.runfiles import SUMMARY, read_overrides
 
     found: set[tuple[str, ...]] = set()
     for summary in sweep_dir.glob(f"*/{SUMMARY}"):
@@ -36,7 +36,7 @@ class ResumeSweeper(BasicSweeper):
 
     Re-running a sweep into its folder after preempted, failed or lost jobs: a job whose
     run directory already holds a complete run of the same resolved config (the test
-    ``experiments.app.run`` makes before planning: same config_hash, every file) is not
+    ``experiments.run.app.run`` makes before planning: same config_hash, every file) is not
     sent to the launcher at all, so a Slurm array or a Ray queue holds only the runs left.
     The check composes each job's config in the launching process (as the basic sweeper
     already does to validate it), only when the sweep folder already exists.
@@ -54,7 +54,7 @@ class ResumeSweeper(BasicSweeper):
         from hydra.core.utils import JobStatus
         from omegaconf import OmegaConf
 
-        from experiments.faults import fault_of
+        from experiments.launch.faults import fault_of
 
         assert self.config is not None and self.launcher is not None
         parser = OverridesParser.create(config_loader=self.hydra_context.config_loader)
@@ -110,7 +110,7 @@ class ResumeSweeper(BasicSweeper):
                     if (known is not None and tuple(sorted(job)) not in known)
                     or not self._complete(job)]
             if self._conflicts and not self.replace:
-                from experiments.faults import SweepRefused
+                from experiments.launch.faults import SweepRefused
 
                 out, differ = self._conflicts[0]
                 shown = ", ".join(differ[:6]) + (f" and {len(differ) - 6} more"
@@ -131,14 +131,14 @@ class ResumeSweeper(BasicSweeper):
         return [jobs[i:i + n] for i in range(0, len(jobs), n)]
 
     def _complete(self, job: list[str]) -> bool:
-        from experiments.progress import report_finished
-        from experiments.runfiles import (
+        from experiments.config.validation import plain_config
+        from experiments.rundir.progress import report_finished
+        from experiments.rundir.runfiles import (
             complete_summary,
             config_hash,
             damaged_files,
             other_config_run,
         )
-        from experiments.validation import plain_config
 
         assert self.hydra_context is not None and self.config is not None
         if self._composer is None:

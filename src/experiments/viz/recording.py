@@ -172,7 +172,7 @@ def blueprint_holds_play_state() -> bool:
 
     rerun 0.38-0.44 do (``TimePanel(play_state=...)``; 0.38 is this project's floor). 0.45
     dropped it from the blueprint: the play state is the viewer's own there, set only on a
-    running viewer over its control API (:mod:`experiments.viewer_control`), so a file
+    running viewer over its control API (:mod:`experiments.viz.viewer_control`), so a file
     opens playing.
     """
     return "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters

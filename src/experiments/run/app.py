@@ -15,14 +15,15 @@ from omegaconf import DictConfig
 
 from boxpush import plan
 from boxpush.errors import InputError
-
-from . import config as _config  # registers the structured schemas in the ConfigStore
-from .arenafiles import find_arena_file
-from .faults import fault_of
-from .interrupts import interruptible_job
-from .progress import hydra_sweep_dir, job_finished, job_started
-from .recording import write_recording
-from .runfiles import (
+from experiments.config import (
+    schema as _config,  # registers the structured schemas in the ConfigStore
+)
+from experiments.config.arenafiles import find_arena_file
+from experiments.config.validation import Checked, ConfigError, plain_config, run_distance, validate
+from experiments.launch.faults import fault_of
+from experiments.launch.interrupts import interruptible_job
+from experiments.rundir.progress import hydra_sweep_dir, job_finished, job_started
+from experiments.rundir.runfiles import (
     RECORDING,
     complete_summary,
     config_hash,
@@ -30,8 +31,8 @@ from .runfiles import (
     summary_dict,
     write_run,
 )
-from .runnames import run_name
-from .validation import Checked, ConfigError, plain_config, run_distance, validate
+from experiments.rundir.runnames import run_name
+from experiments.viz.recording import write_recording
 
 log = logging.getLogger(__name__)
 
@@ -41,7 +42,7 @@ __all__ = ["Checked", "ConfigError", "main", "plain_config", "run", "run_id", "v
 
 
 def run_id(config: Mapping[str, Any], overrides: list[str] | None = None) -> str:
-    """The run's name (its sweep directory and recording id): see experiments.runnames."""
+    """The run's name (its sweep directory and recording id): see experiments.rundir.runnames."""
     return run_name(config["arena"]["name"], config["algorithm"]["name"], config["seed"],
                     overrides or [])
 
@@ -140,7 +141,7 @@ def main(cfg: DictConfig) -> None:
     except InputError as exc:  # prevalidation catches these; a job started by hand may not
         print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)
-    except OSError as exc:  # a full disk: in a sweep the sweeper ends it (experiments.faults)
+    except OSError as exc:  # a full disk: in a sweep the sweeper ends it (experiments.launch.faults)
         fault = fault_of(exc)
         if fault is None or hydra_sweep_dir() is not None:
             raise

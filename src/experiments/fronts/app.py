@@ -1,7 +1,7 @@
 """``python -m experiments fronts``: every optimiser at the same fixed states (a Hydra app).
 
 One job = one arena x algorithm x budget x distance x seed: the optimiser runs once at
-every state of ``experiments.front_states.arena_states`` (state i gets the seed
+every state of ``experiments.fronts.states.arena_states`` (state i gets the seed
 ``boxpush.planner.step_seeds(seed, n_states)[i]``, as step i of ``run`` does) and the
 job directory gets
 
@@ -12,7 +12,7 @@ job directory gets
   out of the byte-identical files);
 - ``fronts_job.json`` (written last): the config, its hash and the states.
 
-When the multirun ends, ``experiments.front_quality.write_front_quality`` writes
+When the multirun ends, ``experiments.fronts.quality.write_front_quality`` writes
 ``front_quality.csv`` / ``.md`` and figures into the sweep folder. Defaults:
 ``conf/fronts.yaml`` (map1, map2 x mopso, nsga2 at 10,000 evaluations per step).
 """
@@ -42,14 +42,14 @@ from pymoo.optimize import minimize
 from boxpush import StepProblem
 from boxpush.errors import InputError
 from boxpush.planner import step_seeds
+from experiments.config.schema import CONF_DIR, Config
+from experiments.config.validation import run_distance
+from experiments.launch.interrupts import interruptible_job
+from experiments.run.app import plain_config, validate
+from experiments.rundir.progress import job_finished, job_started
+from experiments.rundir.runfiles import config_hash
 
-from .app import plain_config, validate
-from .config import CONF_DIR, Config
-from .front_states import State, arena_states
-from .interrupts import interruptible_job
-from .progress import job_finished, job_started
-from .runfiles import config_hash
-from .validation import run_distance
+from .states import State, arena_states
 
 log = logging.getLogger(__name__)
 
@@ -215,7 +215,7 @@ class FrontQualityCallback(HydraCallback):
     """``on_multirun_end``: write front_quality.csv / .md and figures into the sweep folder."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from .front_quality import write_front_quality
+        from .quality import write_front_quality
 
         sweep_dir = Path(str(config.hydra.sweep.dir))
         baseline = str(config.get("fronts", {}).get("baseline", "nsga2"))
@@ -262,7 +262,7 @@ def cli_main(argv: Sequence[str]) -> int:
 
     from hydra._internal.utils import get_args_parser
 
-    from .cli import (
+    from experiments.cli import (
         _is_override,
         check_writable,
         finish_command,
@@ -271,10 +271,10 @@ def cli_main(argv: Sequence[str]) -> int:
         quote_value,
         rewrite_ranges,
     )
-    from .faults import SweepStopped, stop_head
-    from .interrupts import interrupts_outside_omegaconf
-    from .progress import write_sweep_plan
-    from .sweepdir import quiet_worker_restarts, with_resume_sweeper
+    from experiments.launch.faults import SweepStopped, stop_head
+    from experiments.launch.interrupts import interrupts_outside_omegaconf
+    from experiments.launch.sweepdir import quiet_worker_restarts, with_resume_sweeper
+    from experiments.rundir.progress import write_sweep_plan
 
     args_list = rewrite_ranges(argv)
     as_typed = dict(zip(args_list, argv, strict=True))

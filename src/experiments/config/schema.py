@@ -22,11 +22,10 @@ from omegaconf import MISSING
 
 from boxpush import ModelParams
 from boxpush.noise import NoiseParams
+from experiments.rundir.runnames import register_resolver
 
-from .runnames import register_resolver
-
-# conf/ lives at the repository root (src/experiments/config.py -> parents[2]).
-CONF_DIR: Path = Path(__file__).resolve().parents[2] / "conf"
+# conf/ lives at the repository root (src/experiments/config/schema.py -> parents[3]).
+CONF_DIR: Path = Path(__file__).resolve().parents[3] / "conf"
 
 
 @dataclass

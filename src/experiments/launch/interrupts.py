@@ -58,7 +58,7 @@ def _in_omegaconf(frame: FrameType | None) -> bool:
 @contextlib.contextmanager
 def interrupts_outside_omegaconf() -> Iterator[None]:
     """In the launching process: Ctrl-C raises KeyboardInterrupt as always (SIGTERM and
-    SIGHUP raise experiments.faults.Terminated), except while omegaconf is building or
+    SIGHUP raise experiments.launch.faults.Terminated), except while omegaconf is building or
     changing a config.
 
     Under the basic launcher Hydra composes each job's config in this process. An interrupt

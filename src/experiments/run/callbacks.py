@@ -22,7 +22,7 @@ class ReportCallback(Callback):
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        from .report import ReportError, write_report
+        from experiments.report import ReportError, write_report
 
         try:
             result = write_report(sweep_dir)

@@ -62,7 +62,7 @@ def quiet_worker_restarts() -> None:
     first job (its leak guard; our workers keep lattices and compiled kernels), starts a
     new one and warns. The jobs queued for the old worker run on the new one: nothing is
     lost, but the warning, often the sweep's last line, reads like an error. A worker that
-    dies is a different path (experiments.faults).
+    dies is a different path (experiments.launch.faults).
     """
     import warnings
 

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .fronts import CPU_FILE, FRONTS_FILE, read_job
+from .app import CPU_FILE, FRONTS_FILE, read_job
 
 REF_POINT = np.array([1.1, 1.1])
 GROUP = ["arena", "planner.distance"]  # a reference front is per group and state
@@ -134,7 +134,9 @@ def score(points: pd.DataFrame, refs: dict[tuple[Any, ...], dict[str, Any]],
 def _stats(per_run: pd.DataFrame, baseline: str) -> tuple[pd.DataFrame | None, str]:
     """experiments.report.stats.compare on the per-run means, if that package is present."""
     try:
-        from .report.stats import compare  # issue 8a's package; guarded until it is merged
+        from experiments.report.stats import (
+            compare,  # issue 8a's package; guarded until it is merged
+        )
     except ImportError as exc:
         return None, (f"statistics not computed: experiments.report.stats is not available "
                       f"({exc}); they appear once the report package is merged")

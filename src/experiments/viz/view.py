@@ -14,7 +14,7 @@ serves the same file to rerun's web viewer (``rerun --serve-web``) for a remote 
 The file opens paused at its start. Up to rerun 0.44 the blueprint says so; from 0.45 a
 blueprint holds no play state, so the new viewer is started on a free local port
 (``rerun --port P --bind 127.0.0.1 FILE``) and paused over rerun's viewer control API
-(:mod:`experiments.viewer_control`).
+(:mod:`experiments.viz.viewer_control`).
 """
 
 from __future__ import annotations
@@ -35,10 +35,10 @@ from pathlib import Path
 from typing import Any
 
 from boxpush.errors import InputError, Typed
+from experiments.launch.interrupts import handled
+from experiments.rundir.runfiles import RECORDING, SUMMARY, atomic_write
 
 from . import viewer_control
-from .interrupts import handled
-from .runfiles import RECORDING, SUMMARY, atomic_write
 
 USAGE = """\
 usage: python -m experiments view DIR [--arena NAME] [--seed N] [--runs NAME,...]
@@ -96,7 +96,7 @@ def recording_problem(run_dir: Path) -> str | None:
     its summary.json records (changed after the run), or rerun cannot read it."""
     import warnings
 
-    from .runfiles import first_line, mismatched_files, read_summary
+    from experiments.rundir.runfiles import first_line, mismatched_files, read_summary
 
     summary = read_summary(run_dir)
     if summary is not None and mismatched_files(run_dir, summary, [RECORDING]):

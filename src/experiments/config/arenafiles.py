@@ -7,7 +7,7 @@ from pathlib import Path
 
 from boxpush.arena import env_config_roots
 
-from .config import CONF_DIR
+from .schema import CONF_DIR
 
 
 def searchpath_roots(searchpath: Sequence[str]) -> list[Path]:

@@ -12,7 +12,7 @@ instantiated too. Adding a pymoo algorithm is one YAML file, for example::
     pop_size: 100
 
 Then ``python -m experiments run algorithm=spea2`` works and ``algorithm=mopso,spea2``
-sweeps. A typed schema (a subclass of ``experiments.config.AlgorithmConfig`` stored as
+sweeps. A typed schema (a subclass of ``experiments.config.schema.AlgorithmConfig`` stored as
 ``<name>_schema``, first in the YAML's defaults) is optional; it makes a mistyped key or
 a wrong type fail at composition. The evaluation budget per step (``budget.evaluations``)
 is imposed by the planner as a termination on evaluations, so an algorithm config must not
@@ -133,7 +133,7 @@ def algorithm_config(name: str, overrides: list[str] | None = None) -> dict[str,
     from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
-    from .config import CONF_DIR
+    from .schema import CONF_DIR
 
     was = GlobalHydra.instance().is_initialized()
     if was:  # inside a running app: compose with its search path

@@ -1,0 +1,1 @@
+"""Looking at runs: the rerun recording, its blueprint, and the viewer."""
