@@ -2,11 +2,12 @@
 # the paper's sweep over arenas x algorithms x seeds (python -m experiments run -m seed=0..9).
 # Schema: experiments.config.schema.Config (a mistyped key or a wrong type fails at composition).
 defaults:
-  - base_config            # the structured schema (experiments/config.py)
+  - base_config            # the structured schema (experiments/config/schema.py)
   - _self_
   - arena: map1            # conf/arena/<name>.yaml
   - algorithm: mopso       # conf/algorithm/<name>.yaml
   - noise: none            # conf/noise/<level>.yaml: none (the paper), low, high
+  - hydra/app: boxpush     # the hydra settings run and fronts share (conf/hydra/app/)
   - override hydra/launcher: joblib   # n_jobs=-1: all cores; hydra/launcher=basic: one at a time
 
 seed: 0                    # run seed; every step's optimiser seed is drawn from it
@@ -75,18 +76,13 @@ report:                    # the sweep's report (python -m experiments report DI
 hydra:
   job:
     name: boxpush
-    chdir: false           # runs write into hydra.runtime.output_dir explicitly
   run:
     dir: results/runs/${now:%Y-%m-%d}_${now:%H-%M-%S}_${arena.name}_${algorithm.name}_seed${seed}
   sweep:
     dir: results/sweeps/${now:%Y-%m-%d}_${now:%H-%M-%S}
     # <arena>_<algorithm>_seed<seed>, then _key=value for every other overridden key, e.g.
-    # map1_mopso_seed0_distance=geodesic (experiments/runnames.py), so no two jobs share one
+    # map1_mopso_seed0_distance=geodesic (experiments/rundir/runnames.py), so no two jobs share one
     subdir: ${run_name:${arena.name},${algorithm.name},${seed},${hydra.overrides.task}}
-  sweeper:
-    params:                # the default multirun: every arena x both algorithms
-      arena: map1,map2
-      algorithm: mopso,nsga2
   callbacks:
     report:
       _target_: experiments.run.callbacks.ReportCallback

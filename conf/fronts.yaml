@@ -1,14 +1,15 @@
 # Same-state front quality: python -m experiments fronts -m seed=0..9
-# Every optimiser at the same fixed states per arena (experiments/front_states.py), one job
+# Every optimiser at the same fixed states per arena (experiments/fronts/states.py), one job
 # per arena x algorithm x budget x distance x seed; at the end of the multirun the sweep
-# folder gets front_quality.csv / .md and figures (experiments/front_quality.py).
-# Schema: experiments.fronts.app.FrontsConfig (experiments.config.schema.Config plus `fronts`).
+# folder gets front_quality.csv / .md and figures (experiments/fronts/quality.py).
+# Schema: experiments.config.schema.FrontsConfig (the run schema Config plus `fronts`).
 # The experiment overlays work here too: python -m experiments fronts -m +experiment=extended seed=0..9
 defaults:
-  - fronts_base_config     # the structured schema (experiments/fronts.py)
+  - fronts_base_config     # the structured schema (experiments/config/schema.py)
   - _self_
   - arena: map1            # conf/arena/<name>.yaml
   - algorithm: mopso       # conf/algorithm/<name>.yaml
+  - hydra/app: boxpush     # the hydra settings run and fronts share (conf/hydra/app/)
   - override hydra/launcher: joblib
 
 seed: 0                    # job seed; the optimiser seed of state i is drawn from it
@@ -21,21 +22,18 @@ output:
 
 fronts:
   checkpoints: 10          # anytime snapshots per state, evenly spaced in evaluations
-  baseline: nsga2          # algorithm.name the statistics compare the others with
+report:
+  baseline: nsga2          # algorithm.name the statistics compare the others with (as in run)
 
 hydra:
   job:
     name: fronts
-    chdir: false
   run:
     dir: results/fronts/${now:%Y-%m-%d}_${now:%H-%M-%S}_${arena.name}_${algorithm.name}_seed${seed}
   sweep:
     dir: results/fronts/${now:%Y-%m-%d}_${now:%H-%M-%S}
-    subdir: ${arena.name}_${algorithm.name}_e${budget.evaluations}_${planner.distance}_seed${seed}
-  sweeper:
-    params:                # the default: the paper's arenas and optimisers
-      arena: map1,map2
-      algorithm: mopso,nsga2
+    # <arena>_<algorithm>_e<evaluations>_<distance>_seed<seed> (experiments/rundir/runnames.py)
+    subdir: ${fronts_job_name:${arena.name},${algorithm.name},${budget.evaluations},${planner.distance},${seed}}
   callbacks:
     front_quality:
       _target_: experiments.fronts.app.FrontQualityCallback

@@ -12,9 +12,9 @@ from omegaconf import OmegaConf
 
 from boxpush import load_arena, plan
 from boxpush.errors import InputError
-from experiments import cli
 from experiments.config.algorithms import algorithm_factory, algorithm_label, build_algorithm
 from experiments.config.schema import CONF_DIR
+from experiments.launch import prevalidate as pv
 from experiments.run.app import plain_config, validate
 
 
@@ -164,8 +164,8 @@ def test_paper_overlay_is_the_default_sweep():
     assert plain_config(base) == plain_config(paper)
     assert dict(paper.hydra.sweeper.params) == dict(base.hydra.sweeper.params) == {
         "arena": "map1,map2", "algorithm": "mopso,nsga2"}
-    assert cli.sweep_jobs(["seed=range(0,10)"], dict(paper.hydra.sweeper.params)) == \
-        cli.sweep_jobs(["seed=range(0,10)"], dict(base.hydra.sweeper.params))
+    assert pv.sweep_jobs(["seed=range(0,10)"], dict(paper.hydra.sweeper.params)) == \
+        pv.sweep_jobs(["seed=range(0,10)"], dict(base.hydra.sweeper.params))
 
 
 def test_extended_overlay_sweeps_every_arena_algorithm_budget_and_distance():
@@ -185,7 +185,7 @@ def test_extended_overlay_sweeps_every_arena_algorithm_budget_and_distance():
 
 
 def test_paper_overlay_passes_the_cli_validation():
-    launch = cli.prevalidate(["+experiment=paper", "seed=range(0,10)"], True)
+    launch = pv.prevalidate(["+experiment=paper", "seed=range(0,10)"], True)
     # the paper's overlay keeps the reference's run names
     assert sorted(n for n, _ in launch.jobs) == sorted(
         f"{a}_{g}_seed{s}" for a in ("map1", "map2") for g in ("mopso", "nsga2")

@@ -10,6 +10,9 @@ from pathlib import Path
 import pytest
 
 from experiments import cli
+from experiments.launch import prevalidate as pv
+from experiments.launch.messages import UsageError
+from experiments.launch.ranges import rewrite_ranges
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,22 +35,22 @@ def _python_m(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
     ("--cfg", "--cfg"),
 ])
 def test_rewrite_ranges(arg, expected):
-    assert cli.rewrite_ranges([arg]) == [expected]
+    assert rewrite_ranges([arg]) == [expected]
 
 
 @pytest.mark.parametrize("arg", ["seed=5..2", "seed=0..", "seed=..3", "seed=a..3",
                                  "seed=0...3", "seed=1.5..3", "seed=0..4,7"])
 def test_malformed_range_is_a_usage_error(arg):
-    with pytest.raises(cli.UsageError, match="malformed range"):
-        cli.rewrite_ranges(["-m", arg])
+    with pytest.raises(UsageError, match="malformed range"):
+        rewrite_ranges(["-m", arg])
 
 
 def test_sweep_jobs_follow_the_config_params():
-    jobs = cli.sweep_jobs(["seed=range(0,3)"], {"arena": "map1,map2", "algorithm": "mopso,nsga2"})
+    jobs = pv.sweep_jobs(["seed=range(0,3)"], {"arena": "map1,map2", "algorithm": "mopso,nsga2"})
     assert len(jobs) == 12
     assert jobs[0] == ["arena=map1", "algorithm=mopso", "seed=0"]
     # a command-line value replaces the config's sweep of that key
-    jobs = cli.sweep_jobs(["arena=map1", "seed=range(0,2)"], {"arena": "map1,map2",
+    jobs = pv.sweep_jobs(["arena=map1", "seed=range(0,2)"], {"arena": "map1,map2",
                                                               "algorithm": "mopso,nsga2"})
     assert {tuple(j) for j in jobs} == {("arena=map1", f"algorithm={a}", f"seed={s}")
                                         for a in ("mopso", "nsga2") for s in (0, 1)}

@@ -18,6 +18,8 @@ from boxpush import ModelParams, load_arena
 from boxpush.errors import InputError
 from boxpush.feasibility import goal_unreachable_reason
 from experiments import cli
+from experiments.launch import prevalidate as pv
+from experiments.launch.messages import UsageError, quote_value
 from experiments.rundir import runfiles as rf
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -88,7 +90,7 @@ def test_swept_keys_get_their_own_run_directories(tmp_path):
 
 
 def test_the_default_sweep_keeps_todays_names(tmp_path):
-    launch = cli.prevalidate(["seed=range(0,2)"], True)
+    launch = pv.prevalidate(["seed=range(0,2)"], True)
     assert sorted(n for n, _ in launch.jobs) == sorted(
         f"{a}_{g}_seed{s}" for a in ("map1", "map2") for g in ("mopso", "nsga2")
         for s in (0, 1))
@@ -599,7 +601,7 @@ def test_errors_carry_their_parts():
 def test_quoted_output_dir_reads_back_as_typed(text):
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    parsed = OverridesParser.create().parse_override("k=" + cli.quote_value(text))
+    parsed = OverridesParser.create().parse_override("k=" + quote_value(text))
     assert parsed.value() == text
 
 
@@ -833,9 +835,9 @@ def test_the_fast_composition_of_a_grid_equals_hydras():
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            fast = cli.Composer(lambda job: cli._compose(job, "config", job))
+            fast = pv.Composer(lambda job: pv._compose(job, "config", job))
             for job in jobs:
-                full = cli._compose(job, "config", job)
+                full = pv._compose(job, "config", job)
                 quick = fast(job)
                 assert plain_config(quick) == plain_config(full), job
                 for key in ("sweep.subdir", "overrides.task", "runtime.choices"):
@@ -843,7 +845,7 @@ def test_the_fast_composition_of_a_grid_equals_hydras():
                         full.hydra, key), (key, job)
             assert len(fast.first) == 5  # 2 arenas x 2 algorithms, and mopso: Hydra once each
             # a value the schema refuses is left to Hydra, whose message names it
-            with pytest.raises(cli.UsageError, match="budget.evaluations"):
+            with pytest.raises(UsageError, match="budget.evaluations"):
                 fast(["+experiment=extended", "arena=map1", "algorithm=nsga2",
                       "budget.evaluations=many", "planner.distance=euclidean", "seed=0"])
     finally:

@@ -1,1 +1,1 @@
-"""What a run is configured with: the structured schema, the algorithms, arena files and validation."""
+"""What a run is configured with: its schema, the algorithms, arena files, validation."""

@@ -200,10 +200,23 @@ class Config:
     algorithm: Any = MISSING
 
 
+@dataclass
+class FrontsOptions:
+    checkpoints: int = 10  # anytime snapshots per state, evenly spaced in evaluations
+
+
+@dataclass
+class FrontsConfig(Config):
+    """The fronts benchmark's jobs (python -m experiments fronts): a run config plus ``fronts``."""
+
+    fronts: FrontsOptions = field(default_factory=FrontsOptions)
+
+
 def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore (idempotent)."""
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=Config)
+    cs.store(name="fronts_base_config", node=FrontsConfig)
     cs.store(name="mopso_schema", node=MopsoConfig)
     cs.store(name="nsga2_schema", node=NSGA2Config)
     cs.store(name="smsemoa_schema", node=SMSEMOAConfig)

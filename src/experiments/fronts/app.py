@@ -21,18 +21,15 @@ from __future__ import annotations
 
 import json
 import logging
-import os
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import hydra
 import numpy as np
 import pandas as pd
-from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from hydra.experimental.callback import Callback as HydraCallback
 from omegaconf import DictConfig
@@ -40,37 +37,20 @@ from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
 
 from boxpush import StepProblem
+from boxpush.atomic import atomic_write
 from boxpush.errors import InputError
 from boxpush.planner import step_seeds
-from experiments.config.schema import CONF_DIR, Config
-from experiments.config.validation import run_distance
+from experiments.config.schema import CONF_DIR
+from experiments.config.validation import plain_config, run_distance, validate
 from experiments.launch.interrupts import interruptible_job
-from experiments.run.app import plain_config, validate
+from experiments.launch.sweep import AppCommand
 from experiments.rundir.progress import job_finished, job_started
 from experiments.rundir.runfiles import config_hash
 
+from .files import CPU_FILE, FRONTS_FILE, JOB_FILE, complete_jobs, dir_name, job_name, read_job
 from .states import State, arena_states
 
 log = logging.getLogger(__name__)
-
-FRONTS_FILE = "state_fronts.csv"
-CPU_FILE = "state_cpu.csv"
-JOB_FILE = "fronts_job.json"
-
-
-@dataclass
-class FrontsOptions:
-    checkpoints: int = 10  # anytime snapshots per state, evenly spaced in evaluations
-    baseline: str = "nsga2"  # algorithm.name the statistics compare the others with
-
-
-@dataclass
-class FrontsConfig(Config):
-    fronts: FrontsOptions = field(default_factory=FrontsOptions)
-
-
-ConfigStore.instance().store(name="fronts_base_config", node=FrontsConfig)
-
 
 def checkpoint_grid(evaluations: int, pop_size: int, n: int) -> list[int]:
     """Evaluation counts of the anytime snapshots: the first generation, then n even steps."""
@@ -106,19 +86,6 @@ class _Checkpoints(Callback):
             self.rows.append((self.grid[self.next], n_eval, F))
             self.cpu.append((self.grid[self.next], n_eval, cpu))
             self.next += 1
-
-
-def job_name(config: Mapping[str, Any]) -> str:
-    """``<arena>_<algorithm>_e<evaluations>_<distance>_seed<seed>``: a job directory's name."""
-    return (f"{config['arena']['name']}_{config['algorithm']['name']}_e"
-            f"{config['budget']['evaluations']}_{config['planner']['distance']}_seed"
-            f"{config['seed']}")
-
-
-def _write_atomic(path: Path, write: Any) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    write(tmp)
-    os.replace(tmp, path)
 
 
 def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = None,
@@ -175,8 +142,8 @@ def _run_states(config: dict[str, Any], checked: Any, out: Path, digest: str) ->
     out.mkdir(parents=True, exist_ok=True)
     fronts = pd.DataFrame(front_rows, columns=["state", "checkpoint", "n_eval", "f1_s", "f2_J"])
     cpu = pd.DataFrame(cpu_rows, columns=["state", "checkpoint", "n_eval", "cpu_s"])
-    _write_atomic(out / FRONTS_FILE, lambda p: fronts.to_csv(p, index=False))
-    _write_atomic(out / CPU_FILE, lambda p: cpu.to_csv(p, index=False))
+    atomic_write(out / FRONTS_FILE, lambda p: fronts.to_csv(p, index=False))
+    atomic_write(out / CPU_FILE, lambda p: cpu.to_csv(p, index=False))
     job = {"name": job_name(config), "arena": config["arena"]["name"],
            "algorithm": config["algorithm"]["name"],
            "label": config["algorithm"].get("label") or config["algorithm"]["name"],
@@ -184,7 +151,7 @@ def _run_states(config: dict[str, Any], checked: Any, out: Path, digest: str) ->
            "planner.distance": planner["distance"], "checkpoints": grid,
            "states": [_state_dict(s) for s in states], "config_hash": digest,
            "config": config}
-    _write_atomic(out / JOB_FILE,
+    atomic_write(out / JOB_FILE,
                   lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
     wall = time.perf_counter() - t0
     log.info("%s: %d states at %d evaluations into %s", job["name"], len(states), evaluations,
@@ -198,19 +165,6 @@ def _state_dict(s: State) -> dict[str, Any]:
     return {"index": s.index, "kind": s.kind, "pose": list(s.pose), "note": s.note}
 
 
-def read_job(job_dir: Path) -> dict[str, Any] | None:
-    """fronts_job.json of a complete job directory (both CSV files present), else None."""
-    path = Path(job_dir) / JOB_FILE
-    if not (path.is_file() and (path.parent / FRONTS_FILE).is_file()
-            and (path.parent / CPU_FILE).is_file()):
-        return None
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError):
-        return None
-    return data if isinstance(data, dict) else None
-
-
 class FrontQualityCallback(HydraCallback):
     """``on_multirun_end``: write front_quality.csv / .md and figures into the sweep folder."""
 
@@ -218,7 +172,7 @@ class FrontQualityCallback(HydraCallback):
         from .quality import write_front_quality
 
         sweep_dir = Path(str(config.hydra.sweep.dir))
-        baseline = str(config.get("fronts", {}).get("baseline", "nsga2"))
+        baseline = str(config.report.baseline)  # one key for the run and fronts reports
         try:
             files = write_front_quality(sweep_dir, baseline=baseline)
         except Exception as exc:  # noqa: BLE001 - the jobs are complete; never fail the sweep
@@ -239,91 +193,8 @@ def main(cfg: DictConfig) -> None:
         sys.exit(2)
 
 
-def dir_name(cfg: Any, seed: str) -> str:
-    """A job directory's name from its composed config (conf/fronts.yaml's sweep subdir)."""
-    return (f"{cfg.arena.name}_{cfg.algorithm.name}_e{cfg.budget.evaluations}_"
-            f"{cfg.planner.distance}_seed{seed}")
-
-
-def complete_jobs(sweep_dir: Path) -> list[str]:
-    """The job directories in ``sweep_dir`` that hold a complete job (read_job)."""
-    return sorted(p.parent.name for p in Path(sweep_dir).glob(f"*/{JOB_FILE}")
-                  if read_job(p.parent) is not None)
-
-
-def cli_main(argv: Sequence[str]) -> int:
-    """``python -m experiments fronts [-m] [overrides]``: validate every job, then run.
-
-    A multirun works like ``run -m``: one sweep at a time per folder, a ``[k/N]`` line per
-    job, and a last line naming the report (or the jobs missing and the command that
-    finishes them; Ctrl-C says the same in one line, exit 130).
-    """
-    import contextlib
-
-    from hydra._internal.utils import get_args_parser
-
-    from experiments.cli import (
-        _is_override,
-        check_writable,
-        finish_command,
-        locked_sweep,
-        prevalidate,
-        quote_value,
-        rewrite_ranges,
-    )
-    from experiments.launch.faults import SweepStopped, stop_head
-    from experiments.launch.interrupts import interrupts_outside_omegaconf
-    from experiments.launch.sweepdir import quiet_worker_restarts, with_resume_sweeper
-    from experiments.rundir.progress import write_sweep_plan
-
-    args_list = rewrite_ranges(argv)
-    as_typed = dict(zip(args_list, argv, strict=True))
-    try:
-        parser = get_args_parser()
-        parser.prog = "python -m experiments fronts"
-        args = parser.parse_args(args_list)
-    except SystemExit as exc:
-        return int(exc.code or 2)
-    if args.help or args.hydra_help or args.cfg or args.info or not args.multirun:
-        if not (args.help or args.hydra_help or args.cfg or args.info):
-            prevalidate(args.overrides, bool(args.multirun), "fronts")
-        sys.argv = ["python -m experiments fronts", *args_list]
-        main()
-        return 0
-    overrides = list(args.overrides)
-    typed = [as_typed.get(o, o) for o in overrides]
-    launch = prevalidate(overrides, True, "fronts", typed=typed, namer=dir_name)
-    out = launch.output_dir
-    check_writable(out, "hydra.sweep.dir")
-    kept = [o for o in overrides if not o.startswith(("hydra.sweep.dir=", "hydra.searchpath="))]
-    kept = with_resume_sweeper(kept)  # its fault handling (fronts jobs skip themselves)
-    quiet_worker_restarts()
-    extra = [f"hydra.searchpath=[{','.join(launch.searchpath)}]"] if launch.searchpath else []
-    extra.append(f"hydra.sweep.dir={quote_value(str(out))}")  # ${now} is resolved once
-    options = [a for a in args_list if not _is_override(a)]
-    command = finish_command(argv, out, "fronts")
-    names = [name for name, _ in launch.jobs]
-    with contextlib.ExitStack() as stack:
-        stack.push(locked_sweep(out, command))
-        write_sweep_plan(out, command, [{"name": n, "overrides": o} for n, o in launch.jobs])
-        sys.argv = ["python -m experiments fronts", *options, *kept, *extra]
-        try:
-            with interrupts_outside_omegaconf():
-                main()
-        except (KeyboardInterrupt, SweepStopped) as exc:  # Ctrl-C, SIGTERM, a fault
-            head, code = stop_head(exc)
-            done = complete_jobs(out)
-            print(f"{head}: {len(done)} of {len(names)} jobs complete in {out}; finish "
-                  f"the sweep with: {command}", file=sys.stderr)
-            return code
-    done = complete_jobs(out)
-    missing = [n for n in names if n not in set(done)]
-    if missing:
-        print(f"error: {len(missing)} of {len(names)} jobs missing in {out} (first: "
-              f"{missing[0]}); finish the sweep with: {command}", file=sys.stderr)
-        return 1
-    report = out / "front_quality.md"
-    print(f"report: {report}" if report.is_file() else
-          f"all {len(names)} jobs complete in {out}; front quality was not written (see the "
-          "error above)")
-    return 0
+COMMAND = AppCommand(
+    name="fronts", config_name="fronts", main=main, one="job", unit="jobs",
+    complete=complete_jobs, report_file="front_quality.md", namer=dir_name,
+    no_report="all {n} jobs complete in {out}; front quality was not written (see the error "
+              "above)")

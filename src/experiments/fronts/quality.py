@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .app import CPU_FILE, FRONTS_FILE, read_job
+from .files import CPU_FILE, FRONTS_FILE, read_job
 
 REF_POINT = np.array([1.1, 1.1])
 GROUP = ["arena", "planner.distance"]  # a reference front is per group and state

@@ -1,1 +1,1 @@
-"""Starting a command: ranges, validation before launch, the Hydra adapter, signals, faults, the lock."""
+"""Starting a command: ranges, checks before launch, the Hydra adapter, signals, faults, locks."""

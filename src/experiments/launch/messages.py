@@ -11,6 +11,11 @@ from typing import Any
 
 from boxpush.errors import InputError
 
+
+class UsageError(ValueError):
+    """Bad command-line input; the message is the one line to print after ``error: ``."""
+
+
 _TYPE_WORDS: dict[Any, str] = {int: "an integer", float: "a number", bool: "true or false",
                                str: "a string"}
 

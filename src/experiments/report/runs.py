@@ -1,6 +1,7 @@
 """Reading a sweep folder: its runs (complete, incomplete, duplicate, missing) and group keys.
 
-The file names, the summary checks and the CSV reader are the writer's (experiments.rundir.runfiles).
+The file names, the summary checks and the CSV reader are the writer's
+(experiments.rundir.runfiles).
 steps.csv files are parsed in one batch (one pandas parse for the whole sweep), so reading is
 linear in the number of runs; fronts.csv files are read only for the runs a figure draws.
 """

@@ -15,14 +15,13 @@ from omegaconf import DictConfig
 
 from boxpush import plan
 from boxpush.errors import InputError
-from experiments.config import (
-    schema as _config,  # registers the structured schemas in the ConfigStore
-)
 from experiments.config.arenafiles import find_arena_file
+from experiments.config.schema import CONF_DIR  # importing it registers the schemas
 from experiments.config.validation import Checked, ConfigError, plain_config, run_distance, validate
 from experiments.launch.faults import fault_of
 from experiments.launch.interrupts import interruptible_job
-from experiments.rundir.progress import hydra_sweep_dir, job_finished, job_started
+from experiments.launch.sweep import AppCommand
+from experiments.rundir.progress import complete_runs, hydra_sweep_dir, job_finished, job_started
 from experiments.rundir.runfiles import (
     RECORDING,
     complete_summary,
@@ -35,8 +34,6 @@ from experiments.rundir.runnames import run_name
 from experiments.viz.recording import write_recording
 
 log = logging.getLogger(__name__)
-
-CONF_DIR = _config.CONF_DIR
 
 __all__ = ["Checked", "ConfigError", "main", "plain_config", "run", "run_id", "validate"]
 
@@ -141,7 +138,7 @@ def main(cfg: DictConfig) -> None:
     except InputError as exc:  # prevalidation catches these; a job started by hand may not
         print(f"error: {exc.line()}", file=sys.stderr)
         sys.exit(2)
-    except OSError as exc:  # a full disk: in a sweep the sweeper ends it (experiments.launch.faults)
+    except OSError as exc:  # a full disk: in a sweep the sweeper ends it (launch.faults)
         fault = fault_of(exc)
         if fault is None or hydra_sweep_dir() is not None:
             raise
@@ -149,3 +146,23 @@ def main(cfg: DictConfig) -> None:
         print(f"error: {fault.reason}: the run was not finished, nothing complete in {out}; "
               "run it again with the same command", file=sys.stderr)
         sys.exit(1)
+
+
+def _partial_report(sweep_dir: Path) -> None:
+    from experiments.report import write_report
+
+    write_report(sweep_dir, partial=True)
+
+
+def _set_replace(replace: bool) -> None:
+    from hydra_plugins.boxpush_plugins.resume_sweeper import ResumeSweeper
+
+    ResumeSweeper.replace = replace
+
+
+COMMAND = AppCommand(
+    name="run", config_name="config", main=main, one="run", unit="runs",
+    complete=complete_runs, report_file="report.md", partial_report=_partial_report,
+    set_replace=_set_replace,
+    no_report="all {n} runs complete in {out}; no report was written (make it: python -m "
+              "experiments report {out})")

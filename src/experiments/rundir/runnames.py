@@ -1,4 +1,5 @@
-"""Run directory names: ``<arena>_<algorithm>_seed<seed>`` plus every other overridden key."""
+"""Run directory names: ``<arena>_<algorithm>_seed<seed>`` plus every other overridden key, and
+the fronts benchmark's ``<arena>_<algorithm>_e<evaluations>_<distance>_seed<seed>``."""
 
 from __future__ import annotations
 
@@ -46,11 +47,20 @@ def run_name(arena: str, algorithm: str, seed: int | str, overrides: Sequence[st
     return name
 
 
+def fronts_job_name(arena: str, algorithm: str, evaluations: int | str, distance: str,
+                    seed: int | str) -> str:
+    """A fronts job directory's name (conf/fronts.yaml's hydra.sweep.subdir)."""
+    return f"{arena}_{algorithm}_e{evaluations}_{distance}_seed{seed}"
+
+
 def _resolver(arena: str, algorithm: str, seed: int, overrides: Sequence[str]) -> str:
     return run_name(arena, algorithm, seed, list(overrides))
 
 
 def register_resolver() -> None:
-    """``${run_name:arena,algorithm,seed,overrides}`` for hydra.sweep.subdir (idempotent)."""
+    """``${run_name:arena,algorithm,seed,overrides}`` and ``${fronts_job_name:arena,algorithm,
+    evaluations,distance,seed}`` for hydra.sweep.subdir (idempotent)."""
     if not OmegaConf.has_resolver("run_name"):
         OmegaConf.register_new_resolver("run_name", _resolver)
+    if not OmegaConf.has_resolver("fronts_job_name"):
+        OmegaConf.register_new_resolver("fronts_job_name", fronts_job_name)

@@ -9,9 +9,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.override_parser.types import Override
+
+from experiments.launch.hydra_api import BasicSweeper, split_sweep
 
 log = logging.getLogger(__name__)
 
@@ -42,7 +43,7 @@ class ResumeSweeper(BasicSweeper):
     already does to validate it), only when the sweep folder already exists.
     """
 
-    _composer: Any = None  # experiments.cli.Composer, made on the first completeness check
+    _composer: Any = None  # launch.prevalidate.Composer, made on the first completeness check
     # set by ``python -m experiments run -m --replace``: a run folder holding a complete run
     # of another config is run again (its old files replaced); refused otherwise
     replace: bool = False
@@ -98,7 +99,7 @@ class ResumeSweeper(BasicSweeper):
 
     def split_arguments(self, overrides: list[Override],  # type: ignore[override]
                         max_batch_size: int | None) -> list[list[list[str]]]:
-        jobs = BasicSweeper.split_arguments(overrides, None)[0]
+        jobs = split_sweep(overrides)
         assert self.config is not None
         sweep_dir = Path(str(self.config.hydra.sweep.dir))
         if sweep_dir.is_dir():
@@ -142,7 +143,7 @@ class ResumeSweeper(BasicSweeper):
 
         assert self.hydra_context is not None and self.config is not None
         if self._composer is None:
-            from experiments.cli import Composer
+            from experiments.launch.prevalidate import Composer
 
             context, master = self.hydra_context, self.config
             self._composer = Composer(
