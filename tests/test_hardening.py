@@ -20,7 +20,7 @@ from boxpush.feasibility import goal_unreachable_reason
 from experiments import cli
 from experiments.launch import prevalidate as pv
 from experiments.launch.messages import UsageError, quote_value
-from experiments.rundir import runfiles as rf
+from experiments.rundir.checksums import complete_summary
 
 ROOT = Path(__file__).resolve().parents[1]
 TINY = ["budget.evaluations=200", "algorithm.pop_size=20", "planner.max_steps=2",
@@ -335,7 +335,7 @@ def test_a_full_disk_ends_the_sweep_in_one_line_and_keeps_the_complete_runs(tmp_
         assert 1 <= complete < 8
         assert len(res.stderr.strip().splitlines()) == 1, res.stderr
         for summary in sweep.glob("*/summary.json"):  # what is there is whole
-            assert rf.complete_summary(summary.parent, json.loads(summary.read_text())[
+            assert complete_summary(summary.parent, json.loads(summary.read_text())[
                 "config_hash"], recording=True) is not None
         assert not (sweep / "report.md").exists()  # no half report that looks complete
         assert not list(sweep.glob("*.tmp")) and not list(sweep.glob(".report-*"))

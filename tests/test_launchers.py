@@ -18,7 +18,8 @@ from pathlib import Path
 import pytest
 
 from experiments.launch.sweepdir import check_launcher, with_resume_sweeper
-from experiments.rundir import runfiles as rf
+from experiments.rundir.layout import FRONTS, STEPS, SUMMARY
+from experiments.rundir.reading import read_summary
 
 TINY = ["arena=map1", "algorithm=nsga2", "budget.evaluations=300", "algorithm.pop_size=20",
         "planner.max_steps=2", "output.recording=false"]
@@ -52,10 +53,10 @@ def _assert_same_runs(sweep: Path, reference: Path) -> None:
     runs = _runs(reference)
     assert len(runs) == 2 and _runs(sweep) == runs
     for run in runs:
-        for name in (rf.STEPS, rf.FRONTS):
+        for name in (STEPS, FRONTS):
             assert (sweep / run / name).read_bytes() == (reference / run / name).read_bytes(), \
                 f"{run}/{name}"
-        assert rf.read_summary(sweep / run)["config_hash"] == rf.read_summary(
+        assert read_summary(sweep / run)["config_hash"] == read_summary(
             reference / run)["config_hash"]
     if HAVE_REPORT:
         assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
@@ -170,12 +171,12 @@ def test_local_submitit_resumes(tmp_path, joblib_sweep):
     sweep = tmp_path / "sweep"
     # a run that died before summary.json is redone, the complete one is skipped
     runs = _runs(sweep)
-    stamp = (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns
+    stamp = (sweep / runs[0] / SUMMARY).stat().st_mtime_ns
     jobs = _ran(sweep)
-    (sweep / runs[1] / rf.SUMMARY).unlink()
+    (sweep / runs[1] / SUMMARY).unlink()
     res = _sweep(tmp_path, "hydra/launcher=local_submitit", "hydra.sweep.dir=sweep")
     assert res.returncode == 0, res.stderr
-    assert (sweep / runs[0] / rf.SUMMARY).stat().st_mtime_ns == stamp
+    assert (sweep / runs[0] / SUMMARY).stat().st_mtime_ns == stamp
     _assert_same_runs(sweep, joblib_sweep)
     # only the missing run was sent: one new submitit job, none for the complete run
     assert len(_ran(sweep) - jobs) == 1

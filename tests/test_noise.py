@@ -163,7 +163,8 @@ def _noisy_run(seed, noise=HEAVY, resample=0):
 
 
 def test_noisy_runs_are_deterministic_per_seed():
-    from experiments.rundir.runfiles import NOISE_COLUMNS, steps_csv
+    from experiments.rundir.layout import NOISE_COLUMNS
+    from experiments.rundir.runfiles import steps_csv
 
     a, b, c = (steps_csv(_noisy_run(s)) for s in (0, 0, 1))
     assert a == b and a != c
@@ -171,7 +172,8 @@ def test_noisy_runs_are_deterministic_per_seed():
 
 
 def test_noise_free_runs_keep_the_paper_columns_and_values():
-    from experiments.rundir.runfiles import STEPS_COLUMNS, steps_csv
+    from experiments.rundir.layout import STEPS_COLUMNS
+    from experiments.rundir.runfiles import steps_csv
 
     off, zero = _noisy_run(0, NoiseParams()), _noisy_run(0, NoiseParams(margin_k=3.0))
     assert steps_csv(off) == steps_csv(zero)
@@ -241,7 +243,7 @@ def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_pat
 
     from experiments.config.schema import CONF_DIR
     from experiments.run.app import run
-    from experiments.rundir.runfiles import NOISE_COLUMNS
+    from experiments.rundir.layout import NOISE_COLUMNS
 
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):

@@ -17,7 +17,8 @@ from hydra.core.global_hydra import GlobalHydra
 from boxpush.errors import InputError
 from experiments.config.schema import CONF_DIR
 from experiments.run.app import run
-from experiments.rundir import runfiles as rf
+from experiments.rundir.layout import STEPS_COLUMNS, SUMMARY_KEYS
+from experiments.rundir.reading import read_summary
 
 TINY = ["budget.evaluations=300", "algorithm.pop_size=20", "planner.max_steps=3"]
 HAVE_RECORDING = importlib.util.find_spec("experiments.viz.recording") is not None
@@ -42,7 +43,7 @@ def test_single_run_writes_every_file(tmp_path, algorithm):
     summary = _run(tmp_path, f"algorithm={algorithm}", "output.recording=false")
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk == summary
-    for key in rf.SUMMARY_KEYS:
+    for key in SUMMARY_KEYS:
         assert key in summary, key
     assert (summary["arena"], summary["algorithm"], summary["seed"]) == ("map1", algorithm, 0)
     assert summary["status"] in ("reached", "max_steps", "stuck")
@@ -56,7 +57,7 @@ def test_single_run_writes_every_file(tmp_path, algorithm):
     assert len(summary["arena_geometry"]["obstacles"]) == 4
     with open(tmp_path / "steps.csv", newline="") as fh:
         rows = list(csv.reader(fh))
-    assert tuple(rows[0]) == rf.STEPS_COLUMNS and len(rows) == summary["steps"] + 1
+    assert tuple(rows[0]) == STEPS_COLUMNS and len(rows) == summary["steps"] + 1
     energy = sum(float(r[rows[0].index("f2")]) for r in rows[1:])
     assert energy == pytest.approx(summary["total_energy_J"])
     with open(tmp_path / "fronts.csv", newline="") as fh:
@@ -118,7 +119,7 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     tail = "_pop_size=20_evaluations=300_max_steps=2"
     assert runs == [f"map1_nsga2_seed0{tail}", f"map1_nsga2_seed1{tail}"]
     for r in runs:
-        assert rf.read_summary(sweep / r)["status"] in ("reached", "max_steps", "stuck")
+        assert read_summary(sweep / r)["status"] in ("reached", "max_steps", "stuck")
     if HAVE_REPORT:
         assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
 
@@ -129,7 +130,7 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     run(cfg, output_dir=here, choices=dict(cfg.hydra.runtime.choices))
     for name in ("steps.csv", "fronts.csv"):
         assert (here / name).read_bytes() == (sweep / runs[1] / name).read_bytes()
-    assert rf.read_summary(here)["config_hash"] == rf.read_summary(
+    assert read_summary(here)["config_hash"] == read_summary(
         sweep / runs[1])["config_hash"]
 
     stamps = {r: (sweep / r / "summary.json").stat().st_mtime_ns for r in runs}
@@ -142,4 +143,4 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     assert "resume: 1 of 2 runs are complete" in res.stdout + res.stderr
     assert "#0 : arena=map1 algorithm=nsga2 seed=1" in res.stdout + res.stderr
     assert "seed=0 budget" not in res.stdout + res.stderr
-    assert rf.read_summary(sweep / runs[1]) is not None  # redone
+    assert read_summary(sweep / runs[1]) is not None  # redone

@@ -19,7 +19,10 @@ from boxpush.errors import InputError
 from experiments import cli
 from experiments.report import ReportError, compare, read_sweep, write_report
 from experiments.report.stats import COLUMNS
-from experiments.rundir import runfiles as rf
+from experiments.rundir.checksums import config_hash
+from experiments.rundir.layout import FRONTS, STEPS, STEPS_COLUMNS, SUMMARY, SUMMARY_KEYS
+from experiments.rundir.reading import RunFileError, check_summary
+from experiments.rundir.runfiles import summary_dict, summary_json
 
 MAP1 = load_arena("map1").geometry()
 MODEL = ModelParams().to_dict()
@@ -32,10 +35,10 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
     """A complete run directory whose summary.json agrees with its steps.csv."""
     d = root / name
     d.mkdir(parents=True)
-    col = {c: i for i, c in enumerate(rf.STEPS_COLUMNS)}
+    col = {c: i for i, c in enumerate(STEPS_COLUMNS)}
     rows = []
     for k in range(steps):
-        r = [0.0] * len(rf.STEPS_COLUMNS)
+        r = [0.0] * len(STEPS_COLUMNS)
         r[col["step"]] = k + 1
         r[col["x"]], r[col["y"]] = 2.0 + k, 2.0
         r[col["x_next"]], r[col["y_next"]] = 3.0 + k, 2.0
@@ -44,11 +47,11 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
         rows.append(r)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(rf.STEPS_COLUMNS)
+    w.writerow(STEPS_COLUMNS)
     w.writerows([[int(v) if i == 0 else repr(float(v)) for i, v in enumerate(r)]
                  for r in rows])
-    (d / rf.STEPS).write_text(buf.getvalue())
-    (d / rf.FRONTS).write_text("step,index,f1,f2,alpha,d1,f_rot,f_trans,d,chosen\n"
+    (d / STEPS).write_text(buf.getvalue())
+    (d / FRONTS).write_text("step,index,f1,f2,alpha,d1,f_rot,f_trans,d,chosen\n"
                                "1,0,10.0,5.0,0.0,0.25,5.0,5.0,1.0,1\n")
     config = {"seed": seed, "budget": {"evaluations": budget},
               "planner": {"distance": distance, "max_steps": 30},
@@ -65,9 +68,9 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
         "min_clearance_m": 0.1, "evaluations": budget * steps, "wall_clock_s": 1.0,
         "distance": distance, "budget_evaluations": budget, "model": MODEL,
         "arena_geometry": MAP1, "versions": {"python": "3.11"}, "config": config,
-        "config_hash": rf.config_hash(config), "planning_cpu_s": cpu,
+        "config_hash": config_hash(config), "planning_cpu_s": cpu,
         "final_pose": [5.0, 2.0, 0.0]}
-    (d / rf.SUMMARY).write_text(rf.summary_json(summary))
+    (d / SUMMARY).write_text(summary_json(summary))
     return d
 
 
@@ -320,8 +323,8 @@ def test_report_settings_do_not_change_the_config_hash():
     config = {"seed": 0, "algorithm": {"name": "nsga2"}}
     with_report = {**config, "report": {"baseline": "mopso"}}
     # a report setting must not make complete runs look like another config on resume
-    assert rf.config_hash(with_report) == rf.config_hash(config)
-    assert rf.config_hash({**config, "seed": 1}) != rf.config_hash(config)
+    assert config_hash(with_report) == config_hash(config)
+    assert config_hash({**config, "seed": 1}) != config_hash(config)
 
 
 def test_summary_dict_carries_planning_cpu_after_the_required_keys():
@@ -331,14 +334,14 @@ def test_summary_dict_carries_planning_cpu_after_the_required_keys():
 
     arena = load_arena("map1")
     traj = plan(arena, NSGA2(pop_size=10), 0, evaluations=20, max_steps=1)
-    s = rf.summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
+    s = summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
                         budget_evaluations=20, wall_clock_s=0.1, model=MODEL,
                         arena_geometry=MAP1, config={"seed": 0}, planning_cpu_s=1.25)
-    assert tuple(s)[:len(rf.SUMMARY_KEYS)] == rf.SUMMARY_KEYS
-    assert s["planning_cpu_s"] == 1.25 and rf.check_summary(s) is s
+    assert tuple(s)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS
+    assert s["planning_cpu_s"] == 1.25 and check_summary(s) is s
     bad = {**s, "planning_cpu_s": -1.0}
-    with pytest.raises(rf.RunFileError, match="planning_cpu_s"):
-        rf.check_summary(bad)
+    with pytest.raises(RunFileError, match="planning_cpu_s"):
+        check_summary(bad)
 
 
 def test_run_command_refuses_a_baseline_that_is_not_swept(capsys):

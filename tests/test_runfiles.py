@@ -11,7 +11,11 @@ import pytest
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
 import boxpush
-from experiments.rundir import runfiles as rf
+from boxpush import atomic
+from boxpush.atomic import atomic_write, atomic_write_text
+from experiments.rundir.checksums import complete_summary, config_hash, damaged_files
+from experiments.rundir.layout import CHECKSUMS, FRONTS_COLUMNS, STEPS_COLUMNS, SUMMARY_KEYS
+from experiments.rundir.runfiles import fronts_csv, steps_csv, summary_dict, summary_json, write_run
 
 
 @pytest.fixture(scope="module")
@@ -22,15 +26,15 @@ def traj():
 
 def _summary(traj, config=None):
     config = config or {"seed": 0, "x": 1.5}
-    return rf.summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
+    return summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
                            budget_evaluations=300, wall_clock_s=0.1,
                            model=boxpush.ModelParams().to_dict(),
                            arena_geometry=boxpush.load_arena("map1").geometry(), config=config)
 
 
 def test_steps_csv_columns_and_values(traj):
-    rows = list(csv.reader(rf.steps_csv(traj).splitlines()))
-    assert tuple(rows[0]) == rf.STEPS_COLUMNS
+    rows = list(csv.reader(steps_csv(traj).splitlines()))
+    assert tuple(rows[0]) == STEPS_COLUMNS
     assert len(rows) == 1 + len(traj.steps)
     for row, s in zip(rows[1:], traj.steps, strict=True):
         r = dict(zip(rows[0], row, strict=True))
@@ -47,8 +51,8 @@ def test_steps_csv_columns_and_values(traj):
 
 
 def test_fronts_csv_marks_the_chosen_solution(traj):
-    rows = list(csv.DictReader(rf.fronts_csv(traj).splitlines()))
-    assert tuple(rows[0]) == rf.FRONTS_COLUMNS
+    rows = list(csv.DictReader(fronts_csv(traj).splitlines()))
+    assert tuple(rows[0]) == FRONTS_COLUMNS
     assert len(rows) == sum(len(s.front_F) for s in traj.steps)
     for s in traj.steps:
         mine = [r for r in rows if int(r["step"]) == s.index + 1]
@@ -61,7 +65,7 @@ def test_fronts_csv_marks_the_chosen_solution(traj):
 
 def test_summary_totals(traj):
     s = _summary(traj)
-    assert tuple(s)[:len(rf.SUMMARY_KEYS)] == rf.SUMMARY_KEYS
+    assert tuple(s)[:len(SUMMARY_KEYS)] == SUMMARY_KEYS
     assert s["total_energy_J"] == pytest.approx(sum(x.components["f2"] for x in traj.steps))
     assert s["total_time_s"] == pytest.approx(sum(x.components["f1"] for x in traj.steps))
     assert s["physical_energy_J"] == pytest.approx(
@@ -76,40 +80,40 @@ def test_summary_totals(traj):
 
 
 def test_config_hash_is_canonical():
-    a = rf.config_hash({"a": 1, "b": {"c": [1.0, 2.0], "d": "x"}})
-    assert a == rf.config_hash({"b": {"d": "x", "c": [1.0, 2.0]}, "a": 1})
-    assert a != rf.config_hash({"a": 2, "b": {"c": [1.0, 2.0], "d": "x"}})
+    a = config_hash({"a": 1, "b": {"c": [1.0, 2.0], "d": "x"}})
+    assert a == config_hash({"b": {"d": "x", "c": [1.0, 2.0]}, "a": 1})
+    assert a != config_hash({"a": 2, "b": {"c": [1.0, 2.0], "d": "x"}})
 
 
 def test_write_run_then_complete(traj, tmp_path):
     s = _summary(traj)
-    written = rf.write_run(tmp_path, traj, s)
+    written = write_run(tmp_path, traj, s)
     assert [p.name for p in written] == ["steps.csv", "fronts.csv", "summary.json"]
     assert not list(tmp_path.glob("*.tmp"))
     written_summary = json.loads((tmp_path / "summary.json").read_text())
-    files = written_summary.pop(rf.CHECKSUMS)
+    files = written_summary.pop(CHECKSUMS)
     assert written_summary == s
     # the checksums are those of the bytes written, computed independently here
     assert files == {name: hashlib.sha256((tmp_path / name).read_bytes()).hexdigest()
                      for name in ("steps.csv", "fronts.csv")}
-    assert rf.complete_summary(tmp_path, s["config_hash"])[rf.CHECKSUMS] == files
-    assert rf.complete_summary(tmp_path, "0" * 64) is None  # another config
-    assert rf.complete_summary(tmp_path, s["config_hash"], recording=True) is None
+    assert complete_summary(tmp_path, s["config_hash"])[CHECKSUMS] == files
+    assert complete_summary(tmp_path, "0" * 64) is None  # another config
+    assert complete_summary(tmp_path, s["config_hash"], recording=True) is None
     (tmp_path / "fronts.csv").unlink()
-    assert rf.complete_summary(tmp_path, s["config_hash"]) is None
+    assert complete_summary(tmp_path, s["config_hash"]) is None
 
 
 def test_truncated_summary_is_not_complete(traj, tmp_path):
     s = _summary(traj)
-    rf.write_run(tmp_path, traj, s)
+    write_run(tmp_path, traj, s)
     text = (tmp_path / "summary.json").read_text()
     (tmp_path / "summary.json").write_text(text[: len(text) // 2])
-    assert rf.complete_summary(tmp_path, s["config_hash"]) is None
+    assert complete_summary(tmp_path, s["config_hash"]) is None
 
 
 def test_failed_write_keeps_the_previous_run(traj, tmp_path):
     old = _summary(traj, {"seed": 0, "old": True})
-    rf.write_run(tmp_path, traj, old)
+    write_run(tmp_path, traj, old)
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
 
     def broken_recording(path):
@@ -118,15 +122,15 @@ def test_failed_write_keeps_the_previous_run(traj, tmp_path):
 
     new = _summary(traj, {"seed": 0, "old": False})
     with pytest.raises(RuntimeError):
-        rf.write_run(tmp_path, traj, new, recording=broken_recording)
+        write_run(tmp_path, traj, new, recording=broken_recording)
     assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before  # no .tmp left
-    assert rf.complete_summary(tmp_path, old["config_hash"]) is not None
+    assert complete_summary(tmp_path, old["config_hash"]) is not None
 
 
 @pytest.mark.parametrize("damage", ["flip", "truncate", "append", "swap"])
 def test_a_damaged_result_file_makes_the_run_incomplete(traj, tmp_path, damage):
     s = _summary(traj)
-    rf.write_run(tmp_path, traj, s)
+    write_run(tmp_path, traj, s)
     steps = tmp_path / "steps.csv"
     data = steps.read_bytes()
     if damage == "flip":  # one digit changed: the CSV still parses
@@ -139,39 +143,39 @@ def test_a_damaged_result_file_makes_the_run_incomplete(traj, tmp_path, damage):
     else:  # another run's file of the same name
         data = (tmp_path / "fronts.csv").read_bytes()
     steps.write_bytes(data)
-    assert rf.complete_summary(tmp_path, s["config_hash"]) is None
-    assert rf.damaged_files(tmp_path) == ["steps.csv"]
-    rf.write_run(tmp_path, traj, s)  # running it again repairs it
-    assert rf.complete_summary(tmp_path, s["config_hash"]) is not None
-    assert rf.damaged_files(tmp_path) == []
+    assert complete_summary(tmp_path, s["config_hash"]) is None
+    assert damaged_files(tmp_path) == ["steps.csv"]
+    write_run(tmp_path, traj, s)  # running it again repairs it
+    assert complete_summary(tmp_path, s["config_hash"]) is not None
+    assert damaged_files(tmp_path) == []
 
 
 def test_a_summary_without_checksums_is_complete_as_before(traj, tmp_path):
     s = _summary(traj)
-    rf.write_run(tmp_path, traj, s)
-    (tmp_path / "summary.json").write_text(rf.summary_json(s))  # as older code wrote it
-    assert rf.complete_summary(tmp_path, s["config_hash"]) == s
-    assert rf.damaged_files(tmp_path) == []
+    write_run(tmp_path, traj, s)
+    (tmp_path / "summary.json").write_text(summary_json(s))  # as older code wrote it
+    assert complete_summary(tmp_path, s["config_hash"]) == s
+    assert damaged_files(tmp_path) == []
 
 
 def test_unserialisable_summary_writes_nothing(traj, tmp_path):
     bad = dict(_summary(traj), wall_clock_s=float("nan"))
     with pytest.raises(ValueError):
-        rf.write_run(tmp_path, traj, bad)
+        write_run(tmp_path, traj, bad)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_atomic_write_text(tmp_path):
     p = tmp_path / "a.txt"
-    rf.atomic_write_text(p, "one")
+    atomic_write_text(p, "one")
 
     def fail(tmp):
         tmp.write_text("half")
         raise OSError("killed")
 
     with pytest.raises(OSError):
-        rf.atomic_write(p, fail)
-    assert p.read_text() == "one" and not rf.tmp_path(p).exists()
+        atomic_write(p, fail)
+    assert p.read_text() == "one" and not atomic.tmp_path(p).exists()
 
 
 def test_zero_step_run_has_null_clearance(tmp_path):
@@ -179,5 +183,5 @@ def test_zero_step_run_has_null_clearance(tmp_path):
                                final_pose=np.array([1.0, 2.0, 0.0]))
     s = _summary(empty)
     assert s["steps"] == 0 and s["min_clearance_m"] is None and s["total_energy_J"] == 0.0
-    rf.write_run(tmp_path, empty, s)
-    assert (tmp_path / "steps.csv").read_text() == ",".join(rf.STEPS_COLUMNS) + "\n"
+    write_run(tmp_path, empty, s)
+    assert (tmp_path / "steps.csv").read_text() == ",".join(STEPS_COLUMNS) + "\n"

@@ -44,8 +44,8 @@ from experiments.config.schema import CONF_DIR
 from experiments.config.validation import plain_config, run_distance, validate
 from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
+from experiments.rundir.checksums import config_hash
 from experiments.rundir.progress import job_finished, job_started
-from experiments.rundir.runfiles import config_hash
 
 from .files import CPU_FILE, FRONTS_FILE, JOB_FILE, complete_jobs, dir_name, job_name, read_job
 from .states import State, arena_states

@@ -15,7 +15,7 @@ from typing import Any
 
 import hydra
 
-__all__ = ["PARSER_FLAGS", "PRIVATE", "BasicSweeper", "args_parser", "private", "split_sweep"]
+__all__ = ["PARSER_FLAGS", "PRIVATE", "args_parser", "private", "split_sweep"]  # and BasicSweeper
 
 # what is used of hydra._internal: name -> module
 PRIVATE = {"get_args_parser": "hydra._internal.utils",

@@ -13,8 +13,9 @@ from typing import Any
 
 from boxpush.atomic import atomic_write_bytes
 from boxpush.errors import InputError
+from experiments.rundir.checksums import other_config_run
 from experiments.rundir.progress import SWEEP_FILE, write_sweep_plan
-from experiments.rundir.runfiles import other_config_run, unwritable
+from experiments.rundir.runfiles import unwritable
 
 from .faults import SweepRefused, SweepStopped, stop_head
 from .hydra_api import args_parser

@@ -9,6 +9,9 @@ from pathlib import Path
 from boxpush.errors import InputError
 from experiments.launch.messages import UsageError
 
+from .runs import ReportError
+from .write import write_report
+
 REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME] [--out DIR]"
 
 
@@ -40,10 +43,6 @@ def main(argv: Sequence[str]) -> int:
     if not sweep.is_dir():
         raise UsageError(f"DIR={args[0]}: no such directory (give a sweep directory, e.g. "
                          "results/sweeps/<date>_<time>)")
-    try:
-        from .report import ReportError, write_report
-    except ImportError as exc:
-        raise UsageError(f"report: experiments.report is not available ({exc})") from None
     try:
         result = write_report(sweep, baseline=baseline, out=out)
     except ReportError as exc:

@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from experiments.rundir.runfiles import FRONTS, first_line
+from experiments.rundir.layout import FRONTS
+from experiments.rundir.reading import first_line
 
 from .naming import colours, method_key, method_name, value_key
 from .runs import Run, Sweep, read_fronts

@@ -20,8 +20,26 @@ import numpy as np
 import pandas as pd
 
 from boxpush.trajectory import STATUSES as FINISHED  # the planner's statuses, collided too
-from experiments.rundir import runfiles as rf
-from experiments.rundir.runfiles import flatten  # one flattening for run files and the report
+from experiments.rundir.checksums import mismatched_files
+from experiments.rundir.layout import (
+    FRONTS,
+    FRONTS_COLUMNS,
+    RECORDING,
+    STEPS,
+    STEPS_COLUMNS,
+    SUMMARY,
+    SUMMARY_METRICS,
+)
+from experiments.rundir.reading import (
+    RunFileError,
+    check_table,
+    csv_float_kw,
+    first_line,
+    flatten,  # one flattening for run files and the report
+    load_summary,
+    load_table,
+    read_overrides,
+)
 
 from .naming import method_key, natural, value_key
 
@@ -30,9 +48,9 @@ STEPS_REQUIRED: tuple[str, ...] = (
     "t1", "t2", "f1", "e1", "e2", "f2",
 )
 FRONTS_REQUIRED: tuple[str, ...] = ("step", "f1", "f2", "chosen")
-assert set(STEPS_REQUIRED) <= set(rf.STEPS_COLUMNS)
-assert set(FRONTS_REQUIRED) <= set(rf.FRONTS_COLUMNS)
-RUN_MARKERS: tuple[str, ...] = (rf.STEPS, rf.FRONTS, rf.RECORDING)
+assert set(STEPS_REQUIRED) <= set(STEPS_COLUMNS)
+assert set(FRONTS_REQUIRED) <= set(FRONTS_COLUMNS)
+RUN_MARKERS: tuple[str, ...] = (STEPS, FRONTS, RECORDING)
 SWEEP_JOBS = "sweep.json"  # the expected runs, written by the CLI at the start of a multirun
 DIR_NAME = re.compile(r"^(?P<arena>.+?)_(?P<algorithm>.+?)_seed(?P<seed>\d+)(?:_.*)?$")
 # config sections that never form groups: the compared algorithm, the seed, the report's own
@@ -113,7 +131,7 @@ def value_text(v: Any) -> str:
 
 def _overrides(run_dir: Path) -> dict[str, str]:
     """Every ``key=value`` of Hydra's .hydra/overrides.yaml (``- arena=map1``)."""
-    return _parse_overrides(rf.read_overrides(run_dir) or [])
+    return _parse_overrides(read_overrides(run_dir) or [])
 
 
 def _parse_overrides(items: Any) -> dict[str, str]:
@@ -142,7 +160,7 @@ def _listing(d: Path) -> frozenset[str] | None:
         names = frozenset(os.listdir(d))
     except OSError:
         return None
-    if (rf.SUMMARY in names or ".hydra" in names or any(m in names for m in RUN_MARKERS)
+    if (SUMMARY in names or ".hydra" in names or any(m in names for m in RUN_MARKERS)
             or any(n.endswith(".tmp") for n in names)):
         return names
     return None
@@ -161,7 +179,7 @@ def read_jobs(root: Path, warn: list[str]) -> tuple[list[dict[str, Any]] | None,
             raise ValueError("jobs must be a list of objects with a name")
         command = data.get("command")
     except (OSError, ValueError, KeyError, TypeError) as exc:
-        warn.append(f"{path}: unusable ({rf.first_line(exc)}); missing runs are guessed from "
+        warn.append(f"{path}: unusable ({first_line(exc)}); missing runs are guessed from "
                     "the runs found")
         return None, None
     return jobs, command if isinstance(command, str) else None
@@ -171,15 +189,15 @@ def read_jobs(root: Path, warn: list[str]) -> tuple[list[dict[str, Any]] | None,
 
 def read_steps(runs: list[Run], root: Path, warn: list[str]) -> pd.DataFrame | None:
     """Parse the finished runs' steps.csv in one batch; sets ``run.step_rows``."""
-    header = ",".join(rf.STEPS_COLUMNS)
+    header = ",".join(STEPS_COLUMNS)
     texts: list[str] = []
     owners: list[int] = []
     singles: list[int] = []
     for i, r in enumerate(runs):
         if not r.finished:
             continue
-        path = root / r.name / rf.STEPS
-        if rf.STEPS not in r.files:
+        path = root / r.name / STEPS
+        if STEPS not in r.files:
             warn.append(f"{path}: missing in a complete run (left out of the step table and "
                         "trajectories)")
             continue
@@ -201,24 +219,24 @@ def read_steps(runs: list[Run], root: Path, warn: list[str]) -> pd.DataFrame | N
     if texts:
         n_rows = [t.count("\n") for t in texts]
         try:
-            big = pd.read_csv(io.StringIO(header + "\n" + "".join(texts)), **rf.csv_float_kw())
+            big = pd.read_csv(io.StringIO(header + "\n" + "".join(texts)), **csv_float_kw())
             if len(big) != sum(n_rows):
                 raise ValueError("row count")
-            rf.check_table(big, STEPS_REQUIRED)
-        except (ValueError, pd.errors.ParserError, rf.RunFileError):
+            check_table(big, STEPS_REQUIRED)
+        except (ValueError, pd.errors.ParserError, RunFileError):
             singles = sorted(singles + owners)  # a damaged file in the batch: one by one
         else:
             frames.append(big)
             counts += n_rows
             order += owners
     for i in singles:
-        path = root / runs[i].name / rf.STEPS
+        path = root / runs[i].name / STEPS
         try:
-            df = rf.load_table(path, STEPS_REQUIRED)
-        except rf.RunFileError as exc:
+            df = load_table(path, STEPS_REQUIRED)
+        except RunFileError as exc:
             warn.append(f"{path}: {exc} (left out of the step table and trajectories)")
             continue
-        frames.append(df[list(rf.STEPS_COLUMNS)] if set(rf.STEPS_COLUMNS) <= set(df.columns)
+        frames.append(df[list(STEPS_COLUMNS)] if set(STEPS_COLUMNS) <= set(df.columns)
                       else df)
         counts.append(len(df))
         order.append(i)
@@ -271,12 +289,12 @@ def read_fronts(sweep: Sweep, runs: list[Run]) -> None:
     for r in runs:
         if r.fronts is not None or not r.finished:
             continue
-        path = sweep.root / r.name / rf.FRONTS
-        if rf.FRONTS not in r.files:
+        path = sweep.root / r.name / FRONTS
+        if FRONTS not in r.files:
             continue  # counted once in read_sweep
         try:
-            r.fronts = rf.load_table(path, FRONTS_REQUIRED)
-        except rf.RunFileError as exc:
+            r.fronts = load_table(path, FRONTS_REQUIRED)
+        except RunFileError as exc:
             sweep.warnings.append(f"{path}: {exc} (left out of the front figures)")
 
 
@@ -351,16 +369,16 @@ def _config_value(config: Any, key: str) -> str:
 # ---------------------------------------------------------------------------- the sweep
 
 def _load_run(d: Path, names: frozenset[str], warn: list[str]) -> Run:
-    summary_path = d / rf.SUMMARY
+    summary_path = d / SUMMARY
     problem = ""
-    if rf.SUMMARY in names:
+    if SUMMARY in names:
         try:
-            summary = rf.load_summary(summary_path)
-        except rf.RunFileError as exc:
+            summary = load_summary(summary_path)
+        except RunFileError as exc:
             problem = f"summary.json damaged: {exc}"
             warn.append(f"{summary_path}: {exc}")
         else:
-            bad = rf.mismatched_files(d, summary, [rf.STEPS, rf.FRONTS])
+            bad = mismatched_files(d, summary, [STEPS, FRONTS])
             if bad:  # damaged after the run: incomplete, so that resume runs it again
                 problem = (f"{', '.join(bad)} differ(s) from the checksum in summary.json "
                            "(changed after the run)")
@@ -434,12 +452,12 @@ def read_sweep(sweep_dir: str | os.PathLike[str], *, steps: bool = True) -> Swee
     # fronts.csv absent from every complete run (a committed reference keeps fronts out of
     # git): one warning, not one per run
     done = [r for r in runs if r.finished]
-    no_fronts = [r for r in done if rf.FRONTS not in r.files]
+    no_fronts = [r for r in done if FRONTS not in r.files]
     if len(done) > 1 and len(no_fronts) == len(done):
         warn.append(f"fronts.csv is missing in all {len(done)} complete runs (as in a "
                     "committed reference, where fronts stay out of git): no front figures")
     else:
-        warn += [f"{root / r.name / rf.FRONTS}: missing in a complete run (left out of the "
+        warn += [f"{root / r.name / FRONTS}: missing in a complete run (left out of the "
                  "front figures)" for r in no_fronts]
     runs += _missing(runs, extra, jobs, root)
     runs.sort(key=lambda r: _run_key(r, extra))
@@ -512,11 +530,11 @@ def runs_frame(sweep: Sweep) -> pd.DataFrame:
         s = r.summary
         cpu = s.get("planning_cpu_s")
         row = [r.algorithm, r.seed, *sweep.group_of(r), int(r.reached),
-               *(float(s[m]) for m in rf.SUMMARY_METRICS),
+               *(float(s[m]) for m in SUMMARY_METRICS),
                float(cpu) if cpu is not None else np.nan,
                float(cpu) / s["steps"] if cpu is not None and s["steps"] else np.nan,
                int((s.get("collisions") or 0) > 0)]
         rows.append(row)
     return pd.DataFrame(rows, columns=["algorithm", "seed", *sweep.group_keys, "success",
-                                       *rf.SUMMARY_METRICS, "planning_cpu_s",
+                                       *SUMMARY_METRICS, "planning_cpu_s",
                                        "planning_cpu_s_per_step", "collided"])

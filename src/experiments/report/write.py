@@ -10,8 +10,10 @@ from pathlib import Path
 
 import pandas as pd
 
+from boxpush.atomic import atomic_write_text
 from boxpush.errors import InputError, Typed
-from experiments.rundir.runfiles import SUMMARY_METRICS, atomic_write_text, unwritable
+from experiments.rundir.layout import SUMMARY_METRICS
+from experiments.rundir.runfiles import unwritable
 
 from . import figures as fg
 from . import markdown as mdown

@@ -21,15 +21,10 @@ from experiments.config.validation import Checked, ConfigError, plain_config, ru
 from experiments.launch.faults import fault_of
 from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
+from experiments.rundir.checksums import complete_summary, config_hash, damaged_files
+from experiments.rundir.layout import RECORDING
 from experiments.rundir.progress import complete_runs, hydra_sweep_dir, job_finished, job_started
-from experiments.rundir.runfiles import (
-    RECORDING,
-    complete_summary,
-    config_hash,
-    damaged_files,
-    summary_dict,
-    write_run,
-)
+from experiments.rundir.runfiles import summary_dict, write_run
 from experiments.rundir.runnames import run_name
 from experiments.viz.recording import write_recording
 

@@ -30,7 +30,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .runfiles import SUMMARY, atomic_write_text, read_summary
+from boxpush.atomic import atomic_write_text
+
+from .layout import SUMMARY
+from .reading import read_summary
 
 log = logging.getLogger(__name__)
 

@@ -34,9 +34,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from boxpush.atomic import atomic_write
 from boxpush.errors import InputError, Typed
 from experiments.launch.interrupts import handled
-from experiments.rundir.runfiles import RECORDING, SUMMARY, atomic_write
+from experiments.rundir.layout import RECORDING, SUMMARY
 
 from . import viewer_control
 
@@ -96,7 +97,8 @@ def recording_problem(run_dir: Path) -> str | None:
     its summary.json records (changed after the run), or rerun cannot read it."""
     import warnings
 
-    from experiments.rundir.runfiles import first_line, mismatched_files, read_summary
+    from experiments.rundir.checksums import mismatched_files
+    from experiments.rundir.reading import first_line, read_summary
 
     summary = read_summary(run_dir)
     if summary is not None and mismatched_files(run_dir, summary, [RECORDING]):

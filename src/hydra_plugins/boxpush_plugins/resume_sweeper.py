@@ -21,7 +21,8 @@ def finished_overrides(sweep_dir: Path) -> set[tuple[str, ...]] | None:
     """The sorted task overrides (``.hydra/overrides.yaml``) of every run folder directly in
     ``sweep_dir`` that holds a summary.json; None when one of them has no readable list
     (then every job must be composed and checked)."""
-    from experiments.rundir.runfiles import SUMMARY, read_overrides
+    from experiments.rundir.layout import SUMMARY
+    from experiments.rundir.reading import read_overrides
 
     found: set[tuple[str, ...]] = set()
     for summary in sweep_dir.glob(f"*/{SUMMARY}"):
@@ -133,13 +134,13 @@ class ResumeSweeper(BasicSweeper):
 
     def _complete(self, job: list[str]) -> bool:
         from experiments.config.validation import plain_config
-        from experiments.rundir.progress import report_finished
-        from experiments.rundir.runfiles import (
+        from experiments.rundir.checksums import (
             complete_summary,
             config_hash,
             damaged_files,
             other_config_run,
         )
+        from experiments.rundir.progress import report_finished
 
         assert self.hydra_context is not None and self.config is not None
         if self._composer is None:
