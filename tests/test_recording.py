@@ -15,7 +15,8 @@ from shapely.geometry import LineString, Point, Polygon
 import boxpush
 from boxpush.kinematics import body_points, box_corners, contact_points, to_world
 from experiments.viz import recording
-from experiments.viz.recording import blueprint_holds_play_state, write_recording
+from experiments.viz.blueprint import blueprint_holds_play_state
+from experiments.viz.recording import write_recording
 
 STATIC = ("/world/arena/walls", "/world/arena/obstacles", "/world/goal", "/world/goal/epsilon",
           "/world/scale", "/run/summary")

@@ -22,7 +22,8 @@ from rerun.chunk import RrdReader
 import boxpush
 from experiments import cli
 from experiments.viz import view, viewer_control
-from experiments.viz.recording import blueprint_holds_play_state, write_recording
+from experiments.viz.blueprint import blueprint_holds_play_state
+from experiments.viz.recording import write_recording
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from .trajectory import StepRecord
 
 
 def choose(F: np.ndarray) -> int:
@@ -33,3 +38,15 @@ def hypervolume_2d(F: np.ndarray, ref: np.ndarray) -> float:
     f1, f2 = F[keep, 0], best[keep]
     widths = np.diff(np.append(f1, ref[0]))
     return float(np.sum(widths * (ref[1] - f2)))
+
+
+def hypervolume_progress(step: StepRecord) -> tuple[np.ndarray, np.ndarray]:
+    """(n_eval, HV(front so far) / HV(final front)) per iteration of a step, with the step's
+    reference point; empty when the step has no history or its final front no volume."""
+    ref = np.asarray(step.reference_point, dtype=float)
+    if not step.history or not step.hypervolume > 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    n_eval = np.array([n for n, _ in step.history], dtype=np.int64)
+    hv = np.array([hypervolume_2d(np.asarray(F, dtype=float).reshape(-1, 2), ref)
+                   for _, F in step.history])
+    return n_eval, hv / step.hypervolume

@@ -91,3 +91,9 @@ def step_poses(pose: np.ndarray, X: np.ndarray,
     end = np.empty((len(X), 3))
     end[:, 0], end[:, 1], end[:, 2] = cx + d * pm.cos(heading), cy + d * pm.sin(heading), heading
     return pivot, mid, end
+
+
+def r2_turn_force(f_rot: float, d1: float, model: ModelParams) -> float:
+    """R2's force [N] in a turn where R1 applies ``f_rot`` at ``d1`` from the pivot: the
+    torques about the pivot balance, so R2 at 2 * contact_offset - d1 needs f_rot * d1 / d2."""
+    return f_rot * d1 / (2.0 * model.contact_offset_m - d1)

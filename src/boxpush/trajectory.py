@@ -75,6 +75,13 @@ class Trajectory:
         """Sum of one component over the steps (e.g. 'f2' for the paper's total energy)."""
         return float(sum(s.components[name] for s in self.steps))
 
+    def totals(self) -> dict[str, float]:
+        """The run's totals as summary.json names them: the paper's (sums of the chosen f2
+        and f1) and the physical ones (what the robots spend: E1 + E2, t1 + t2)."""
+        return {"total_energy_J": self.total("f2"), "total_time_s": self.total("f1"),
+                "physical_energy_J": self.total("e1") + self.total("e2"),
+                "physical_time_s": self.total("t1") + self.total("t2")}
+
     @property
     def collisions(self) -> int:
         """Steps whose executed motion was stopped at a contact (0 without noise)."""

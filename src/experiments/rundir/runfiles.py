@@ -141,10 +141,7 @@ def summary_dict(traj: Trajectory, *, arena: str, algorithm: str, seed: int, dis
         "status": traj.status,
         "message": traj.message,
         "steps": len(traj.steps),
-        "total_energy_J": traj.total("f2"),
-        "total_time_s": traj.total("f1"),
-        "physical_energy_J": traj.total("e1") + traj.total("e2"),
-        "physical_time_s": traj.total("t1") + traj.total("t2"),
+        **traj.totals(),
         "min_clearance_m": _finite_or_none(traj.min_clearance),  # null for a 0-step run
         "evaluations": traj.evaluations,
         "wall_clock_s": float(wall_clock_s),

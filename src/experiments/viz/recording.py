@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import functools
-import inspect
 import math
 import os
 from collections.abc import Mapping
@@ -12,18 +10,19 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 import boxpush
-from boxpush.kinematics import body_points, box_corners, contact_points, step_poses, to_world
+from boxpush.decision import hypervolume_progress
+from boxpush.kinematics import (
+    body_points,
+    box_corners,
+    contact_points,
+    r2_turn_force,
+    step_poses,
+    to_world,
+)
 
-# Timelines. ``step`` = step.index + 1 shows the pose BEFORE step k at k, the final pose at
-# len(steps) + 1. ``evaluations`` counts problem evaluations since the start of the run
-# (cumulative over steps, so scrubbing it walks through the whole run in order). Every
-# per-step entity is logged on both; the optimiser's per-iteration progress only on
-# ``evaluations``, which is therefore the timeline the viewer opens on.
-STEP_TIMELINE = "step"
-EVAL_TIMELINE = "evaluations"
+from .blueprint import EVAL_TIMELINE, STEP_TIMELINE, blueprint
 
 # Force arrows: a force of max(f_rot_max_n, f_trans_max_n) (the largest force bound) is drawn
 # ARROW_FULL_SCALE x the arena's larger side long; longer forces (R2's turning force reaches
@@ -73,8 +72,6 @@ final front (same reference point), so 1 = the final front; steps alternate blue
 orange, triangles mark each step's start."""
 
 
-def _entity(prefix: str, path: str) -> str:
-    return f"{prefix.rstrip('/')}/{path}" if prefix.strip("/") else path
 
 
 def _closed(poly: np.ndarray) -> np.ndarray:
@@ -99,95 +96,14 @@ def _set_times(rec: rr.RecordingStream, sequence: int, evaluations: int) -> None
     rec.set_time(EVAL_TIMELINE, sequence=int(evaluations))
 
 
-# ----------------------------------------------------------------------------- blueprint
 
 
-def eye(bounds: tuple[float, float, float, float]) -> rrb.EyeControls3D:
-    """A camera straight above the arena's centre, +y up on screen, the whole arena in view.
-
-    Everything lies in (or a few cm above) the plane z = 0, which is perpendicular to the
-    view direction, so the perspective camera shows it undistorted, like a 2-D map.
-    """
-    xmin, ymin, xmax, ymax = bounds
-    cx, cy = (xmin + xmax) / 2, (ymin + ymax) / 2
-    height = 0.8 * max(xmax - xmin, 1.7 * (ymax - ymin))
-    return rrb.EyeControls3D(position=(cx, cy, height), look_target=(cx, cy, 0.0),
-                             eye_up=(0.0, 1.0, 0.0), kind=rrb.Eye3DKind.Orbital)
 
 
-def run_views(bounds: tuple[float, float, float, float], evaluations: int, *,
-              prefix: str = "", title: str = "") -> dict[str, rrb.View]:
-    """The four views of one run, on the entities under ``prefix`` (``""``: the root).
-
-    ``arena``: a top-down 3-D view (true coordinates, y up, a 1 m grid; the camera is fixed
-    by the blueprint); ``front``: the step's Pareto front; ``progress``: the normalised
-    hypervolume over the whole run on ``evaluations``; ``summary``: the totals and legend.
-    """
-    tag = f"{title}: " if title else ""
-    whole_run = rrb.VisibleTimeRange(EVAL_TIMELINE, start=rrb.TimeRangeBoundary.infinite(),
-                                     end=rrb.TimeRangeBoundary.infinite())
-    world = _entity(prefix, "world")
-    optim = _entity(prefix, "optim")
-    return {
-        "arena": rrb.Spatial3DView(
-            origin=world, contents="$origin/**", name=f"{tag}arena (m), top-down",
-            eye_controls=eye(bounds),
-            line_grid=rrb.LineGrid3D(visible=True, spacing=1.0, plane=rr.components.Plane3D.XY,
-                                     stroke_width=1.0, color=(90, 90, 90, 120)),
-            background=(20, 20, 24)),
-        "front": rrb.Spatial2DView(
-            origin=_entity(prefix, ""), name=f"{tag}Pareto front (per-step scale)",
-            contents=[f"{optim}/axes/**", f"{optim}/front", f"{optim}/chosen",
-                      f"{optim}/reference", f"{optim}/progress/front", f"{optim}/key/**"],
-            visual_bounds=rrb.VisualBounds2D(x_range=[-0.4, 1.7], y_range=[-1.08, 0.34])),
-        "progress": rrb.TimeSeriesView(
-            origin=f"{optim}/progress", contents=["$origin/hv/**", "$origin/step_start"],
-            name=f"{tag}hypervolume / final (per step)",
-            axis_y=rrb.ScalarAxis(range=(0.0, 1.1), zoom_lock=False),
-            axis_x=rrb.TimeAxis(view_range=rr.TimeRange(start=rrb.TimeRangeBoundary.absolute(0),
-                                                         end=rrb.TimeRangeBoundary.absolute(
-                                                             max(int(evaluations), 1)))),
-            plot_legend=rrb.PlotLegend(visible=False), time_ranges=whole_run),
-        "summary": rrb.TextDocumentView(origin=_entity(prefix, "run"), name=f"{tag}run"),
-    }
 
 
-def blueprint(bounds: tuple[float, float, float, float] = (0.0, 0.0, 20.0, 12.0),
-              evaluations: int = 0, *, play_state: str = "paused") -> rrb.Blueprint:
-    """Arena on the left; the front, the progress plot and the run's totals on the right."""
-    v = run_views(bounds, evaluations)
-    return rrb.Blueprint(
-        rrb.Horizontal(v["arena"], rrb.Vertical(v["front"], v["progress"], v["summary"],
-                                                row_shares=[5, 3, 4]),
-                       column_shares=[3, 2]),
-        time_panel(play_state),
-        rrb.BlueprintPanel(state="collapsed"),
-        rrb.SelectionPanel(state="collapsed"),
-    )
 
 
-@functools.cache
-def blueprint_holds_play_state() -> bool:
-    """Whether this rerun keeps the play state in the blueprint's time panel.
-
-    rerun 0.38-0.44 do (``TimePanel(play_state=...)``; 0.38 is this project's floor). 0.45
-    dropped it from the blueprint: the play state is the viewer's own there, set only on a
-    running viewer over its control API (:mod:`experiments.viz.viewer_control`), so a file
-    opens playing.
-    """
-    return "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters
-
-
-def time_panel(play_state: str = "paused") -> rrb.TimePanel:
-    """On ``evaluations`` (the progress plot's axis), paused: a file is reviewed, not played.
-
-    (``"following"`` puts the cursor at the end of the data; the screenshots use it.) Where
-    the installed rerun has no play state in its blueprint, ``play_state`` is not written
-    (see :func:`blueprint_holds_play_state`).
-    """
-    if blueprint_holds_play_state():
-        return rrb.TimePanel(timeline=EVAL_TIMELINE, play_state=play_state, state="expanded")
-    return rrb.TimePanel(timeline=EVAL_TIMELINE, state="expanded")
 
 
 # ----------------------------------------------------------------------------- scenery
@@ -315,7 +231,7 @@ def forces(step: boxpush.StepRecord, model: boxpush.ModelParams
         e, f = contact_points(step.pose, model)
         h = np.array([math.cos(step.pose[2]), math.sin(step.pose[2])])
         sign = 1.0 if alpha > 0 else -1.0  # alpha > 0: R1 pulls (-heading), R2 pushes
-        f_r2 = f_rot * d1 / (2.0 * model.contact_offset_m - d1)
+        f_r2 = r2_turn_force(f_rot, d1, model)
         for name, at, mag, direction in (("R1", e, f_rot, -sign), ("R2", f, f_r2, sign)):
             origins.append(at)
             dirs.append(direction * h)
@@ -430,20 +346,6 @@ def log_step(rec: rr.RecordingStream, step: boxpush.StepRecord, model: boxpush.M
                 "time f1 (s)", "energy f2 (J)"]))
 
 
-def normalised_progress(step: boxpush.StepRecord) -> tuple[np.ndarray, np.ndarray]:
-    """(n_eval, HV(front so far) / HV(final front)) per iteration, same reference point.
-
-    Empty when the step has no history or its final front has zero hypervolume.
-    """
-    ref = np.asarray(step.reference_point, dtype=float)
-    if not step.history or not step.hypervolume > 0:
-        return np.zeros(0, dtype=np.int64), np.zeros(0)
-    n_eval = np.array([n for n, _ in step.history], dtype=np.int64)
-    hv = np.array([boxpush.hypervolume_2d(np.asarray(F, dtype=float).reshape(-1, 2), ref)
-                   for _, F in step.history])
-    return n_eval, hv / step.hypervolume
-
-
 def log_progress(rec: rr.RecordingStream, step: boxpush.StepRecord, *,
                  evaluations_offset: int = 0) -> None:
     """Log the optimiser's progress within a step on the ``evaluations`` timeline.
@@ -456,7 +358,7 @@ def log_progress(rec: rr.RecordingStream, step: boxpush.StepRecord, *,
     entity = f"optim/progress/hv/step_{k:03d}"
     rec.log(entity, rr.SeriesLines(names=f"step {k}", colors=_STEP_COLOURS[k % 2], widths=2.0),
             static=True)
-    n_eval, hv = normalised_progress(step)
+    n_eval, hv = hypervolume_progress(step)
     if len(n_eval):
         evals = rr.TimeColumn(EVAL_TIMELINE, sequence=n_eval + evaluations_offset)
         rec.send_columns(entity, indexes=[evals], columns=rr.Scalars.columns(scalars=hv))
@@ -494,16 +396,12 @@ def _log_styles(rec: rr.RecordingStream) -> None:
 # ----------------------------------------------------------------------------- totals
 
 
-def _summary_of(trajectory: boxpush.Trajectory) -> dict[str, Any]:
-    """The summary.json fields the totals panel shows, from the trajectory alone."""
-    return {
-        "arena": trajectory.arena_name, "seed": trajectory.seed, "status": trajectory.status,
-        "message": trajectory.message, "steps": len(trajectory.steps),
-        "total_energy_J": trajectory.total("f2"), "total_time_s": trajectory.total("f1"),
-        "physical_energy_J": trajectory.total("e1") + trajectory.total("e2"),
-        "physical_time_s": trajectory.total("t1") + trajectory.total("t2"),
-        "evaluations": trajectory.evaluations,
-    }
+def _trajectory_fields(trajectory: boxpush.Trajectory) -> dict[str, Any]:
+    """The fields the totals panel shows that a trajectory knows (summary.json has them too)."""
+    return {"arena": trajectory.arena_name, "seed": trajectory.seed,
+            "status": trajectory.status, "message": trajectory.message,
+            "steps": len(trajectory.steps), **trajectory.totals(),
+            "evaluations": trajectory.evaluations}
 
 
 def summary_markdown(summary: Mapping[str, Any]) -> str:
@@ -573,7 +471,7 @@ def write_recording(path: str | os.PathLike, arena: boxpush.Arena,
             log_cost_map(rec, cost_map, arena)
         _log_styles(rec)
         rec.log("run/summary", rr.TextDocument(
-            summary_markdown({**_summary_of(trajectory), **dict(summary or {})}),
+            summary_markdown({**_trajectory_fields(trajectory), **dict(summary or {})}),
             media_type=rr.MediaType.MARKDOWN), static=True)
         offset = 0
         poses = trajectory.path()

@@ -176,7 +176,7 @@ def combined_blueprint(runs: Sequence[Run], play_state: str = "paused") -> Any:
     """One column per run: its arena, its front next to its progress plot, its totals."""
     import rerun.blueprint as rrb
 
-    from .recording import run_views, time_panel
+    from .blueprint import run_views, time_panel
 
     columns = []
     for run in runs:

@@ -41,7 +41,7 @@ def client_class() -> Any | None:
 
 def needs_pausing() -> bool:
     """Whether a file would open playing (rerun >= 0.45) and a client can pause it."""
-    from .recording import blueprint_holds_play_state
+    from .blueprint import blueprint_holds_play_state
 
     return not blueprint_holds_play_state() and client_class() is not None
 
@@ -103,7 +103,7 @@ def place_cursor(port: int, stop: threading.Event, *, at: int | None = None,
     blocks a call for good (measured: still blocked after 120 s):
     :func:`place_cursor_within` bounds the wait.
     """
-    from .recording import EVAL_TIMELINE
+    from .blueprint import EVAL_TIMELINE
 
     client = client_class()
     if client is None:
