@@ -8,7 +8,6 @@ import os
 import re
 import subprocess
 import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -20,12 +19,10 @@ from shapely.geometry import Point, Polygon
 from boxpush import ModelParams, load_arena
 from boxpush.kinematics import body_points, to_world
 from experiments import cli
+from experiments.fronts import report as fronts_report
 from experiments.fronts.app import CPU_FILE, FRONTS_FILE, JOB_FILE, checkpoint_grid
-from experiments.fronts.quality import (
-    REF_POINT,
-    nondominated,
-    write_front_quality,
-)
+from experiments.fronts.quality import REF_POINT, nondominated
+from experiments.fronts.report import write_front_quality
 from experiments.fronts.states import GAP_M, N_LINE, arena_states
 
 # ----------------------------------------------------------------------------- states
@@ -126,10 +123,10 @@ def test_front_quality_hand_worked(tmp_path):
         == [10.0, 100.0, 20.0, 200.0]
     assert states.loc[0, "reference_points"] == 3
     md = (tmp_path / "front_quality.md").read_text()
-    assert "statistics not computed" in md or "## Statistics" in md
+    assert "## Statistics" in md
 
 
-def test_front_quality_calls_the_report_statistics_when_present(tmp_path, monkeypatch):
+def test_front_quality_calls_the_report_statistics(tmp_path, monkeypatch):
     calls = {}
 
     def compare(df, *, metrics, group_keys, baseline, algorithm_col="algorithm",
@@ -138,9 +135,7 @@ def test_front_quality_calls_the_report_statistics_when_present(tmp_path, monkey
                      higher_is_better=higher_is_better)
         return pd.DataFrame({"metric": ["hv_norm"], "algorithm": ["b"], "baseline": ["a"]})
 
-    fake = types.ModuleType("experiments.report.stats")
-    fake.compare = compare
-    monkeypatch.setitem(sys.modules, "experiments.report.stats", fake)
+    monkeypatch.setattr(fronts_report, "compare", compare)
     for seed in (0, 1):
         _fake_job(tmp_path, "a", seed, {0: [(10.0, 200.0), (20.0, 100.0)]})
         _fake_job(tmp_path, "b", seed, {0: [(15.0, 150.0)]})

@@ -25,6 +25,8 @@ from boxpush.noise import NoiseParams
 from experiments.rundir.runnames import register_resolver
 
 # conf/ lives at the repository root (src/experiments/config/schema.py -> parents[3]).
+# the algorithm every other one is compared with, unless report.baseline says otherwise
+DEFAULT_BASELINE = "nsga2"
 CONF_DIR: Path = Path(__file__).resolve().parents[3] / "conf"
 
 
@@ -79,7 +81,7 @@ class OutputConfig:
 class ReportConfig:
     """How the sweep's report compares the algorithms (not part of the runs' config hash)."""
 
-    baseline: str = "nsga2"  # algorithm.name every other algorithm is compared with
+    baseline: str = DEFAULT_BASELINE  # algorithm.name every other algorithm is compared with
 
 
 @dataclass

@@ -12,7 +12,7 @@ job directory gets
   out of the byte-identical files);
 - ``fronts_job.json`` (written last): the config, its hash and the states.
 
-When the multirun ends, ``experiments.fronts.quality.write_front_quality`` writes
+When the multirun ends, ``experiments.fronts.report.write_front_quality`` writes
 ``front_quality.csv`` / ``.md`` and figures into the sweep folder. Defaults:
 ``conf/fronts.yaml`` (map1, map2 x mopso, nsga2 at 10,000 evaluations per step).
 """
@@ -169,7 +169,7 @@ class FrontQualityCallback(HydraCallback):
     """``on_multirun_end``: write front_quality.csv / .md and figures into the sweep folder."""
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        from .quality import write_front_quality
+        from .report import write_front_quality
 
         sweep_dir = Path(str(config.hydra.sweep.dir))
         baseline = str(config.report.baseline)  # one key for the run and fronts reports

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from boxpush.atomic import atomic_write
 from experiments.rundir.layout import FRONTS
 from experiments.rundir.reading import first_line
 
@@ -33,10 +33,11 @@ def _spread(runs: list[Run]) -> list[Run]:
 BUDGET_KEY = "budget.evaluations"
 
 
-def _save(fig: Any, path: Path) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    fig.savefig(tmp, format="png", dpi=110, metadata={"Software": None})
-    os.replace(tmp, path)
+def save_png(fig: Any, path: Path, dpi: int = 110) -> None:
+    """A matplotlib Figure as a PNG, atomically, with no metadata that differs between
+    machines (no matplotlib version): the same figure gives the same bytes."""
+    atomic_write(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi,
+                                               metadata={"Software": None}))
 
 
 def _algorithms(sweep: Sweep, arena: str, baseline: str) -> list[str]:
@@ -134,7 +135,7 @@ def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bo
                  "thin: box outlines)", fontsize=9)
     # a fixed place: loc="best" costs a search over every drawn artist
     ax.legend(handles=handles, fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    _save(fig, path)
+    save_png(fig, path)
     return True
 
 
@@ -178,7 +179,7 @@ def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
     ax.set_title(f"{arena}: fronts of the first step (all seeds)", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(handles=handles, fontsize=8, loc="upper right")
-    _save(fig, path)
+    save_png(fig, path)
     return True
 
 
@@ -243,7 +244,7 @@ def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     fig.suptitle(f"{arena}: success rate and total energy against the budget and the CPU "
                  "time", fontsize=10)
     axes[0, 0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(2.3, 1.0))
-    _save(fig, path)
+    save_png(fig, path)
     return lines > 0
 
 
@@ -295,7 +296,7 @@ def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     handles, labels = axes[0].get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=7, loc="lower center", ncol=2, frameon=False,
                bbox_to_anchor=(0.5, 0.01))
-    _save(fig, path)
+    save_png(fig, path)
     return lines > 0
 
 
@@ -324,5 +325,5 @@ def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
                                        label_fmt_right="({rank:.2f}) {label}")
         ax.set_title(f"{ranks.metric}: mean rank over {ranks.blocks} blocks (1 = best); bars "
                      f"join ranks not different at alpha {ALPHA} (Nemenyi)", fontsize=8)
-    _save(fig, path)
+    save_png(fig, path)
     return True

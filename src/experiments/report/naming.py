@@ -6,10 +6,11 @@ import math
 import re
 from typing import Any
 
+from experiments.config.schema import DEFAULT_BASELINE
+
 # Display names of runs whose config has no algorithm.label (older runs, the reference);
 # anything else is shown upper-cased.
 METHOD_NAMES: dict[str, str] = {"nsga2": "NSGA-II", "mopso": "MOPSO"}
-DEFAULT_BASELINE = "nsga2"  # experiments.config.schema.ReportConfig.baseline
 COLOURS: tuple[str, ...] = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
                             "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
 

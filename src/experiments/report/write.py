@@ -12,13 +12,14 @@ import pandas as pd
 
 from boxpush.atomic import atomic_write_text
 from boxpush.errors import InputError, Typed
+from experiments.config.schema import DEFAULT_BASELINE
 from experiments.rundir.layout import SUMMARY_METRICS
 from experiments.rundir.runfiles import unwritable
 
 from . import figures as fg
 from . import markdown as mdown
 from . import tables
-from .naming import DEFAULT_BASELINE, method_key, natural, safe_name, set_labels
+from .naming import method_key, natural, safe_name, set_labels
 from .runs import ReportError, Sweep, read_sweep, runs_frame
 from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
 
