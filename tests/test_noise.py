@@ -299,6 +299,6 @@ def test_the_noise_figure_needs_two_levels(tmp_path):
 
 
 def test_a_collided_run_counts_as_finished_in_the_report():
-    from experiments.report.runs import FINISHED
+    from experiments.report.sweep import FINISHED
 
     assert "collided" in FINISHED

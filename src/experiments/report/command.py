@@ -9,7 +9,7 @@ from pathlib import Path
 from boxpush.errors import InputError
 from experiments.launch.messages import UsageError
 
-from .runs import ReportError
+from .sweep import ReportError
 from .write import write_report
 
 REPORT_USAGE = "usage: python -m experiments report SWEEP_DIR [--baseline NAME] [--out DIR]"

@@ -19,8 +19,9 @@ from experiments.rundir.layout import FRONTS
 from experiments.rundir.reading import first_line
 
 from .naming import colours, method_key, method_name, value_key
-from .runs import Run, Sweep, read_fronts
+from .runtables import read_fronts
 from .stats import ALPHA, Ranks
+from .sweep import Run, Sweep
 
 MAX_DRAWN = 20  # runs per algorithm and arena drawn in the trajectory and front figures
 

@@ -10,9 +10,11 @@ from typing import Any
 
 import pandas as pd
 
+from experiments.rundir.reading import flatten
+
 from .naming import method_name, natural
-from .runs import NOT_SET, SWEEP_JOBS, Sweep, flatten
 from .stats import ALPHA, SUCCESS, Ranks
+from .sweep import NOT_SET, SWEEP_JOBS, Sweep
 
 # Table III of Ghosh et al. 2012, as published: sums of the chosen objective values.
 PAPER_TABLE3: tuple[tuple[str, str, float, float, int], ...] = (

@@ -9,8 +9,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from experiments.rundir.reading import flatten
+
 from .naming import method_key, method_name, natural, value_key
-from .runs import Run, Sweep, flatten
+from .sweep import Run, Sweep
 
 # Table III columns: (column stem, summary.json key, scale)
 TOTALS: tuple[tuple[str, str, float], ...] = (

@@ -20,8 +20,9 @@ from . import figures as fg
 from . import markdown as mdown
 from . import tables
 from .naming import method_key, natural, safe_name, set_labels
-from .runs import ReportError, Sweep, read_sweep, runs_frame
+from .runs import read_sweep, runs_frame
 from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
+from .sweep import ReportError, Sweep
 
 STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
 
