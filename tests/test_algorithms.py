@@ -6,12 +6,11 @@ import shutil
 
 import numpy as np
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 from boxpush import load_arena, plan
 from boxpush.errors import InputError
+from conftest import compose_config
 from experiments.config.algorithms import algorithm_factory, algorithm_label, build_algorithm
 from experiments.config.schema import CONF_DIR
 from experiments.launch import prevalidate as pv
@@ -27,12 +26,7 @@ def conf_copy(tmp_path):
 
 
 def _compose(conf_dir, *overrides):
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(conf_dir), version_base="1.3"):
-            return compose("config", overrides=list(overrides), return_hydra_config=True)
-    finally:
-        GlobalHydra.instance().clear()
+    return compose_config(*overrides, conf_dir=conf_dir)
 
 
 def test_a_new_pymoo_algorithm_is_one_yaml_file(conf_copy):

@@ -6,8 +6,6 @@ import dataclasses
 import inspect
 
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 import boxpush
@@ -20,12 +18,9 @@ from experiments.run.app import plain_config, validate
 
 
 @pytest.fixture()
-def cfg_of():
+def cfg_of(compose_cfg):
     """compose(overrides) -> the composed config (with its hydra node)."""
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        yield lambda *ov: compose("config", overrides=list(ov), return_hydra_config=True)
-    GlobalHydra.instance().clear()
+    return compose_cfg
 
 
 def test_defaults_compose_to_the_paper_setup(cfg_of):

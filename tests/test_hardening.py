@@ -816,14 +816,11 @@ def test_a_damaged_result_file_is_named_and_resume_runs_it_again(tmp_path):
     assert damaged.read_bytes() == good  # the same config and seed: the same bytes again
 
 
-def test_the_fast_composition_of_a_grid_equals_hydras():
+def test_the_fast_composition_of_a_grid_equals_hydras(hydra_conf):
     # prevalidate and the resume sweeper compose a grid's jobs by copying the first job of a
     # kind and setting values: the configs must be exactly Hydra's own compositions
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
     from omegaconf import OmegaConf
 
-    from experiments.config.schema import CONF_DIR
     from experiments.config.validation import plain_config
 
     jobs = [["+experiment=extended", f"arena={a}", f"algorithm={g}",
@@ -832,24 +829,20 @@ def test_the_fast_composition_of_a_grid_equals_hydras():
             for e in (1000, 5000) for d in ("euclidean", "lattice") for s in (0, 7)]
     jobs.append(["arena=map1", "algorithm=mopso", "algorithm.w=0.25", "seed=1"])
     jobs.append(["arena=map1", "algorithm=mopso", "algorithm.w=0.75", "seed=2"])
-    GlobalHydra.instance().clear()
-    try:
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            fast = pv.Composer(lambda job: pv._compose(job, "config", job))
-            for job in jobs:
-                full = pv._compose(job, "config", job)
-                quick = fast(job)
-                assert plain_config(quick) == plain_config(full), job
-                for key in ("sweep.subdir", "overrides.task", "runtime.choices"):
-                    assert OmegaConf.select(quick.hydra, key) == OmegaConf.select(
-                        full.hydra, key), (key, job)
-            assert len(fast.first) == 5  # 2 arenas x 2 algorithms, and mopso: Hydra once each
-            # a value the schema refuses is left to Hydra, whose message names it
-            with pytest.raises(UsageError, match="budget.evaluations"):
-                fast(["+experiment=extended", "arena=map1", "algorithm=nsga2",
-                      "budget.evaluations=many", "planner.distance=euclidean", "seed=0"])
-    finally:
-        GlobalHydra.instance().clear()
+    with hydra_conf():
+        fast = pv.Composer(lambda job: pv._compose(job, "config", job))
+        for job in jobs:
+            full = pv._compose(job, "config", job)
+            quick = fast(job)
+            assert plain_config(quick) == plain_config(full), job
+            for key in ("sweep.subdir", "overrides.task", "runtime.choices"):
+                assert OmegaConf.select(quick.hydra, key) == OmegaConf.select(
+                    full.hydra, key), (key, job)
+        assert len(fast.first) == 5  # 2 arenas x 2 algorithms, and mopso: Hydra once each
+        # a value the schema refuses is left to Hydra, whose message names it
+        with pytest.raises(UsageError, match="budget.evaluations"):
+            fast(["+experiment=extended", "arena=map1", "algorithm=nsga2",
+                  "budget.evaluations=many", "planner.distance=euclidean", "seed=0"])
 
 
 def test_a_big_sweep_says_it_validates_before_its_first_run(tmp_path, capsys):

@@ -24,7 +24,6 @@ from experiments.rundir.reading import read_summary
 TINY = ["arena=map1", "algorithm=nsga2", "budget.evaluations=300", "algorithm.pop_size=20",
         "planner.max_steps=2", "output.recording=false"]
 SEEDS = ["seed=0..1"]
-HAVE_REPORT = importlib.util.find_spec("experiments.report") is not None
 HAVE_RAY = importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None \
     and importlib.util.find_spec("ray") is not None
 
@@ -58,9 +57,8 @@ def _assert_same_runs(sweep: Path, reference: Path) -> None:
                 f"{run}/{name}"
         assert read_summary(sweep / run)["config_hash"] == read_summary(
             reference / run)["config_hash"]
-    if HAVE_REPORT:
-        assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
-        assert (sweep / "runs.csv").read_text().count("\n") == 1 + len(runs)
+    assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
+    assert (sweep / "runs.csv").read_text().count("\n") == 1 + len(runs)
 
 
 # ----------------------------------------------------------------------------- launching

@@ -237,22 +237,14 @@ def test_resampling_inside_the_planner_stays_in_the_budget():
 
 
 @pytest.mark.parametrize("level", ["low", "high"])
-def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_path, level):
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from experiments.config.schema import CONF_DIR
+def test_noise_levels_from_the_config_group_run_and_repeat_byte_for_byte(tmp_path, level,
+                                                                        compose_cfg):
     from experiments.run.app import run
     from experiments.rundir.layout import NOISE_COLUMNS
 
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=[f"noise={level}", "budget.evaluations=400",
-                                           "algorithm.pop_size=20", "planner.max_steps=4",
-                                           "output.recording=false",
-                                           "noise.resample_evaluations=100"],
-                      return_hydra_config=True)
-    GlobalHydra.instance().clear()
+    cfg = compose_cfg(f"noise={level}", "budget.evaluations=400", "algorithm.pop_size=20",
+                      "planner.max_steps=4", "output.recording=false",
+                      "noise.resample_evaluations=100")
     choices = dict(cfg.hydra.runtime.choices)
     a = run(cfg, output_dir=tmp_path / "a", choices=choices)
     run(cfg, output_dir=tmp_path / "b", choices=choices)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
 import os
 import subprocess
@@ -11,26 +10,18 @@ import sys
 from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
-from hydra.core.global_hydra import GlobalHydra
 
 from boxpush.errors import InputError
-from experiments.config.schema import CONF_DIR
+from conftest import compose_config
 from experiments.run.app import run
 from experiments.rundir.layout import STEPS_COLUMNS, SUMMARY_KEYS
 from experiments.rundir.reading import read_summary
 
 TINY = ["budget.evaluations=300", "algorithm.pop_size=20", "planner.max_steps=3"]
-HAVE_RECORDING = importlib.util.find_spec("experiments.viz.recording") is not None
-HAVE_REPORT = importlib.util.find_spec("experiments.report") is not None
 
 
 def _cfg(*overrides: str):
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=list(overrides), return_hydra_config=True)
-    GlobalHydra.instance().clear()
-    return cfg
+    return compose_config(*overrides)
 
 
 def _run(out: Path, *overrides: str) -> dict:
@@ -91,7 +82,6 @@ def test_other_config_into_the_same_dir_replaces_it(tmp_path):
     assert len((tmp_path / "steps.csv").read_text().splitlines()) == 1 + second["steps"]
 
 
-@pytest.mark.skipif(not HAVE_RECORDING, reason="experiments.viz.recording not written yet")
 def test_recording_is_written(tmp_path):
     _run(tmp_path, "planner.max_steps=1")
     assert (tmp_path / "recording.rrd").stat().st_size > 0
@@ -120,8 +110,7 @@ def test_tiny_multirun_names_dirs_and_skips_on_rerun(tmp_path):
     assert runs == [f"map1_nsga2_seed0{tail}", f"map1_nsga2_seed1{tail}"]
     for r in runs:
         assert read_summary(sweep / r)["status"] in ("reached", "max_steps", "stuck")
-    if HAVE_REPORT:
-        assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
+    assert (sweep / "report.md").is_file() and (sweep / "table3.md").is_file()
 
     # the same config in this process gives the same bytes as the sweep's job
     here = tmp_path / "here"

@@ -554,20 +554,12 @@ def test_front_parent_flips_y_up(chunks):
     assert np.allclose(static(chunks, "/optim")["Transform3D:scale"], [1, -1, 1])
 
 
-def test_the_app_passes_the_summary_and_the_geodesic_cost_map(tmp_path):
-    from hydra import compose, initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra
-
-    from experiments.config.schema import CONF_DIR
+def test_the_app_passes_the_summary_and_the_geodesic_cost_map(tmp_path, compose_cfg):
     from experiments.run.app import run as app_run
 
-    GlobalHydra.instance().clear()
-    with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-        cfg = compose("config", overrides=[
-            "budget.evaluations=100", "algorithm.pop_size=20", "planner.max_steps=1",
-            "algorithm=nsga2", "planner.distance=geodesic", "planner.geodesic_cell_m=0.25"],
-            return_hydra_config=True)
-    GlobalHydra.instance().clear()
+    cfg = compose_cfg("budget.evaluations=100", "algorithm.pop_size=20", "planner.max_steps=1",
+                      "algorithm=nsga2", "planner.distance=geodesic",
+                      "planner.geodesic_cell_m=0.25")
     summary = app_run(cfg, output_dir=tmp_path, choices=dict(cfg.hydra.runtime.choices))
     chunks = RrdReader(tmp_path / "recording.rrd").stream().to_chunks()
     text = static(chunks, "/run/summary")["TextDocument:text"]
