@@ -16,10 +16,8 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 import tempfile
 import time
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -30,12 +28,16 @@ import boxpush.clearance
 import boxpush.geometry
 import boxpush.kinematics
 import boxpush.problem
-from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
+from boxpush import (
+    ModelParams,
+    StepProblem,
+    load_arena,
+    make_distance,
+    plan,
+    reference_sweep,  # the kernel before the compiled kernels
+)
 from boxpush.lattice import LatticeSettings
 from boxpush.mopso import MOPSO
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-import reference_sweep  # noqa: E402  (the kernel before issue 9's speed work)
 
 
 def throughput(problem: StepProblem, batch: int, total: int, rng: np.random.Generator) -> float:

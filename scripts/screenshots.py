@@ -150,7 +150,7 @@ def _headless_shot(rrd: Path, png: Path, at: int | None) -> str | None:
         return None
     except TimeoutError:
         return "the viewer did not save the screenshot within 60 s"
-    except Exception as exc:  # noqa: BLE001 - the viewer crashed, or refused the call
+    except Exception as exc:  # the viewer crashed, or refused the call
         return f"{type(exc).__name__}: {exc}"
     finally:
         if view.end_viewer(proc):  # a Ctrl-C while the viewer was being ended

@@ -14,8 +14,14 @@ import numpy as np
 import pytest
 
 import boxpush.problem as problem_module
-import reference_sweep  # tests/ is on sys.path (pytest's rootdir-relative import)
-from boxpush import ModelParams, StepProblem, arena_from_mapping, load_arena, pose_clearance
+from boxpush import (
+    ModelParams,
+    StepProblem,
+    arena_from_mapping,
+    load_arena,
+    pose_clearance,
+    reference_sweep,  # the frozen kernel the live one is checked against
+)
 from boxpush.clearance import StepSweep
 from boxpush.geometry import point_segment_sq
 from boxpush.kinematics import step_poses

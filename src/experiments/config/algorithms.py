@@ -78,7 +78,7 @@ def algorithm_partial(cfg: Mapping[str, Any]) -> functools.partial:
                          f"must name a pymoo Algorithm class (algorithm={name})")
     try:
         cls = get_class(target)
-    except Exception:  # noqa: BLE001 - Hydra raises several kinds for an unimportable path
+    except Exception:  # Hydra raises several kinds for an unimportable path
         raise InputError("algorithm._target_", Typed(target),
                          "no such class (give its full import path)") from None
     if not (isinstance(cls, type) and issubclass(cls, Algorithm)):

@@ -175,7 +175,7 @@ class FrontQualityCallback(HydraCallback):
         baseline = str(config.report.baseline)  # one key for the run and fronts reports
         try:
             files = write_front_quality(sweep_dir, baseline=baseline)
-        except Exception as exc:  # noqa: BLE001 - the jobs are complete; never fail the sweep
+        except Exception as exc:  # the jobs are complete; never fail the sweep
             log.exception("front quality of %s failed", sweep_dir)
             print(f"error: front quality of {sweep_dir}: {exc}", file=sys.stderr)
             return

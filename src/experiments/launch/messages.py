@@ -34,7 +34,7 @@ def _field_type(object_type: Any, key: Any) -> Any:
         return None
     try:
         return typing.get_type_hints(object_type).get(str(key))
-    except Exception:  # noqa: BLE001 - a schema we cannot introspect: no type word
+    except Exception:  # a schema we cannot introspect: no type word
         return None
 
 
@@ -56,7 +56,7 @@ def _allowed(object_type: Any, parent: Any) -> str:
         return ", ".join(f.name for f in dataclasses.fields(object_type))
     try:
         return ", ".join(str(k) for k in parent.keys())
-    except Exception:  # noqa: BLE001 - only for the message
+    except Exception:  # only for the message
         return "?"
 
 

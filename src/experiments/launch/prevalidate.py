@@ -56,7 +56,7 @@ def _compose(overrides: list[str], config_name: str, typed: Sequence[str]) -> An
 
     try:
         return compose(config_name, overrides=overrides, return_hydra_config=True)
-    except Exception as exc:  # noqa: BLE001 - every composition error becomes one line
+    except Exception as exc:  # every composition error becomes one line
         raise UsageError(error_line(exc, typed)) from None
 
 
@@ -104,7 +104,7 @@ class Composer:
                     cfg.hydra.overrides.task = [ov for ov in job
                                                 if not ov.startswith(("hydra.", "hydra/"))]
                 return cfg
-            except Exception:  # noqa: BLE001, S110 - Hydra's composition says it properly
+            except Exception:  # Hydra's composition says it properly
                 pass
         cfg = self.compose(list(job))
         self.first.setdefault(kind, cfg)
@@ -120,7 +120,7 @@ def _validated(cfg: Any, job: Sequence[str]) -> tuple[str, str]:
         validate(config, choices, overrides=job, arena_file=str(path) if path else None)
     except InputError as exc:
         raise UsageError(exc.line()) from None
-    except Exception as exc:  # noqa: BLE001 - an OmegaConf error (e.g. a missing value)
+    except Exception as exc:  # an OmegaConf error (e.g. a missing value)
         raise UsageError(error_line(exc, job)) from None
     return str(config["arena"]["name"]), str(config["algorithm"]["name"])
 
@@ -215,7 +215,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
     _check_additions(typed)
     try:
         parsed = OverridesParser.create().parse_overrides(overrides)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         raise UsageError(error_line(exc, typed)) from None
     sweeps = [o for o in parsed if o.is_sweep_override()]
     for o in sweeps:
@@ -248,7 +248,7 @@ def prevalidate(overrides: Sequence[str], multirun: bool, config_name: str = "co
                 jobs = sweep_jobs([o for o in overrides
                                    if not o.startswith("hydra.searchpath=")] + extra,
                                   dict(base.hydra.sweeper.params or {}))
-            except Exception as exc:  # noqa: BLE001
+            except Exception as exc:
                 raise UsageError(error_line(exc, typed)) from None
             names: dict[tuple[str, ...], tuple[str, str]] = {}
             composed: dict[tuple[str, ...], Any] = {}

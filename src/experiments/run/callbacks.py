@@ -26,7 +26,7 @@ class ReportCallback(Callback):
 
         try:
             result = write_report(sweep_dir)
-        except Exception as exc:  # noqa: BLE001 - the runs are complete; never fail the sweep
+        except Exception as exc:  # the runs are complete; never fail the sweep
             line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             if not isinstance(exc, ReportError):
                 log.exception("report of %s failed", sweep_dir)

@@ -116,7 +116,7 @@ def numpy_simd() -> str:
 
     try:
         simd = np.show_config(mode="dicts").get("SIMD Extensions", {})
-    except Exception:  # noqa: BLE001 - an old or unusual numpy build: say so, do not fail
+    except Exception:  # an old or unusual numpy build: say so, do not fail
         return "unknown"
     return " ".join([*simd.get("baseline", []), *simd.get("found", [])]) or "none"
 

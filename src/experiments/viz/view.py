@@ -239,7 +239,7 @@ def _pause_quietly(port: int, stop: threading.Event, answered: threading.Event) 
     # a viewer that cannot be paused still shows the file (playing): one line, no traceback
     try:
         paused = viewer_control.place_cursor(port, stop, answered=answered)
-    except Exception as exc:  # noqa: BLE001 - a background nicety must not raise
+    except Exception as exc:  # a background nicety must not raise
         paused, reason = False, f": {type(exc).__name__}: {exc}"
     else:
         reason = f" within {viewer_control.PAUSE_TIMEOUT_S:g} s"

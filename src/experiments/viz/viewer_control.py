@@ -74,7 +74,7 @@ def call_within(fn: Callable[[], T], timeout_s: float) -> T:
     def work() -> None:
         try:
             outcome.append((True, fn()))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller below
+        except BaseException as exc:  # handed to the caller below
             outcome.append((False, exc))
 
     worker = threading.Thread(target=work, daemon=True)

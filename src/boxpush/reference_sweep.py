@@ -1,8 +1,8 @@
-"""The step-sweep kernel as it was before the issue-9 speed work (commit 953adcc), kept only
-as the reference that tests/test_clearance_equivalence.py and benchmarks/evaluate.py compare
-the current kernel with, bit for bit and for speed. Not used by the package. The static
-pose_clearance and the edge selection (_cull), which that work did not change, are the
-package's own."""
+"""A frozen oracle: the step-sweep kernel in plain numpy, as it was before the compiled kernels
+(commit 953adcc). tests/test_clearance_equivalence.py and benchmarks/evaluate.py compare the
+live kernel (boxpush.clearance, boxpush.sweep_kernels) with it, bit for bit and for speed;
+nothing else uses it. The static pose_clearance and the edge selection (_cull), which the
+compiled kernels did not change, are the package's own. Kept as it was: do not edit."""
 
 # ruff: noqa
 from __future__ import annotations
