@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     nsga2, mopso = runs["map2_nsga2_seed0"], runs["map2_mopso_seed0"]
     geo = runs.get("map2_nsga2_seed0_geodesic")
 
-    def bp(run: view.Run) -> object:
+    def bp(run: view.RecordedRun) -> object:
         return blueprint.blueprint(tuple(run.summary["arena_geometry"]["bounds"]),
                                    int(run.summary["evaluations"]), play_state="following")
 

@@ -16,9 +16,7 @@ from experiments.config.schema import DEFAULT_BASELINE
 from experiments.rundir.layout import SUMMARY_METRICS
 from experiments.rundir.runfiles import unwritable
 
-from . import figures as fg
-from . import markdown as mdown
-from . import tables
+from . import figures, markdown, tables
 from .naming import method_key, natural, safe_name, set_labels
 from .runs import read_sweep, runs_frame
 from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
@@ -170,12 +168,12 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
     t3 = tables.table3(sweep, baseline, stats)
     st = tables.steps_table(sweep, baseline)
     combos = tables.combos(sweep, baseline)
-    t3_md = mdown.table3_markdown(t3, keys, baseline)
-    steps_md = mdown.steps_markdown(st, combos, keys)
+    t3_md = markdown.table3_markdown(t3, keys, baseline)
+    steps_md = markdown.steps_markdown(st, combos, keys)
     stats_csv = stats if stats is not None else pd.DataFrame(columns=[*COLUMNS, *keys])
     outputs: list[tuple[str, pd.DataFrame | str]] = [
         ("table3.csv", t3), ("table3.md", t3_md), ("stats.csv", stats_csv),
-        ("stats.md", mdown.stats_markdown(stats, keys, baseline, ranks, note))]
+        ("stats.md", markdown.stats_markdown(stats, keys, baseline, ranks, note))]
     if ranks:
         outputs.append(("ranks.csv", _ranks_table(ranks)))
     outputs += [("steps.csv", st), ("steps.md", steps_md),
@@ -187,26 +185,27 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
         else:
             _write_text(path, content.rstrip("\n") + "\n")
         result.files.append(path)
-    figures: dict[str, list[str]] = {}
+    drawn: dict[str, list[str]] = {}  # figure files by arena ("": the sweep's)
     arenas = sorted({r.arena for r in sweep.runs if r.arena is not None}, key=natural)
     for arena in arenas:
         safe = safe_name(arena)
-        for kind, plot in (("trajectories", fg.plot_trajectories), ("fronts", fg.plot_fronts)):
+        for kind, plot in (("trajectories", figures.plot_trajectories),
+                           ("fronts", figures.plot_fronts)):
             path = root / f"fig_{kind}_{safe}.png"
             if plot(sweep, arena, path, baseline):
-                figures.setdefault(arena, []).append(path.name)
+                drawn.setdefault(arena, []).append(path.name)
                 result.files.append(path)
-        for kind, plot in (("budget", fg.plot_budget), ("noise", fg.plot_noise)):
+        for kind, plot in (("budget", figures.plot_budget), ("noise", figures.plot_noise)):
             path = root / f"fig_{kind}_{safe}.png"
             if plot(frame, keys, arena, path, baseline):
-                figures.setdefault(arena, []).append(path.name)
+                drawn.setdefault(arena, []).append(path.name)
                 result.files.append(path)
     path = root / "fig_cd.png"
-    if fg.plot_cd(ranks, path, baseline):
-        figures.setdefault("", []).append(path.name)
+    if figures.plot_cd(ranks, path, baseline):
+        drawn.setdefault("", []).append(path.name)
         result.files.append(path)
     report = root / "report.md"
-    _write_text(report, mdown.report_markdown(sweep, baseline, t3_md, steps_md, figures,
-                                              partial=partial, stats_note=note))
+    _write_text(report, markdown.report_markdown(sweep, baseline, t3_md, steps_md, drawn,
+                                                 partial=partial, stats_note=note))
     result.files.append(report)
     return result

@@ -61,7 +61,7 @@ MAX_RUNS = 6  # columns side by side; more would not be readable
 
 
 @dataclass(frozen=True)
-class Run:
+class RecordedRun:
     """A complete run directory with a recording."""
 
     name: str
@@ -81,7 +81,7 @@ class Run:
         return int(self.summary.get("seed", -1))
 
 
-def load_run(path: Path) -> Run | None:
+def load_run(path: Path) -> RecordedRun | None:
     """The run in ``path``, or None when it has no recording or no readable summary.json."""
     if not (path / RECORDING).is_file() or not (path / SUMMARY).is_file():
         return None
@@ -89,7 +89,7 @@ def load_run(path: Path) -> Run | None:
         summary = json.loads((path / SUMMARY).read_text())
     except (OSError, ValueError):
         return None
-    return Run(path.name, path, summary) if isinstance(summary, dict) else None
+    return RecordedRun(path.name, path, summary) if isinstance(summary, dict) else None
 
 
 def recording_problem(run_dir: Path) -> str | None:
@@ -124,14 +124,14 @@ def no_display() -> str | None:
     return None
 
 
-def find_runs(sweep: Path) -> list[Run]:
+def find_runs(sweep: Path) -> list[RecordedRun]:
     """The sweep's complete runs with a recording, by name."""
     runs = [load_run(p) for p in sorted(sweep.iterdir()) if p.is_dir()]
     return [r for r in runs if r is not None]
 
 
-def select(runs: Sequence[Run], *, arena: str | None = None, seed: int | None = None,
-           names: Sequence[str] | None = None, source: str | None = None) -> list[Run]:
+def select(runs: Sequence[RecordedRun], *, arena: str | None = None, seed: int | None = None,
+           names: Sequence[str] | None = None, source: str | None = None) -> list[RecordedRun]:
     """The runs to show side by side (see the module docstring); InputError when none fit."""
     if names:
         by_name = {r.name: r for r in runs}
@@ -172,7 +172,7 @@ def _moved(path: str, prefix: str) -> str:
     return f"/{prefix}" if path in ("", "/") else f"/{prefix}/{path.lstrip('/')}"
 
 
-def combined_blueprint(runs: Sequence[Run], play_state: str = "paused") -> Any:
+def combined_blueprint(runs: Sequence[RecordedRun], play_state: str = "paused") -> Any:
     """One column per run: its arena, its front next to its progress plot, its totals."""
     import rerun.blueprint as rrb
 
@@ -190,7 +190,7 @@ def combined_blueprint(runs: Sequence[Run], play_state: str = "paused") -> Any:
                          rrb.SelectionPanel(state="collapsed"))
 
 
-def combine(runs: Sequence[Run], out: Path, *, recording_id: str,
+def combine(runs: Sequence[RecordedRun], out: Path, *, recording_id: str,
             play_state: str = "paused") -> Path:
     """Write the runs' recordings as one recording at ``out`` (entities under /<run>/)."""
     import rerun as rr
@@ -357,7 +357,7 @@ def _port(key: str, value: str) -> int:
     return int(value)
 
 
-def plan_view(args: argparse.Namespace) -> tuple[list[Run], Path | None]:
+def plan_view(args: argparse.Namespace) -> tuple[list[RecordedRun], Path | None]:
     """Check the arguments; the runs to show, or ([], recording) for a single run directory."""
     if not args.dir:
         raise InputError("DIR", Typed(""), "missing: give a run or sweep directory (usage: "
@@ -463,7 +463,7 @@ def _main(argv: Sequence[str]) -> int:
         return show(cmd, control_port=control_port, fallback=viewer_command(target))
 
 
-def _write(runs: Sequence[Run], single: Path | None, save: Path | None, tmp: Path) -> Path:
+def _write(runs: Sequence[RecordedRun], single: Path | None, save: Path | None, tmp: Path) -> Path:
     """The file to show: one run's own recording (copied to ``save``), or the runs combined."""
     if single is not None:
         if save is None:
