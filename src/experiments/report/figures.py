@@ -18,7 +18,7 @@ from boxpush.atomic import atomic_write
 from experiments.rundir.layout import FRONTS
 from experiments.rundir.reading import first_line
 
-from .naming import colours, method_key, method_name, value_key
+from .naming import Names, colours, method_key, method_name, value_key
 from .runtables import read_fronts
 from .stats import ALPHA, Ranks
 from .sweep import Run, Sweep
@@ -46,7 +46,8 @@ def _algorithms(sweep: Sweep, arena: str, baseline: str) -> list[str]:
                   key=lambda a: method_key(a, baseline))
 
 
-def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
+def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str, *,
+                      names: Names = method_name) -> bool:
     """Box-centre paths of the finished runs on one arena (at most MAX_DRAWN per algorithm)
     over its walls and obstacles."""
     from matplotlib.collections import LineCollection, PolyCollection
@@ -117,7 +118,7 @@ def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bo
                     ls="none")
         n_all = sum(r.algorithm == g for r in done)
         handles.append(Line2D([], [], color=colour[g],
-                              label=f"{method_name(g)} ({len(mine)} of {n_all} runs drawn)"))
+                              label=f"{names(g)} ({len(mine)} of {n_all} runs drawn)"))
     ax.plot(*start[:2], marker="s", color="green", ms=8, ls="none")
     ax.plot(*goal, marker="*", color="red", ms=12, ls="none")
     if isinstance(epsilon, (int, float)) and not isinstance(epsilon, bool):
@@ -140,7 +141,8 @@ def plot_trajectories(sweep: Sweep, arena: str, path: Path, baseline: str) -> bo
     return True
 
 
-def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
+def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str, *,
+                names: Names = method_name) -> bool:
     """Fronts of the first step (f1 s on x, f2 J on y) of the finished runs on one arena (at
     most MAX_DRAWN per algorithm; fronts.csv is read only for these)."""
     from matplotlib.figure import Figure
@@ -172,7 +174,7 @@ def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
             ax.plot(c["f1"], c["f2"], marker="*", ms=11, ls="none", color=colour[g],
                     mec="black", mew=0.7)
         handles.append(Line2D([], [], marker=".", color=colour[g],
-                              label=f"{method_name(g)} ({n} runs)"))
+                              label=f"{names(g)} ({n} runs)"))
     handles.append(Line2D([], [], marker="*", ms=11, ls="none", color="white", mec="black",
                           label="chosen solution"))
     ax.set_xlabel("f1: time of the step incl. predicted remainder t3 (s)")
@@ -185,7 +187,7 @@ def plot_fronts(sweep: Sweep, arena: str, path: Path, baseline: str) -> bool:
 
 
 def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
-                baseline: str) -> bool:
+                baseline: str, *, names: Names = method_name) -> bool:
     """Success rate and median total energy against the budget (left) and against the
     median planning CPU seconds per step (right), one line per algorithm (and per value of
     any other group key)."""
@@ -217,7 +219,7 @@ def plot_budget(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
                         gb["planning_cpu_s_per_step"].median()))
         per.sort()
         a = np.array(per, dtype=float)
-        label = method_name(alg) + "".join(f", {k}={v}" for k, v in zip(others, rest,
+        label = names(alg) + "".join(f", {k}={v}" for k, v in zip(others, rest,
                                                                          strict=True))
         kw = {"color": colour[alg], "ls": styles[style_i], "marker": "o", "ms": 4}
         axes[0, 0].plot(a[:, 0], 100 * a[:, 1], label=label, **kw)
@@ -253,7 +255,7 @@ NOISE_LEVEL_KEY = "noise.pose_xy_m"  # the x axis of the noise figure (conf/nois
 
 
 def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
-               baseline: str) -> bool:
+               baseline: str, *, names: Names = method_name) -> bool:
     """Success rate and collision rate against the noise level (``noise.pose_xy_m``; the
     levels of conf/noise/ raise every noise key together), one line per algorithm and per
     value of every other group key that is not a noise key (e.g. resampling)."""
@@ -281,7 +283,7 @@ def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
         per = sorted((float(level), gl["success"].mean(), gl["collided"].mean())
                      for level, gl in g.groupby(NOISE_LEVEL_KEY, sort=False))
         a = np.array(per, dtype=float)
-        label = method_name(alg) + "".join(f", {k}={v}" for k, v in zip(others, rest,
+        label = names(alg) + "".join(f", {k}={v}" for k, v in zip(others, rest,
                                                                          strict=True))
         kw = {"color": colour[alg], "ls": styles[combos.index(tuple(rest)) % len(styles)],
               "marker": "o", "ms": 4}
@@ -301,7 +303,8 @@ def plot_noise(frame: pd.DataFrame, keys: list[str], arena: str, path: Path,
     return lines > 0
 
 
-def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
+def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str, *,
+            names: Names = method_name) -> bool:
     """Critical-difference diagrams, one panel per metric (scikit-posthocs, Nemenyi); a
     metric on which every algorithm has the same mean rank (all ties) gets no panel."""
     import scikit_posthocs as sp
@@ -314,11 +317,11 @@ def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str) -> bool:
     panel = 0.9 + 0.3 * k
     fig = Figure(figsize=(8.0, panel * len(all_ranks)))
     for j, ranks in enumerate(all_ranks):
-        names = {a: method_name(a) for a in ranks.mean_ranks.index}
-        mean = ranks.mean_ranks.rename(index=names)
-        sig = ranks.pairwise.rename(index=names, columns=names)
+        shown = {a: names(a) for a in ranks.mean_ranks.index}
+        mean = ranks.mean_ranks.rename(index=shown)
+        sig = ranks.pairwise.rename(index=shown, columns=shown)
         order = sorted(ranks.mean_ranks.index, key=lambda a: method_key(a, baseline))
-        palette = {names[a]: c for a, c in colours(order).items()}
+        palette = {shown[a]: c for a, c in colours(order).items()}
         top = 1 - j / len(all_ranks)
         ax = fig.add_axes((0.25, top - 0.75 / len(all_ranks), 0.5, 0.45 / len(all_ranks)))
         sp.critical_difference_diagram(mean, sig, ax=ax, alpha=ALPHA, color_palette=palette,

@@ -12,7 +12,7 @@ import pandas as pd
 
 from experiments.rundir.reading import flatten
 
-from .naming import method_name, natural
+from .naming import Names, method_name, natural
 from .stats import ALPHA, SUCCESS, Ranks
 from .sweep import NOT_SET, SWEEP_JOBS, Sweep
 
@@ -48,14 +48,15 @@ def _group_columns(df: pd.DataFrame, keys: list[str]) -> dict[str, Any]:
     return cols
 
 
-def _title(algorithms: list[str]) -> str:
-    return " vs ".join(method_name(a) for a in algorithms) or "no runs"
+def _title(algorithms: list[str], *, names: Names = method_name) -> str:
+    return " vs ".join(names(a) for a in algorithms) or "no runs"
 
 
-def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str) -> str:
+def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
+                    names: Names = method_name) -> str:
     """Table III layout (plus n, success rate, physical totals, CPU s per step, verdicts) and
     the relative differences to the baseline."""
-    base = method_name(baseline)
+    base = names(baseline)
     algorithms = list(dict.fromkeys(t3["algorithm"]))
     view = pd.DataFrame({
         **_group_columns(t3, keys), "Method": t3["method"],
@@ -88,7 +89,7 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str) -> str:
     })
     groups = "per arena" + "".join(f", {k}" for k in keys if k != "arena")
     parts = [
-        f"# Table III: {_title(algorithms)} (this sweep)", "",
+        f"# Table III: {_title(algorithms, names=names)} (this sweep)", "",
         "Mean ± sample standard deviation (ddof = 1; – with a single run) over the runs that "
         "reached the goal; n counts them, runs counts the finished runs (reached, max_steps "
         "or stuck). Incomplete and missing runs are counted in their own columns and are not "
@@ -112,7 +113,7 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str) -> str:
 
 
 def steps_markdown(st: pd.DataFrame, combos: list[tuple[tuple[str, ...], str]],
-                   keys: list[str]) -> str:
+                   keys: list[str], *, names: Names = method_name) -> str:
     """Tables I and II: per group and method, the per-step averages with their counts."""
     parts = ["# Tables I and II: energy and time per step", "",
              "Mean ± sample standard deviation, per step, over the finished runs that have "
@@ -126,7 +127,7 @@ def steps_markdown(st: pd.DataFrame, combos: list[tuple[tuple[str, ...], str]],
     for group, alg in combos:
         where = ", ".join([group[0], *(f"{k}={v}" for k, v in zip(keys[1:], group[1:],
                                                                   strict=True))])
-        parts += [f"## {method_name(alg)}, {where}", ""]
+        parts += [f"## {names(alg)}, {where}", ""]
         sub = st.iloc[index.get((*group, alg), [])]
         if not len(sub):
             parts += ["(no step data: no finished run with a readable steps.csv)", ""]
@@ -167,9 +168,9 @@ def _p(v: float) -> str:
 
 
 def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
-                   ranks: list[Ranks], note: str = "") -> str:
+                   ranks: list[Ranks], note: str = "", *, names: Names = method_name) -> str:
     """stats.md: the tests against the baseline per group, then the rank comparison."""
-    base = method_name(baseline)
+    base = names(baseline)
     p = ["# Statistics: every algorithm against the baseline", "",
          f"Baseline: {base} (`{baseline}`; `report.baseline`, or `python -m experiments report "
          "DIR --baseline NAME`). Per group (the config keys that vary apart from the seed: "
@@ -197,7 +198,7 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
             sub = stats.iloc[rows]
             title = ", ".join(f"{k} = {v}" for k, v in zip(keys, group, strict=True))
             view = pd.DataFrame({
-                "Metric": sub["metric"], "Method": sub["algorithm"].map(method_name),
+                "Metric": sub["metric"], "Method": sub["algorithm"].map(names),
                 "n": sub["n"].astype(str), f"n {base}": sub["n_baseline"].astype(str),
                 "Median": [_num(v) for v in sub["median"]],
                 f"Median {base}": [_num(v) for v in sub["median_baseline"]],
@@ -219,9 +220,9 @@ def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
               "![Critical-difference diagrams](fig_cd.png)", ""]
         for r in ranks:
             view = pd.DataFrame({
-                "Method": [method_name(a) for a in r.mean_ranks.index],
+                "Method": [names(a) for a in r.mean_ranks.index],
                 "Mean rank": [f"{v:.3f}" for v in r.mean_ranks],
-                **{f"p vs {method_name(b)}": [_p(r.pairwise.loc[a, b]) if a != b else "—"
+                **{f"p vs {names(b)}": [_p(r.pairwise.loc[a, b]) if a != b else "—"
                                               for a in r.mean_ranks.index]
                    for b in r.mean_ranks.index}})
             p += [f"### {r.metric}: {r.blocks} blocks, Friedman chi2 = {_num(r.statistic)}, "
@@ -314,7 +315,7 @@ def expected_runs_lines(sweep: Sweep) -> list[str]:
 
 def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
                     figures: dict[str, list[str]], *, partial: bool = False,
-                    stats_note: str = "") -> str:
+                    stats_note: str = "", names: Names = method_name) -> str:
     root, runs, warnings = sweep.root, sweep.runs, sweep.warnings
     summaries = [r.summary for r in runs if r.finished and r.summary is not None]
     finished = [r for r in runs if r.finished]
@@ -349,8 +350,8 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
         "the figures below.", "",
         "## Configuration", "",
         f"- Arenas: {', '.join(arenas) or 'none'}",
-        f"- Algorithms: {', '.join(f'{method_name(g)} (`{g}`)' for g in algorithms) or 'none'}",
-        f"- Baseline of the statistics: {method_name(baseline)} (`{baseline}`)",
+        f"- Algorithms: {', '.join(f'{names(g)} (`{g}`)' for g in algorithms) or 'none'}",
+        f"- Baseline of the statistics: {names(baseline)} (`{baseline}`)",
         f"- Group keys (config keys that vary apart from the seed): "
         f"{', '.join(f'`{k}`' for k in sweep.group_keys)}",
         f"- Seeds: {_seeds(seeds)}",
@@ -371,7 +372,7 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
         keys = sweep.extra_keys()
         p.append(md(pd.DataFrame(
             [(r.name or "—", r.arena or "?", *(r.group.get(k, "?") for k in keys),
-              method_name(r.algorithm) if r.algorithm else "?",
+              names(r.algorithm) if r.algorithm else "?",
               "?" if r.seed is None else str(r.seed), r.status,
               r.problem or (r.summary or {}).get("message", "")) for r in bad[:MAX_LISTED]],
             columns=["Run directory", "World map", *keys, "Method", "Seed", "Status",

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 from experiments.config.schema import DEFAULT_BASELINE
@@ -14,19 +16,21 @@ METHOD_NAMES: dict[str, str] = {"nsga2": "NSGA-II", "mopso": "MOPSO"}
 COLOURS: tuple[str, ...] = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple",
                             "tab:brown", "tab:pink", "tab:olive", "tab:cyan", "tab:gray")
 
-_LABELS: dict[str, str] = {}  # algorithm.label of the runs read (set by the reader)
-
-
-def set_labels(labels: dict[str, str]) -> None:
-    """Display labels found in the runs' configs (``algorithm.label``), by algorithm name."""
-    _LABELS.clear()
-    _LABELS.update(labels)
-
-
 def method_name(algorithm: str) -> str:
-    """Display name of an algorithm: its config label, mopso -> MOPSO, nsga2 -> NSGA-II, else
-    upper-cased."""
-    return _LABELS.get(algorithm) or METHOD_NAMES.get(algorithm, algorithm.upper())
+    """Display name of an algorithm without a config label: mopso -> MOPSO, nsga2 -> NSGA-II,
+    else upper-cased."""
+    return METHOD_NAMES.get(algorithm, algorithm.upper())
+
+
+@dataclass(frozen=True)
+class MethodNames:
+    """Display names of a sweep's algorithms: the runs' ``algorithm.label``, else method_name.
+    Called like method_name; one is built per report (write_report) and handed down."""
+
+    labels: Mapping[str, str] = field(default_factory=dict)
+
+    def __call__(self, algorithm: str) -> str:
+        return self.labels.get(algorithm) or method_name(algorithm)
 
 
 def natural(s: str) -> tuple[tuple[int, Any], ...]:
@@ -54,3 +58,6 @@ def safe_name(text: str) -> str:
 
 def colours(algorithms: list[str]) -> dict[str, str]:
     return {g: COLOURS[i % len(COLOURS)] for i, g in enumerate(algorithms)}
+
+
+Names = Callable[[str], str]  # algorithm -> display name (a MethodNames, or method_name)

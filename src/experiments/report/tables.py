@@ -11,7 +11,7 @@ import pandas as pd
 
 from experiments.rundir.reading import flatten
 
-from .naming import method_key, method_name, natural, value_key
+from .naming import Names, method_key, method_name, natural, value_key
 from .sweep import Run, Sweep
 
 # Table III columns: (column stem, summary.json key, scale)
@@ -47,7 +47,8 @@ def by_combo(sweep: Sweep) -> dict[tuple[tuple[str, ...], str | None], list[Run]
     return out
 
 
-def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None) -> pd.DataFrame:
+def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None, *,
+           names: Names = method_name) -> pd.DataFrame:
     """Per group and algorithm: counts, success rate, mean and sample std of the totals over
     the runs that reached the goal, the relative difference to the baseline, planning CPU
     seconds per step, and the verdicts of the U test against the baseline."""
@@ -70,7 +71,7 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None) -> pd
         ok = [r.summary for r in done if r.reached and r.summary is not None]
         row: dict[str, Any] = dict(zip(keys, group, strict=True))
         row.update({
-            "algorithm": alg, "method": method_name(alg),
+            "algorithm": alg, "method": names(alg),
             "runs": len(done), "reached": len(ok),
             "success_rate": len(ok) / len(done) if done else math.nan,
             "incomplete": sum(r.status == "incomplete" for r in mine),
@@ -115,7 +116,7 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None) -> pd
               + extra]
 
 
-def steps_table(sweep: Sweep, baseline: str) -> pd.DataFrame:
+def steps_table(sweep: Sweep, baseline: str, *, names: Names = method_name) -> pd.DataFrame:
     """Per group, algorithm and step: mean and std of chosen f2 (J), f1 (s) and the physical
     energy e1+e2 and time t1+t2, over the finished runs that have that step (count n)."""
     keys = sweep.group_keys
@@ -139,14 +140,14 @@ def steps_table(sweep: Sweep, baseline: str) -> pd.DataFrame:
     out.columns = [f"{v}_{s}" for v, s in out.columns]
     out["n"] = g.size()
     out = out.reset_index()
-    out["method"] = out["algorithm"].map(method_name)
+    out["method"] = out["algorithm"].map(names)
     order = sorted(range(len(out)), key=lambda i: (
         group_sort_key(tuple(out[k].iat[i] for k in keys)),
         method_key(out["algorithm"].iat[i], baseline), int(out["step"].iat[i])))
     return out.iloc[order][cols].reset_index(drop=True)
 
 
-def runs_table(sweep: Sweep) -> pd.DataFrame:
+def runs_table(sweep: Sweep, *, names: Names = method_name) -> pd.DataFrame:
     """One row per run: identity, status, the summary flattened (model.*, versions.*), and
     arena_geometry and config JSON-encoded."""
     lead = ["run_dir", "arena", "algorithm", "method", "seed", "status", "problem", "message",
@@ -159,7 +160,7 @@ def runs_table(sweep: Sweep) -> pd.DataFrame:
     memo: dict[str, tuple[Any, dict[str, Any]]] = {}
     for r in sweep.runs:
         row: dict[str, Any] = {"run_dir": r.name, "arena": r.arena, "algorithm": r.algorithm,
-                               "method": method_name(r.algorithm) if r.algorithm else None,
+                               "method": names(r.algorithm) if r.algorithm else None,
                                "seed": r.seed, "status": r.status, "problem": r.problem}
         for key, value in (r.summary or {}).items():
             if key in ("arena", "algorithm", "seed", "status"):

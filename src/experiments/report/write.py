@@ -17,7 +17,7 @@ from experiments.rundir.layout import SUMMARY_METRICS
 from experiments.rundir.runfiles import unwritable
 
 from . import figures, markdown, tables
-from .naming import method_key, natural, safe_name, set_labels
+from .naming import MethodNames, method_key, natural, safe_name
 from .runs import read_sweep, runs_frame
 from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
 from .sweep import ReportError, Sweep
@@ -157,7 +157,7 @@ def write_report(sweep_dir: str | os.PathLike[str], *, partial: bool = False,
 
 
 def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) -> ReportResult:
-    set_labels(_labels(sweep))
+    names = MethodNames(_labels(sweep))
     baseline, note = resolve_baseline(sweep, baseline)
     if note:
         sweep.warnings.append(note)
@@ -165,19 +165,20 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
     keys = sweep.group_keys
     frame = runs_frame(sweep)
     stats, ranks, note = statistics(sweep, frame, baseline, note)
-    t3 = tables.table3(sweep, baseline, stats)
-    st = tables.steps_table(sweep, baseline)
+    t3 = tables.table3(sweep, baseline, stats, names=names)
+    st = tables.steps_table(sweep, baseline, names=names)
     combos = tables.combos(sweep, baseline)
-    t3_md = markdown.table3_markdown(t3, keys, baseline)
-    steps_md = markdown.steps_markdown(st, combos, keys)
+    t3_md = markdown.table3_markdown(t3, keys, baseline, names=names)
+    steps_md = markdown.steps_markdown(st, combos, keys, names=names)
     stats_csv = stats if stats is not None else pd.DataFrame(columns=[*COLUMNS, *keys])
     outputs: list[tuple[str, pd.DataFrame | str]] = [
         ("table3.csv", t3), ("table3.md", t3_md), ("stats.csv", stats_csv),
-        ("stats.md", markdown.stats_markdown(stats, keys, baseline, ranks, note))]
+        ("stats.md", markdown.stats_markdown(stats, keys, baseline, ranks, note,
+                                              names=names))]
     if ranks:
         outputs.append(("ranks.csv", _ranks_table(ranks)))
     outputs += [("steps.csv", st), ("steps.md", steps_md),
-                ("runs.csv", tables.runs_table(sweep))]
+                ("runs.csv", tables.runs_table(sweep, names=names))]
     for name, content in outputs:
         path = root / name
         if isinstance(content, pd.DataFrame):
@@ -192,20 +193,21 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
         for kind, plot in (("trajectories", figures.plot_trajectories),
                            ("fronts", figures.plot_fronts)):
             path = root / f"fig_{kind}_{safe}.png"
-            if plot(sweep, arena, path, baseline):
+            if plot(sweep, arena, path, baseline, names=names):
                 drawn.setdefault(arena, []).append(path.name)
                 result.files.append(path)
         for kind, plot in (("budget", figures.plot_budget), ("noise", figures.plot_noise)):
             path = root / f"fig_{kind}_{safe}.png"
-            if plot(frame, keys, arena, path, baseline):
+            if plot(frame, keys, arena, path, baseline, names=names):
                 drawn.setdefault(arena, []).append(path.name)
                 result.files.append(path)
     path = root / "fig_cd.png"
-    if figures.plot_cd(ranks, path, baseline):
+    if figures.plot_cd(ranks, path, baseline, names=names):
         drawn.setdefault("", []).append(path.name)
         result.files.append(path)
     report = root / "report.md"
     _write_text(report, markdown.report_markdown(sweep, baseline, t3_md, steps_md, drawn,
-                                                 partial=partial, stats_note=note))
+                                                 partial=partial, stats_note=note,
+                                                 names=names))
     result.files.append(report)
     return result
