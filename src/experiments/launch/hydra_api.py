@@ -22,7 +22,7 @@ PRIVATE = {"get_args_parser": "hydra._internal.utils",
            "BasicSweeper": "hydra._internal.core_plugins.basic_sweeper"}
 
 # the parsed arguments the commands read (a test checks that Hydra's parser has them all)
-PARSER_FLAGS = ("help", "hydra_help", "version", "overrides", "cfg", "run", "multirun",
+PARSER_FLAGS = ("help", "hydra_help", "overrides", "cfg", "run", "multirun",
                 "shell_completion", "config_path", "config_name", "config_dir",
                 "experimental_rerun", "info")
 
