@@ -36,6 +36,7 @@ MIN_TURN_RAD = 0.01
 HEAT_MAX_NODES = 240
 
 _GREY = (120, 120, 120)
+_SCALE = (225, 225, 225)  # the tick labels' text: rerun draws it in the point's colour on grey
 _OBSTACLE = (190, 80, 55)
 _GOAL = (30, 170, 70)
 _BOX = (70, 130, 240)
@@ -126,7 +127,7 @@ def log_arena(rec: rr.RecordingStream, arena: boxpush.Arena,
     off = 0.03 * max(xmax - xmin, ymax - ymin)
     ticks = [(x, ymin - off) for x in xs] + [(xmin - off, y) for y in ys]
     rec.log("world/scale", rr.Points3D(
-        _z(np.array(ticks, dtype=float), _Z_SCENE), radii=0.02, colors=_GREY,
+        _z(np.array(ticks, dtype=float), _Z_SCENE), radii=0.02, colors=_SCALE,
         labels=[f"x={x:g}" for x in xs] + [f"y={y:g}" for y in ys], show_labels=True),
         static=True)
 
