@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 
@@ -41,6 +42,38 @@ class InputError(ValueError):
 
     def __reduce__(self) -> tuple[Any, ...]:  # picklable across launcher processes
         return (type(self), (self.key, self.value, self.rule, self.source))
+
+
+class ArgumentError(InputError):
+    """An argument of a boxpush function or class breaks a rule, named in the core's terms.
+
+    ``name`` is the parameter (or settings field) as the checking code calls it (``w``,
+    ``reevaluate``, ``cell_m``), ``value`` and ``rule`` as for InputError: ``str(err)`` is
+    ``name=value: rule``. When ``refs`` names other parameters, ``rule`` is a ``str.format``
+    template with one ``{ref}`` field per name. A caller that knows under which names its
+    user gave those values (config keys) says it with ``renamed``: nothing is parsed.
+    """
+
+    def __init__(self, name: str, value: Any, rule: str, refs: tuple[str, ...] = (),
+                 source: str | None = None) -> None:
+        self.name = name
+        self.refs = tuple(refs)
+        self.template = rule
+        super().__init__(name, value, self._rule(lambda ref: ref), source)
+
+    def _rule(self, key: Callable[[str], str]) -> str:
+        if not self.refs:
+            return self.template
+        return self.template.format_map({ref: key(ref) for ref in self.refs})
+
+    def renamed(self, key: Callable[[str], str],
+                error: type[InputError] = InputError) -> InputError:
+        """The same error under the caller's names: ``key(name)`` for the parameter and for
+        every parameter its rule refers to."""
+        return error(key(self.name), self.value, self._rule(key), self.source)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (self.name, self.value, self.template, self.refs, self.source))
 
 
 def reject_unknown_keys(prefix: str, values: dict[str, Any], known: set[str],
