@@ -92,7 +92,8 @@ def test_every_algorithm_file_builds_its_target_class(cfg_of):
         node = OmegaConf.to_container(cfg_of(f"algorithm={name}").algorithm)
         assert node["name"] == name and node["label"] and node["pop_size"] == 100
         alg = build_algorithm(node)
-        assert type(alg) is get_class(node["_target_"])
+        # isinstance: MOPSO with reevaluate > 0 (mopso_dynamic) builds its subclass DynamicMOPSO
+        assert isinstance(alg, get_class(node["_target_"]))
         assert alg.pop_size == 100
 
 

@@ -15,9 +15,10 @@ from pymoo.indicators.igd_plus import IGDPlus
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
-from boxpush.errors import InputError
+from boxpush.errors import ArgumentError
 from boxpush.mopso import (
     MOPSO,
+    DynamicMOPSO,
     max_evals_from_termination,
     reevaluation_choice,
     running_mean,
@@ -94,8 +95,11 @@ def test_off_is_exactly_the_plain_mopso(problem):
 
     plain, off = run(), run(reevaluate=0)
     assert np.array_equal(plain.F, off.F) and np.array_equal(plain.X, off.X)
-    assert off.algorithm.rep_samples is None  # the dynamic state is never built
+    # reevaluate=0 builds the plain class: the dynamic state is never built
+    assert type(off.algorithm) is type(plain.algorithm) is MOPSO
+    assert not hasattr(off.algorithm, "rep_samples")
     on = run(reevaluate=5)
+    assert isinstance(on.algorithm, DynamicMOPSO)  # what the configs' _target_ MOPSO builds
     assert not np.array_equal(plain.X, on.X)  # and the option does change the run
 
 
@@ -148,10 +152,22 @@ def test_reported_values_are_the_means_of_all_samples_of_objectives_and_constrai
     (True, "must be an integer in [0, archive_size=100]"),
 ])
 def test_bad_reevaluate_is_a_typed_error(value, rule):
-    with pytest.raises(InputError) as info:
+    with pytest.raises(ArgumentError) as info:
         MOPSO(reevaluate=value)
-    assert (info.value.key, info.value.value, info.value.rule) == (
-        "algorithm.reevaluate", value, rule)
+    assert (info.value.name, info.value.value, info.value.rule) == ("reevaluate", value, rule)
+
+
+def test_mopso_builds_the_dynamic_subclass_for_a_positive_reevaluate_only():
+    import inspect
+
+    assert type(MOPSO(30, 30, 10, 0.4, 0.5, "bound", -1.0, 100, 10.0, "coello", None,
+                      "coello", None, 20.0, None, 0.15, 4)) is DynamicMOPSO  # positional too
+    assert type(MOPSO(reevaluate=0)) is MOPSO
+    # the class's signature is its constructor's (experiments.algorithms checks keys by it)
+    assert inspect.signature(MOPSO) == inspect.signature(DynamicMOPSO)
+    assert "reevaluate" in inspect.signature(MOPSO).parameters
+    with pytest.raises(ArgumentError, match=r"reevaluate=0: must be an integer in \[1, "):
+        DynamicMOPSO(reevaluate=0)
 
 
 @pytest.mark.parametrize("value, line", [

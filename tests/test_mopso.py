@@ -16,7 +16,7 @@ from pymoo.termination import get_termination
 from pymoo.termination.collection import TerminationCollection
 
 from boxpush import mopso as M
-from boxpush.mopso import MOPSO
+from boxpush.mopso import MOPSO, pymoo_private
 
 TUNED = dict(velocity="smpso", w=0.1, mutation="polynomial", boundary_velocity=0.0)
 
@@ -384,7 +384,7 @@ class TestPymooIntegration:
         def private(*args, **kwargs):
             raise AssertionError("the fallback built Individuals from pymoo's private layout")
 
-        monkeypatch.setattr(M, "_new_population", private)
+        monkeypatch.setattr(pymoo_private, "new_population", private)
         slow = minimize(p, MOPSO(pop_size=30, evaluator=Evaluator()), ("n_gen", 20), seed=7)
         np.testing.assert_array_equal(fast.F, slow.F)
         np.testing.assert_array_equal(fast.X, slow.X)
@@ -432,20 +432,20 @@ class TestPymooIntegration:
         assert X.mean() == pytest.approx(0.5, abs=0.01)
 
     @pytest.mark.parametrize("kwargs, key, rule", [
-        ({"boundary": "wrap"}, "algorithm.boundary", "must be one of bound, random"),
-        ({"velocity": "fast"}, "algorithm.velocity", "must be one of coello, smpso"),
-        ({"mutation": "gauss"}, "algorithm.mutation", "must be one of coello, polynomial, none"),
-        ({"n_div": 0}, "algorithm.n_div", "must be > 0"),
-        ({"archive_size": -3}, "algorithm.archive_size", "must be > 0"),
-        ({"mutation_rate": True}, "algorithm.mutation_rate", "must be > 0"),
+        ({"boundary": "wrap"}, "boundary", "must be one of bound, random"),
+        ({"velocity": "fast"}, "velocity", "must be one of coello, smpso"),
+        ({"mutation": "gauss"}, "mutation", "must be one of coello, polynomial, none"),
+        ({"n_div": 0}, "n_div", "must be > 0"),
+        ({"archive_size": -3}, "archive_size", "must be > 0"),
+        ({"mutation_rate": True}, "mutation_rate", "must be > 0"),
     ])
     def test_rejects_bad_options_with_typed_errors(self, kwargs, key, rule):
-        from boxpush.errors import InputError
+        from boxpush.errors import ArgumentError
 
-        with pytest.raises(InputError) as info:
+        with pytest.raises(ArgumentError) as info:
             MOPSO(**kwargs)
         (value,) = kwargs.values()
-        assert (info.value.key, info.value.value, info.value.rule) == (key, value, rule)
+        assert (info.value.name, info.value.value, info.value.rule) == (key, value, rule)
         shown = value if isinstance(value, str) else repr(value)  # text echoed as typed
         assert str(info.value) == f"{key}={shown}: {rule}"
 

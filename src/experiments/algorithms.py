@@ -29,7 +29,7 @@ from typing import Any
 
 from pymoo.core.algorithm import Algorithm
 
-from boxpush.errors import InputError, Typed
+from boxpush.errors import ArgumentError, InputError, Typed
 
 # Keys of the algorithm node that are not constructor arguments.
 META_KEYS = ("name", "label")
@@ -117,7 +117,10 @@ def algorithm_factory(cfg: Mapping[str, Any]) -> Callable[[], Algorithm]:
     def factory() -> Algorithm:
         return copy.deepcopy(part)()
 
-    factory()  # the constructor's own argument checks (e.g. MOPSO's) run now
+    try:
+        factory()  # the constructor's own argument checks (e.g. MOPSO's) run now
+    except ArgumentError as exc:  # it names its parameter: the config key is algorithm.<it>
+        raise exc.renamed(lambda name: f"algorithm.{name}") from None
     return factory
 
 

@@ -1,0 +1,67 @@
+"""Coello, Pulido & Lechuga (2004) grid-based MOPSO as a vectorised, seeded pymoo algorithm.
+
+``boxpush.mopso.MOPSO`` is the name every run config and conf/algorithm/mopso*.yaml give as
+``_target_``. The package's parts:
+
+- ``algorithm``: the MOPSO class as the paper describes it;
+- ``dynamic``: DynamicMOPSO, the re-evaluating variant that ``MOPSO(reevaluate > 0)`` builds;
+- ``kernels``: the pure, seeded array kernels (dominance, grid, leaders, truncation, moves,
+  mutations, running means);
+- ``budget``: pymoo terminations read as generation and evaluation limits;
+- ``pymoo_private``: the fast path on pymoo's private Individual layout (ArrayEvaluator),
+  fenced in one module with the version check.
+"""
+
+from .algorithm import MOPSO
+from .budget import max_evals_from_termination, max_iter_from_termination, swarm_generations
+from .dynamic import DynamicMOPSO  # imported here so that MOPSO(reevaluate > 0) can build it
+from .kernels import (
+    coello_mutation,
+    coello_velocity,
+    constrained_dominates,
+    dominance_matrix,
+    grid_cells,
+    hypercube_fitness,
+    merge_nondominated,
+    mutation_probability,
+    nondominated_mask,
+    pbest_replace_mask,
+    polynomial_mutation,
+    reevaluation_choice,
+    repair_bounds,
+    running_mean,
+    select_leaders,
+    smpso_velocity,
+    total_violation,
+    truncate_crowded,
+    update_repository,
+)
+from .pymoo_private import ArrayEvaluator
+
+__all__ = [
+    "MOPSO",
+    "ArrayEvaluator",
+    "DynamicMOPSO",
+    "coello_mutation",
+    "coello_velocity",
+    "constrained_dominates",
+    "dominance_matrix",
+    "grid_cells",
+    "hypercube_fitness",
+    "max_evals_from_termination",
+    "max_iter_from_termination",
+    "merge_nondominated",
+    "mutation_probability",
+    "nondominated_mask",
+    "pbest_replace_mask",
+    "polynomial_mutation",
+    "reevaluation_choice",
+    "repair_bounds",
+    "running_mean",
+    "select_leaders",
+    "smpso_velocity",
+    "swarm_generations",
+    "total_violation",
+    "truncate_crowded",
+    "update_repository",
+]

@@ -1,0 +1,359 @@
+"""Coello, Pulido & Lechuga (2004) grid-based MOPSO as a vectorised, seeded pymoo algorithm.
+
+One generation, as in the paper: every particle takes a leader from the repository by
+roulette over its occupied hypercubes, moves (velocity, then the bounds), may mutate, and is
+evaluated; the repository takes in the non-dominated newcomers and is truncated in its most
+crowded hypercubes; each personal best is replaced when the new position dominates it.
+The arithmetic is the kernels' (boxpush.mopso.kernels); this class holds the swarm's state
+and speaks pymoo's ask-and-tell protocol.
+"""
+
+from __future__ import annotations
+
+import inspect
+import numbers
+from typing import Any, ClassVar
+
+import numpy as np
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.util.display.multi import MultiObjectiveOutput
+
+from ..errors import ArgumentError, Typed
+from . import pymoo_private as private
+from .budget import max_iter_from_termination
+from .kernels import (
+    coello_mutation,
+    coello_velocity,
+    mutation_probability,
+    pbest_replace_mask,
+    polynomial_mutation,
+    repair_bounds,
+    select_leaders,
+    smpso_velocity,
+    update_repository,
+)
+
+
+class MOPSO(Algorithm):
+    """Multi-objective PSO of Coello, Pulido & Lechuga (2004) with an adaptive hypercube grid.
+
+    Faithful defaults follow the paper: ``w=0.4``, ``R1, R2 ~ U[0, 1]`` per dimension, leaders
+    by roulette over occupied hypercubes (fitness ``grid_fitness_x / count``), Coello's
+    mutation with rate ``(1 - it / max_it) ** (5 / mutation_rate)``, a repository of
+    non-dominated particles truncated in the most crowded hypercubes, and Deb's constraint
+    rules in every comparison. ``algorithm.opt`` (a pymoo Population, read like any pymoo
+    algorithm's front) is the repository after every generation; ``res.X`` / ``res.F`` are
+    the final one.
+
+    Args:
+        pop_size: Number of particles.
+        archive_size: Maximum repository size.
+        n_div: Grid divisions per objective.
+        w: Inertia weight.
+        mutation_rate: Coello's mutation rate; decay exponent is ``5 / mutation_rate``.
+        boundary: "bound" puts an out-of-bounds variable on the bound and reverses that
+            velocity component (Coello 2004); "random" re-draws it uniformly in the bounds
+            and zeroes that velocity component.
+        boundary_velocity: Factor on the velocity component of a variable put on its bound
+            (``boundary="bound"``); -1 reverses it as in the paper, e.g. -0.001 nearly stops it.
+        max_iter: Generations assumed for the mutation schedule when the termination gives
+            neither ``n_gen`` nor ``n_eval`` (e.g. time-based).
+        grid_fitness_x: Numerator x of the hypercube fitness x / count.
+        velocity: "coello" (paper) or "smpso" (constriction of Nebro et al. 2009, with r1, r2
+            ~ U[0, 1] and c1, c2 ~ U[1.5, 2.5] per particle and a velocity limit of
+            ``velocity_limit`` * range).
+        velocity_limit: Per-dimension |V| limit as a fraction of (xu - xl); None means no
+            limit for "coello" and 0.5 for "smpso".
+        mutation: "coello" (paper), "polynomial" (Deb's polynomial mutation, probability
+            ``pm_prob`` per variable, default 1 / n_var, applied to a particle with the
+            probability ``pm_fraction``) or "none".
+        mutation_exponent: Overrides Coello's decay exponent ``5 / mutation_rate``.
+        pm_eta: Distribution index of the polynomial mutation.
+        pm_prob: Per-variable probability of the polynomial mutation (None -> 1 / n_var).
+        pm_fraction: Fraction of particles the polynomial mutation is applied to.
+        reevaluate: Noise handling, off (0) by default. ``MOPSO(..., reevaluate=r)`` with
+            r > 0 builds the dynamic MOPSO (boxpush.mopso.dynamic.DynamicMOPSO, which
+            re-evaluates up to r repository members every generation and keeps their
+            means); with 0 the algorithm is exactly the plain MOPSO.
+        evaluator: pymoo's Evaluator; by default the ArrayEvaluator, the fast path on
+            pymoo's private Individual layout (boxpush.mopso.pymoo_private). Any other
+            evaluator uses only pymoo's public interface and gives identical results.
+
+    A bad argument raises ``boxpush.errors.ArgumentError`` naming the parameter (``name``).
+    """
+
+    # the subclass MOPSO(reevaluate > 0) builds: DynamicMOPSO registers itself when it is
+    # defined (boxpush.mopso imports it), so that this module need not import it
+    _reevaluating: ClassVar[type[MOPSO] | None] = None
+
+    def __init_subclass__(cls, reevaluating: bool = False, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if reevaluating:
+            MOPSO._reevaluating = cls
+
+    def __new__(cls, *args: Any, **kwargs: Any) -> MOPSO:
+        # Run configs and conf/algorithm/mopso_dynamic.yaml name `_target_: boxpush.mopso.MOPSO`
+        # with `reevaluate: 20`: so MOPSO(..., reevaluate > 0) returns the dynamic subclass,
+        # and Python runs that subclass's __init__ with the same arguments. A reevaluate that
+        # is not a positive integer builds the plain class, whose __init__ checks it.
+        if cls is MOPSO and _reevaluates(args, kwargs):
+            assert MOPSO._reevaluating is not None, "boxpush.mopso registers DynamicMOPSO"
+            cls = MOPSO._reevaluating
+        return super().__new__(cls)
+
+    def __init__(
+        self,
+        pop_size: int = 100,
+        archive_size: int = 100,
+        n_div: int = 30,
+        w: float = 0.4,
+        mutation_rate: float = 0.5,
+        boundary: str = "bound",
+        boundary_velocity: float = -1.0,
+        max_iter: int = 100,
+        grid_fitness_x: float = 10.0,
+        velocity: str = "coello",
+        velocity_limit: float | None = None,
+        mutation: str = "coello",
+        mutation_exponent: float | None = None,
+        pm_eta: float = 20.0,
+        pm_prob: float | None = None,
+        pm_fraction: float = 0.15,
+        reevaluate: int = 0,
+        output=None,
+        evaluator: Evaluator | None = None,
+        **kwargs,
+    ) -> None:
+        super().__init__(
+            output=MultiObjectiveOutput() if output is None else output,
+            evaluator=private.default_evaluator() if evaluator is None else evaluator,
+            **kwargs,
+        )
+        for name, value, allowed in (
+            ("boundary", boundary, ("bound", "random")),
+            ("velocity", velocity, ("coello", "smpso")),
+            ("mutation", mutation, ("coello", "polynomial", "none")),
+        ):
+            if value not in allowed:
+                shown = Typed(value) if isinstance(value, str) else value  # echo as typed
+                raise ArgumentError(name, shown, f"must be one of {', '.join(allowed)}")
+        for name, value in (
+            ("pop_size", pop_size),
+            ("archive_size", archive_size),
+            ("n_div", n_div),
+            ("mutation_rate", mutation_rate),
+            ("max_iter", max_iter),
+        ):
+            if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
+                raise ArgumentError(name, value, "must be > 0")
+        if isinstance(reevaluate, bool) or not isinstance(reevaluate, numbers.Integral) \
+                or not 0 <= reevaluate <= archive_size:
+            raise ArgumentError("reevaluate", reevaluate,
+                                f"must be an integer in [0, archive_size={int(archive_size)}]")
+        self.pop_size = int(pop_size)
+        self.archive_size = int(archive_size)
+        self.n_div = int(n_div)
+        self.w = float(w)
+        self.mutation_rate = float(mutation_rate)
+        self.boundary = boundary
+        self.boundary_velocity = float(boundary_velocity)
+        self.max_iter = int(max_iter)
+        self.grid_fitness_x = float(grid_fitness_x)
+        self.velocity = velocity
+        self.velocity_limit = velocity_limit
+        self.mutation = mutation
+        self.mutation_exponent = mutation_exponent
+        self.pm_eta = float(pm_eta)
+        self.pm_prob = pm_prob
+        self.pm_fraction = float(pm_fraction)
+        self.reevaluate = int(reevaluate)
+        # swarm state, all plain arrays (n = pop_size, d = n_var, m = n_obj)
+        self.X: np.ndarray | None = None  # (n, d) positions
+        self.V: np.ndarray | None = None  # (n, d) velocities
+        self.pbest_X: np.ndarray | None = None  # (n, d)
+        self.pbest_F: np.ndarray | None = None  # (n, m)
+        self.pbest_CV: np.ndarray | None = None  # (n,)
+        # the leader repository (not `self.archive`, which pymoo's base class owns)
+        self.repository: Population | None = None
+        self.rep_X: np.ndarray | None = None  # (k, d)
+        self.rep_F: np.ndarray | None = None  # (k, m)
+        self.rep_CV: np.ndarray | None = None  # (k,)
+        self.rep_cell: np.ndarray | None = None  # (k,) hypercube ids
+        self.n_max_iter: int = self.max_iter
+        self._proposed: Population | None = None
+        self._proposed_X: np.ndarray | None = None
+        # ArrayEvaluator: the fast path (private Individual layout, pinned pymoo range);
+        # any other evaluator: pymoo's public Population interface only
+        self._fast = isinstance(self.evaluator, private.ArrayEvaluator)
+
+    # ------------------------------------------------------------------ pymoo hooks
+
+    def _setup(self, problem: Problem, **kwargs) -> None:
+        if problem.xl is None or problem.xu is None:
+            raise ValueError("MOPSO needs a problem with finite bounds xl, xu")
+        self.xl = np.asarray(problem.xl, dtype=float) * np.ones(problem.n_var)
+        self.xu = np.asarray(problem.xu, dtype=float) * np.ones(problem.n_var)
+        self._constrained = problem.n_ieq_constr + problem.n_eq_constr > 0
+        derived = self._generations()
+        self.n_max_iter = self.max_iter if derived is None else derived
+        self._exponent = (
+            5.0 / self.mutation_rate if self.mutation_exponent is None else self.mutation_exponent
+        )
+        limit = self.velocity_limit
+        if limit is None and self.velocity == "smpso":
+            limit = 0.5
+        self._vmax = None if limit is None else limit * (self.xu - self.xl)
+
+    def _generations(self) -> int | None:
+        """Generations the termination allows (None: it names no limit): the mutation
+        schedule's max_it."""
+        return max_iter_from_termination(self.termination, self.pop_size)
+
+    def _initialize_infill(self) -> Population:
+        rng = self.random_state
+        n, d = self.pop_size, self.problem.n_var
+        X = self.xl + rng.random((n, d)) * (self.xu - self.xl)
+        self.V = np.zeros((n, d))
+        return self._propose(X)
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        self._start(X, F, CV)
+        self._update_repository(infills, X, F, CV)
+
+    def _start(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
+        """The first swarm (n, d), (n, m), (n,) is its own personal best; no repository yet."""
+        self.X = X
+        self.pbest_X, self.pbest_F, self.pbest_CV = X.copy(), F.copy(), CV.copy()
+        self.repository = Population.empty()
+        self.rep_X = np.empty((0, X.shape[1]))
+        self.rep_F = np.empty((0, F.shape[1]))
+        self.rep_CV = np.empty(0)
+
+    def _infill(self) -> Population:
+        return self._propose(self._move())
+
+    def _move(self) -> np.ndarray:
+        """The swarm's next positions (n, d); updates the velocities."""
+        rng = self.random_state
+        n = len(self.X)
+        leader = self.rep_X[select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)]
+        velocity = coello_velocity if self.velocity == "coello" else smpso_velocity
+        V = velocity(self.V, self.X, self.pbest_X, leader, self.w, rng)
+        if self._vmax is not None:
+            V = np.clip(V, -self._vmax, self._vmax)
+        X, V = repair_bounds(self.X + V, V, self.xl, self.xu, self.boundary,
+                             self.boundary_velocity, rng)
+        X = self._mutate(X, rng)
+        self.V = V
+        return X
+
+    def _advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        self.X = X
+        self._update_repository(infills, X, F, CV)
+        self._update_pbest(X, F, CV)
+
+    def _update_pbest(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
+        replace = pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV, self.random_state)
+        self.pbest_X[replace] = X[replace]
+        self.pbest_F[replace] = F[replace]
+        self.pbest_CV[replace] = CV[replace]
+
+    def _set_optimum(self) -> None:
+        # the repository is the result; it is already non-dominated under Deb's rules
+        self.opt = self.repository
+
+    # ------------------------------------------------------------------ helpers
+
+    def _constraint_arrays(self, pop: Population) -> tuple[np.ndarray, np.ndarray]:
+        """G (n, p) and H (n, q) of an evaluated population; (n, 0) when unconstrained."""
+        n = len(pop)
+        if not self._constrained:
+            return np.zeros((n, 0)), np.zeros((n, 0))
+        if self._fast:
+            G = np.array([ind.G for ind in pop], dtype=float).reshape(n, -1)
+            H = np.array([ind.H for ind in pop], dtype=float).reshape(n, -1)
+        else:
+            G = np.asarray(pop.get("G"), dtype=float).reshape(n, -1)
+            H = np.asarray(pop.get("H"), dtype=float).reshape(n, -1)
+        return G, H
+
+    def _arrays(self, pop: Population) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """X (n, d), F (n, m) and CV (n,) of an evaluated population."""
+        # X is reused when `pop` is the batch this swarm proposed
+        own = pop is self._proposed
+        if not self._fast:  # pymoo's public interface only
+            X = self._proposed_X if own else pop.get("X").astype(float)
+            F = pop.get("F").astype(float)
+            CV = (pop.get("CV").astype(float).reshape(len(pop), -1)[:, 0] if self._constrained
+                  else np.zeros(len(pop)))
+            return X, F, CV
+        # reading the properties directly is ~3x faster than Population.get
+        X = self._proposed_X if own else np.array([ind.X for ind in pop], dtype=float)
+        F = np.array([ind.F for ind in pop], dtype=float)
+        if not self._constrained:  # skip pymoo's lazy per-individual CV: zero by definition
+            CV = np.zeros(len(pop))
+        elif own and private.PLAIN_CV_EPS and not any("CV" in ind.evaluated for ind in pop):
+            # our own individuals share pymoo's default config and the problem gave no CV:
+            # compute pymoo's total violation on the stacked G, H instead of once per
+            # individual, and store it (CV setter) so that readers of `opt` need not
+            CV = private.pymoo_violation(*self._constraint_arrays(pop))
+            for ind, cv in zip(pop, CV[:, None], strict=True):
+                ind.CV = cv
+        else:
+            CV = np.array([ind.CV[0] for ind in pop], dtype=float)
+        return X, F, CV
+
+    def _propose(self, X: np.ndarray) -> Population:
+        pop = private.new_population(X) if self._fast else Population.new("X", X)
+        self._proposed, self._proposed_X = pop, X
+        return self._proposed
+
+    def _update_repository(self, infills: Population, X: np.ndarray, F: np.ndarray,
+                           CV: np.ndarray) -> np.ndarray:
+        """Merge the evaluated infills (n, d), (n, m), (n,) into the repository; returns the
+        rows of [repository; infills] kept (the kernel update_repository's ``keep``)."""
+        keep, cell = update_repository(
+            self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
+        )
+        cand_F = np.concatenate([self.rep_F, F])
+        cand_CV = np.concatenate([self.rep_CV, CV])
+        inds = np.concatenate([np.asarray(self.repository, dtype=object), np.asarray(infills)])
+        self.repository = inds[keep].view(Population)
+        self.rep_X = np.concatenate([self.rep_X, X])[keep]
+        self.rep_F = cand_F[keep]
+        self.rep_CV = cand_CV[keep]
+        self.rep_cell = cell
+        return keep
+
+    def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        if self.mutation == "coello":
+            p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
+            return coello_mutation(X, self.xl, self.xu, p, rng)
+        if self.mutation == "polynomial":
+            prob = 1.0 / X.shape[1] if self.pm_prob is None else self.pm_prob
+            return polynomial_mutation(
+                X, self.xl, self.xu, prob, self.pm_eta, rng, fraction=self.pm_fraction
+            )
+        return X
+
+
+# inspect.signature(MOPSO) (what experiments.algorithms reads to check a config's keys)
+# would otherwise be __new__'s (*args, **kwargs): it is __init__'s
+MOPSO.__signature__ = inspect.Signature(list(inspect.signature(MOPSO.__init__).parameters
+                                             .values())[1:])
+_REEVALUATE_AT = list(MOPSO.__signature__.parameters).index("reevaluate")
+
+
+def _reevaluates(args: tuple[Any, ...], kwargs: dict[str, Any]) -> bool:
+    """Whether MOPSO's arguments ask for re-evaluations (reevaluate a positive integer)."""
+    if "reevaluate" in kwargs:
+        value = kwargs["reevaluate"]
+    else:
+        value = args[_REEVALUATE_AT] if len(args) > _REEVALUATE_AT else 0
+    return (isinstance(value, numbers.Integral) and not isinstance(value, bool)
+            and value > 0)

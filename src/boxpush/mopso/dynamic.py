@@ -1,0 +1,126 @@
+"""The dynamic MOPSO: the paper's MOPSO that re-evaluates its repository under noise.
+
+``MOPSO(..., reevaluate=r)`` with r > 0 builds this class (``_target_: boxpush.mopso.MOPSO``
+with ``reevaluate: 20`` in conf/algorithm/mopso_dynamic.yaml; see MOPSO.__new__). Each
+generation re-evaluates up to r repository members (those with the fewest samples first,
+ties at random), keeps per member the running mean of all its samples of F, G and H (the
+violation is recomputed from the mean G and H), and re-applies non-dominance and the grid
+to the means. The re-evaluations are evaluated in the same batch as the swarm, through the
+evaluator, so they count in ``n_eval`` and a ("n_eval", N) termination is never exceeded: a
+generation re-evaluates fewer when the budget is short, and once less than a swarm is left
+the rest goes to re-evaluations only. ``opt`` holds the means (the member's
+``data["samples"]`` tells how many).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pymoo.core.individual import Individual
+from pymoo.core.population import Population
+
+from ..errors import ArgumentError
+from . import pymoo_private as private
+from .algorithm import MOPSO
+from .budget import max_evals_from_termination, swarm_generations
+from .kernels import grid_cells, nondominated_mask, reevaluation_choice, running_mean
+
+
+class DynamicMOPSO(MOPSO, reevaluating=True):
+    """MOPSO with re-evaluations and running means (module doc); the arguments are MOPSO's,
+    with ``reevaluate`` >= 1."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if self.reevaluate < 1:
+            raise ArgumentError("reevaluate", self.reevaluate,
+                                f"must be an integer in [1, archive_size={self.archive_size}]"
+                                " (0 is the plain MOPSO)")
+        # running means of G (k, p) and H (k, q) and the samples (k,) behind each member
+        self.rep_G: np.ndarray | None = None
+        self.rep_H: np.ndarray | None = None
+        self.rep_samples: np.ndarray | None = None
+        self._budget: int | None = None  # the termination's evaluation budget, if any
+        self._batch: tuple[int, np.ndarray] | None = None  # (swarm rows, re-evaluated rows)
+
+    def _generations(self) -> int | None:
+        # the swarm moves only in the generations whose budget leaves room for it
+        derived = super()._generations()
+        self._budget = max_evals_from_termination(self.termination)
+        if self._budget is not None:
+            moves = swarm_generations(self._budget, self.pop_size, self.reevaluate)
+            derived = moves if derived is None else min(derived, moves)
+        return derived
+
+    def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        self._start(X, F, CV)
+        self.rep_G, self.rep_H = G[:0], H[:0]
+        self.rep_samples = np.zeros(0, dtype=np.int64)
+        self._admit(infills, X, F, CV, G, H)
+
+    def _infill(self) -> Population:
+        """One batch: the moved swarm (if a whole swarm fits the budget) + re-evaluations."""
+        n = self.pop_size
+        left = None if self._budget is None else self._budget - self.evaluator.n_eval
+        move = left is None or left >= n
+        room = self.reevaluate if left is None else left - (n if move else 0)
+        idx = reevaluation_choice(self.rep_samples, min(self.reevaluate, room),
+                                  self.random_state)
+        if not move and len(idx) == 0:  # cannot happen with left > 0; move rather than stall
+            move = True
+        X = self._move() if move else np.empty((0, self.problem.n_var))
+        self._batch = (len(X), idx)
+        return self._propose(np.concatenate([X, self.rep_X[idx]]))
+
+    def _advance(self, infills: Population | None = None, **kwargs) -> None:
+        X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        s, idx = self._batch
+        if len(idx):
+            self._average(idx, F[s:], G[s:], H[s:])
+        if s:
+            self.X = X[:s]
+            self._admit(infills[:s], X[:s], F[:s], CV[:s], G[:s], H[:s])
+            self._update_pbest(X[:s], F[:s], CV[:s])
+
+    def _admit(self, infills: Population, X: np.ndarray, F: np.ndarray, CV: np.ndarray,
+               G: np.ndarray, H: np.ndarray) -> None:
+        """The repository update, with G (n, p), H (n, q): a newcomer's mean is its one
+        sample."""
+        keep = self._update_repository(infills, X, F, CV)
+        self.rep_G = np.concatenate([self.rep_G, G])[keep]
+        self.rep_H = np.concatenate([self.rep_H, H])[keep]
+        self.rep_samples = np.concatenate(
+            [self.rep_samples, np.ones(len(F), dtype=np.int64)])[keep]
+
+    def _average(self, idx: np.ndarray, F: np.ndarray, G: np.ndarray, H: np.ndarray) -> None:
+        """Fold new samples of members idx (r,) into their means; re-filter; rebuild the grid."""
+        count = self.rep_samples[idx]
+        self.rep_F[idx] = running_mean(self.rep_F[idx], count, F)
+        self.rep_G[idx] = running_mean(self.rep_G[idx], count, G)
+        self.rep_H[idx] = running_mean(self.rep_H[idx], count, H)
+        self.rep_samples[idx] = count + 1
+        self.rep_CV[idx] = self._violation(self.rep_G[idx], self.rep_H[idx])
+        rep = np.asarray(self.repository, dtype=object)
+        for i in idx:  # fresh Individuals: an evaluated one never changes (readers cache them)
+            old = rep[i]
+            ind = Individual(X=self.rep_X[i].copy(), F=self.rep_F[i].copy(),
+                             G=self.rep_G[i].copy(), H=self.rep_H[i].copy())
+            ind.CV = np.array([self.rep_CV[i]])
+            ind.evaluated = set(old.evaluated) | {"CV"}
+            ind.data = {**old.data, "samples": int(self.rep_samples[i])}
+            rep[i] = ind
+        keep = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV))
+        self.repository = rep[keep].view(Population)
+        for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
+            setattr(self, name, getattr(self, name)[keep])
+        _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
+
+    def _violation(self, G: np.ndarray, H: np.ndarray) -> np.ndarray:
+        """Total violation (k,) of mean constraint values G (k, p), H (k, q), as pymoo's."""
+        if not self._constrained:
+            return np.zeros(len(G))
+        return private.pymoo_violation(G, H)

@@ -1,0 +1,247 @@
+"""MOPSO's fast path: everything that relies on pymoo's PRIVATE Individual layout, fenced here.
+
+``ArrayEvaluator`` (MOPSO's default evaluator) and ``new_population`` build and fill pymoo
+Individuals by their attribute dicts instead of through ``Population.new``/``set``/``get``,
+which cost more than the box-pushing problem itself at pop_size 100. That layout is not
+pymoo's public interface: it is used only on the pymoo versions it was tested on,
+``TESTED_FROM <= version < TESTED_BELOW`` (pyproject.toml pins the same range; checked in
+``version_tested``, the one version check), and tests/test_pymoo_layout.py fails naming
+what moved (``layout_problems``) when a pymoo release changes it. On any other version MOPSO
+evaluates through pymoo's public ``Evaluator`` (the same results, slower) and says so once.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import inspect
+import re
+import warnings
+
+import numpy as np
+from pymoo.core.evaluator import Evaluator
+from pymoo.core.individual import Individual, calc_cv
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+
+from .kernels import total_violation
+
+TESTED_FROM = (0, 6, 2)  # pyproject.toml: pymoo>=0.6.2,<0.7
+TESTED_BELOW = (0, 7)
+
+
+def _installed_pymoo() -> str:
+    try:
+        return importlib.metadata.version("pymoo")
+    except importlib.metadata.PackageNotFoundError:  # e.g. a source tree on the path
+        import pymoo
+
+        return str(getattr(pymoo, "__version__", "0"))
+
+
+PYMOO_VERSION = _installed_pymoo()
+
+
+def version_tested(version: str) -> bool:
+    """Whether a pymoo version string is in the tested range [TESTED_FROM, TESTED_BELOW)."""
+    match = re.match(r"(\d+)\.(\d+)(?:\.(\d+))?", version)
+    if match is None:
+        return False
+    got = tuple(int(g or 0) for g in match.groups())
+    return TESTED_FROM <= got < TESTED_BELOW
+
+
+FAST = version_tested(PYMOO_VERSION)
+if not FAST:
+    warnings.warn(f"pymoo {PYMOO_VERSION} is outside the range boxpush's MOPSO fast path was "
+                  f"tested on ({'.'.join(map(str, TESTED_FROM))} to below "
+                  f"{'.'.join(map(str, TESTED_BELOW))}): MOPSO evaluates through pymoo's "
+                  "public Evaluator (the same results, slower)", stacklevel=2)
+
+_TEMPLATE = Individual()
+# attributes a fresh Individual holds as empty arrays (so an empty (n, 0) result needs no copy)
+_EMPTY_BY_DEFAULT = {k for k in ("F", "G", "H") if np.size(getattr(_TEMPLATE, k, None)) == 0}
+
+
+def _plain_cv_eps() -> tuple[float, float] | None:
+    """(eps_ieq, eps_eq) of pymoo's default CV config if it is the plain sum form that
+    ``total_violation`` reproduces, else None."""
+    try:
+        cfg = _TEMPLATE.config
+        plain = all(cfg[k]["scale"] is None and cfg[k]["pow"] is None
+                    and cfg[k]["func"] is np.sum for k in ("cv_ieq", "cv_eq"))
+        return (cfg["cv_ieq"]["eps"], cfg["cv_eq"]["eps"]) if plain else None
+    except (AttributeError, KeyError, TypeError):
+        return None
+
+
+PLAIN_CV_EPS = _plain_cv_eps()
+# containers that must be fresh per Individual; the constraint config is shared read-only
+_FRESH = tuple(
+    (k, type(v))
+    for k, v in vars(_TEMPLATE).items()
+    if isinstance(v, dict | set | list) and k != "config"
+)
+
+
+def default_evaluator() -> Evaluator:
+    """MOPSO's default: the ArrayEvaluator on a tested pymoo, else pymoo's own."""
+    return ArrayEvaluator() if FAST else Evaluator()
+
+
+def pymoo_violation(G: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """pymoo's total constraint violation under its default config. G: (n, p), H: (n, q) ->
+    CV (n,): vectorised when that config is the plain sum form, else pymoo's per row."""
+    if PLAIN_CV_EPS is not None:
+        return total_violation(G, H, *PLAIN_CV_EPS)
+    return np.array([calc_cv(G=g, H=h, config=_TEMPLATE.config)
+                     for g, h in zip(G, H, strict=True)])
+
+
+class ArrayEvaluator(Evaluator):
+    """pymoo's Evaluator with the per-individual bookkeeping trimmed (MOPSO's default).
+
+    Same contract (skips evaluated individuals, counts n_eval, calls the problem once on the
+    stacked X, stores F/G/H per individual, marks them evaluated, runs the callback), but
+    assigns the rows directly instead of through Population.set/get, which dominate
+    pymoo's per-generation cost at pop_size 100. Pass ``evaluator=Evaluator()`` to use pymoo's.
+    """
+
+    def eval(
+        self,
+        problem: Problem,
+        pop,
+        skip_already_evaluated: bool | None = None,
+        evaluate_values_of: list | None = None,
+        count_evals: bool = True,
+        **kwargs,
+    ):
+        # pymoo's Evaluator.eval with a set-based "already evaluated" test
+        values = self.evaluate_values_of if evaluate_values_of is None else evaluate_values_of
+        skip = skip_already_evaluated
+        if skip is None:
+            skip = self.skip_already_evaluated
+        single = isinstance(pop, Individual)
+        if single:
+            pop = Population.create(pop)
+        if skip:
+            I = [i for i, ind in enumerate(pop) if not ind.evaluated.issuperset(values)]
+        else:
+            I = list(range(len(pop)))
+        if I:
+            self._eval(problem, pop if len(I) == len(pop) else pop[I], values, **kwargs)
+        if count_evals:
+            self.n_eval += len(I)
+        if self.callback:
+            self.callback(pop)
+        return pop[0] if single else pop
+
+    def _eval(self, problem: Problem, pop: Population, evaluate_values_of: list, **kwargs):
+        X = np.array([ind.X for ind in pop])
+        out = problem.evaluate(
+            X, return_values_of=evaluate_values_of, return_as_dictionary=True, **kwargs
+        )
+        keys = set(out)
+        for key, val in out.items():
+            if val is None:
+                continue
+            val = np.array(val)  # own the data: rows below are views into this small array
+            if val.ndim == 2 and val.shape[1] == 0 and key in _EMPTY_BY_DEFAULT:
+                continue  # e.g. G of an unconstrained problem: a fresh Individual has it already
+            for ind, v in zip(pop, val, strict=True):
+                setattr(ind, key, v)
+        for ind in pop:
+            ind.evaluated.update(keys)
+
+
+def new_population(X: np.ndarray) -> Population:
+    """Same as Population.new("X", X) (fresh Individuals, own copy of each row), ~3x faster.
+
+    Copies the attribute dict of a default Individual instead of running its constructor;
+    containers (data, evaluated) are fresh per individual and the read-only constraint
+    config is shared.
+    """
+    base = _TEMPLATE.__dict__
+    inds = []
+    for x in X:  # building pymoo's per-individual objects is inherently one per row
+        ind = Individual.__new__(Individual)
+        d = ind.__dict__
+        d.update(base)
+        for k, kind in _FRESH:
+            d[k] = kind()
+        d["_X"] = x.copy()
+        inds.append(ind)
+    return Population(inds)
+
+
+# ----------------------------------------------------------------------- the layout's guard
+
+
+class _Probe(Problem):
+    """Two variables, two objectives, one inequality constraint: a fixed, tiny evaluation."""
+
+    def __init__(self) -> None:
+        super().__init__(n_var=2, n_obj=2, n_ieq_constr=1, xl=0.0, xu=1.0)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        out["F"] = np.column_stack([X[:, 0], 1.0 - X[:, 0] * X[:, 1]])
+        out["G"] = X[:, :1] - 0.5
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and a.dtype == b.dtype
+                and np.array_equal(a, b))
+    return type(a) is type(b) and a == b
+
+
+def _differences(what: str, fast: Population, public: Population) -> list[str]:
+    """The attributes of the first individuals of two populations that differ."""
+    a, b = vars(fast[0]), vars(public[0])
+    out = []
+    if set(b) - set(a):
+        out.append(f"{what}: pymoo's Individual has attribute(s) {sorted(set(b) - set(a))} "
+                   "that the fast path does not set")
+    if set(a) - set(b):
+        out.append(f"{what}: the fast path sets attribute(s) {sorted(set(a) - set(b))} that "
+                   "pymoo's Individual no longer has")
+    out += [f"{what}: Individual.{k} is {a[k]!r} on the fast path, {b[k]!r} through pymoo"
+            for k in sorted(set(a) & set(b)) if not _same(a[k], b[k])]
+    return out
+
+
+def layout_problems() -> list[str]:
+    """What of pymoo's private layout the fast path relies on has moved; empty if nothing.
+
+    Compares new Individuals, and Individuals after one evaluation, built by the fast path
+    and by pymoo's public ``Population.new`` and ``Evaluator``, attribute by attribute, and
+    checks the parts of pymoo's classes that ArrayEvaluator and MOPSO read.
+    """
+    problems = []
+    X = np.array([[0.25, 0.5], [0.75, 1.0]])
+    try:
+        fast, public = new_population(X), Population.new("X", X)
+        problems += _differences("a new individual", fast, public)
+        if np.shares_memory(fast[0].X, X) or fast[0].evaluated is fast[1].evaluated \
+                or fast[0].data is fast[1].data:
+            problems.append("new_population: Individuals share X, evaluated or data")
+        ArrayEvaluator().eval(_Probe(), fast)
+        Evaluator().eval(_Probe(), public)
+        problems += _differences("after an evaluation", fast, public)
+    except Exception as exc:  # any failure is a moved layout: name it, do not hide it
+        problems.append(f"comparing the fast path with pymoo's public interface failed on "
+                        f"pymoo {PYMOO_VERSION}: {exc!r}")
+    ours = list(inspect.signature(ArrayEvaluator.eval).parameters)
+    theirs = list(inspect.signature(Evaluator.eval).parameters)
+    if ours != theirs:
+        problems.append(f"pymoo.core.evaluator.Evaluator.eval's parameters are {theirs}, "
+                        f"ArrayEvaluator.eval overrides it with {ours}")
+    missing = [a for a in ("evaluate_values_of", "skip_already_evaluated", "callback", "n_eval")
+               if not hasattr(Evaluator(), a)]
+    if missing:
+        problems.append(f"pymoo.core.evaluator.Evaluator has no attribute(s) {missing}")
+    if not issubclass(Population, np.ndarray):
+        problems.append("pymoo.core.population.Population is no longer a numpy object array")
+    if PLAIN_CV_EPS is None:
+        problems.append("pymoo's default constraint-violation config is not the plain sum "
+                        "form (Individual().config's cv_ieq, cv_eq: scale, eps, pow, func)")
+    return problems
