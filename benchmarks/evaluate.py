@@ -31,7 +31,7 @@ import boxpush.geometry
 import boxpush.kinematics
 import boxpush.problem
 from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
-from boxpush.lattice import LatticeSettings
+from boxpush.distances import LatticeSettings
 from boxpush.mopso import MOPSO
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))

@@ -19,7 +19,7 @@ import time
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
 from boxpush import ModelParams, load_arena, plan
-from boxpush.lattice import LatticeSettings, lattice_size_check, load_or_build
+from boxpush.distances.lattice import LatticeSettings, lattice_size_check, load_or_build
 from boxpush.mopso import MOPSO
 
 

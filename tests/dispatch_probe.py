@@ -51,7 +51,7 @@ def _numpy_ops() -> dict[str, str]:
 
 def _model() -> dict[str, str]:
     from boxpush import StepProblem, load_arena, make_distance, plan
-    from boxpush.lattice import LatticeSettings
+    from boxpush.distances import LatticeSettings
     from boxpush.noise import NoiseParams, NoisyStepProblem, noise_rng
     from boxpush.params import ModelParams
     from experiments.algorithms import algorithm_config, algorithm_factory

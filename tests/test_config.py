@@ -11,7 +11,7 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
 import boxpush
-import boxpush.lattice
+import boxpush.distances
 from boxpush.errors import InputError
 from boxpush.mopso import MOPSO
 from experiments.algorithms import META_KEYS, build_algorithm
@@ -57,7 +57,7 @@ def test_planner_node_defaults_equal_plan_defaults(cfg_of):
     assert planner == {k: sig[k].default for k in planner}
     assert sig["lattice"].default is None
     assert lattice == {f"lattice_{k}": v for k, v in
-                       dataclasses.asdict(boxpush.lattice.LatticeSettings()).items()}
+                       dataclasses.asdict(boxpush.distances.LatticeSettings()).items()}
 
 
 def test_mopso_node_defaults_equal_the_constructor_defaults(cfg_of):

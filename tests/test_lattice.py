@@ -9,9 +9,7 @@ import shapely
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
 from boxpush import ModelParams, arena_from_mapping, load_arena, plan
-from boxpush.errors import CacheNotWritten, InputError
-from boxpush.kinematics import body_points, to_world
-from boxpush.lattice import (
+from boxpush.distances.lattice import (
     LatticeDistance,
     LatticeSettings,
     build_cost_to_go,
@@ -19,6 +17,8 @@ from boxpush.lattice import (
     lattice_size_check,
     load_or_build,
 )
+from boxpush.errors import ArgumentError, CacheNotWritten
+from boxpush.kinematics import body_points, to_world
 from boxpush.mopso import MOPSO
 
 M = ModelParams()
@@ -145,22 +145,26 @@ def test_cache_dir_from_the_environment(tmp_path, monkeypatch):
     assert len(os.listdir(tmp_path / "env")) == 1
 
 
-def test_size_check_names_the_key_and_the_size_before_allocating():
+def test_size_check_names_the_field_and_the_size_before_allocating():
     big = arena_from_mapping({"bounds": [0, 0, 2000, 2000], "start": [2, 2, 0],
                               "goal": [8, 4]}, name="huge")
-    with pytest.raises(InputError) as info:
+    with pytest.raises(ArgumentError) as info:
         lattice_size_check(big, M, LatticeSettings())
     err = info.value
-    assert err.key == "planner.lattice_cell_m" and err.value == 0.2
+    assert err.name == "cell_m" and err.value == 0.2
     assert "3,200,640,032 nodes" in err.rule  # (2000 / 0.2 + 1)^2 x 32
-    assert "planner.lattice_max_nodes" in err.rule
+    assert "over max_nodes=4,000,000;" in err.rule
+    # the caller names the fields its way, the limit in the rule too (nothing is parsed)
+    named = err.renamed(lambda field: f"planner.lattice_{field}")
+    assert named.key == "planner.lattice_cell_m" and named.value == 0.2
+    assert "over planner.lattice_max_nodes=4,000,000;" in named.rule
     assert lattice_size_check(EMPTY, M, LatticeSettings()) == 51 * 31 * 32
-    with pytest.raises(InputError) as info:
+    with pytest.raises(ArgumentError) as info:
         lattice_size_check(EMPTY, M, LatticeSettings(headings=30))
-    assert info.value.key == "planner.lattice_headings"
-    with pytest.raises(InputError) as info:
+    assert info.value.name == "headings"
+    with pytest.raises(ArgumentError) as info:
         lattice_size_check(EMPTY, M, LatticeSettings(turn_bins=9))
-    assert info.value.key == "planner.lattice_turn_bins"
+    assert info.value.name == "turn_bins"
 
 
 def test_cli_rejects_an_oversized_lattice_with_one_line(tmp_path):
@@ -264,7 +268,7 @@ def test_random_arenas_with_a_lattice_path_are_solved_at_the_default_budget(sett
 
 
 def test_geodesic_cost_map_follows_the_same_interface():
-    from boxpush.distance import GeodesicDistance
+    from boxpush.distances import GeodesicDistance
     arena = load_arena("utrap")
     g = GeodesicDistance(arena, M)
     values, (xmin, ymin, xmax, ymax) = g.cost_map()
@@ -298,15 +302,15 @@ def test_an_unwritable_cache_is_a_typed_warning_and_the_values_are_still_built(t
 def test_a_big_build_says_its_size_estimate_and_progress(monkeypatch, caplog):
     import logging
 
-    from boxpush import lattice as lat
+    from boxpush.distances import lattice as lat
 
     monkeypatch.setattr(lat, "TALK_NODES", 1)  # every build talks, every heading reports
     monkeypatch.setattr(lat, "PROGRESS_EVERY_S", 0.0)
     arena = load_arena("utrap")
     settings = lat.LatticeSettings(cell_m=0.5, headings=8, turn_bins=1)
-    with caplog.at_level(logging.INFO, logger="boxpush.lattice"):
+    with caplog.at_level(logging.INFO, logger="boxpush.distances.lattice"):
         lat.build_cost_to_go(arena, ModelParams(), settings)
-    lines = [r.getMessage() for r in caplog.records if r.name == "boxpush.lattice"]
+    lines = [r.getMessage() for r in caplog.records if r.name == "boxpush.distances.lattice"]
     nx, ny, nh = lat._grid_shape(arena, settings)
     assert lines[0].startswith(f"lattice of arena utrap: {nx * ny * nh:,} nodes ({nx} x {ny} "
                                f"x {nh} headings), building it (about ")
@@ -316,12 +320,12 @@ def test_a_big_build_says_its_size_estimate_and_progress(monkeypatch, caplog):
 def test_a_big_geodesic_grid_says_its_size_and_estimate(monkeypatch, caplog):
     import logging
 
-    from boxpush import distance
+    from boxpush.distances import geodesic
 
-    monkeypatch.setattr(distance, "TALK_CELLS", 1)
-    with caplog.at_level(logging.INFO, logger="boxpush.distance"):
-        grid = distance.GeodesicDistance(load_arena("map1"), ModelParams(), cell_m=0.5)
+    monkeypatch.setattr(geodesic, "TALK_CELLS", 1)
+    with caplog.at_level(logging.INFO, logger="boxpush.distances.geodesic"):
+        grid = geodesic.GeodesicDistance(load_arena("map1"), ModelParams(), cell_m=0.5)
     nx, ny = grid.shape
-    (line,) = [r.getMessage() for r in caplog.records if r.name == "boxpush.distance"]
+    (line,) = [r.getMessage() for r in caplog.records if r.name == "boxpush.distances.geodesic"]
     assert line.startswith(f"geodesic grid of arena map1: {nx * ny:,} cells ({nx} x {ny}), "
                            "building it (about ")

@@ -14,7 +14,7 @@ from boxpush import (
     plan,
     pose_clearance,
 )
-from boxpush.distance import GeodesicDistance
+from boxpush.distances import GeodesicDistance
 
 WALL = arena_from_mapping({"bounds": [0, 0, 16, 10], "start": [2, 5, 0], "goal": [14, 5],
                            "obstacles": [[[7, 2], [7.5, 2], [7.5, 8], [7, 8]]]}, name="wall")
@@ -104,7 +104,7 @@ def test_bad_planner_arguments_raise():
     arena = load_arena("map1")
     with pytest.raises(ValueError, match=r"budget\.evaluations=0: must be a positive"):
         plan(arena, NSGA2(pop_size=20), seed=0, evaluations=0)
-    with pytest.raises(ValueError, match=r"planner\.distance='manhattan': must be one of"):
+    with pytest.raises(ValueError, match=r"kind='manhattan': must be one of"):
         plan(arena, NSGA2(pop_size=20), seed=0, evaluations=100, distance="manhattan")
     squeezed = arena_from_mapping({"bounds": [0, 0, 10, 10], "start": [0.7, 5, 0],
                                    "goal": [8, 5]}, name="squeezed")

@@ -16,8 +16,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
 from boxpush import ModelParams, load_arena, plan  # noqa: E402
+from boxpush.distances import LatticeDistance, LatticeSettings  # noqa: E402
 from boxpush.kinematics import box_corners  # noqa: E402
-from boxpush.lattice import LatticeDistance, LatticeSettings  # noqa: E402
 from boxpush.mopso import MOPSO  # noqa: E402
 
 arena = load_arena("passage")

@@ -3,7 +3,7 @@
 from .arena import Arena, ArenaError, arena_from_mapping, available_arenas, load_arena
 from .clearance import pose_clearance
 from .decision import choose, hypervolume_2d
-from .distance import EuclideanDistance, GeodesicDistance, make_distance
+from .distances import EuclideanDistance, GeodesicDistance, make_distance
 from .params import DECISION_NAMES, ModelParams, ParameterError
 from .planner import plan
 from .problem import StepProblem

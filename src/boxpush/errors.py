@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import string
 from collections.abc import Callable
 from typing import Any
 
@@ -49,8 +50,8 @@ class ArgumentError(InputError):
 
     ``name`` is the parameter (or settings field) as the checking code calls it (``w``,
     ``reevaluate``, ``cell_m``), ``value`` and ``rule`` as for InputError: ``str(err)`` is
-    ``name=value: rule``. When ``refs`` names other parameters, ``rule`` is a ``str.format``
-    template with one ``{ref}`` field per name. A caller that knows under which names its
+    ``name=value: rule``. When ``refs`` names other parameters, ``rule`` is a
+    ``string.Template`` with one ``$ref`` per name. A caller that knows under which names its
     user gave those values (config keys) says it with ``renamed``: nothing is parsed.
     """
 
@@ -64,7 +65,7 @@ class ArgumentError(InputError):
     def _rule(self, key: Callable[[str], str]) -> str:
         if not self.refs:
             return self.template
-        return self.template.format_map({ref: key(ref) for ref in self.refs})
+        return string.Template(self.template).safe_substitute({r: key(r) for r in self.refs})
 
     def renamed(self, key: Callable[[str], str],
                 error: type[InputError] = InputError) -> InputError:

@@ -9,7 +9,7 @@ from scipy import ndimage
 
 from .arena import Arena, ArenaError
 from .clearance import pose_clearance
-from .errors import InputError
+from .errors import ArgumentError
 from .geometry import point_in_convex, point_segment_distance, wall_distance
 from .params import ModelParams
 
@@ -39,14 +39,17 @@ def grid_shape(bounds: tuple[float, float, float, float], cell_m: float) -> tupl
     return int(fx), int(fy)
 
 
-def check_grid_size(arena: Arena, cell_m: float, max_cells: int, *,
-                    key: str = "planner.geodesic_cell_m",
-                    limit_key: str = "planner.geodesic_max_cells") -> None:
-    """Raise InputError if the geodesic grid over ``arena`` would exceed ``max_cells`` nodes."""
+def check_grid_size(arena: Arena, cell_m: float, max_cells: int, *, key: str = "cell_m",
+                    limit_key: str = "max_cells") -> None:
+    """Raise ArgumentError if the geodesic grid over ``arena`` would exceed ``max_cells`` nodes.
+
+    The error names ``cell_m`` as ``key`` and ``max_cells`` as ``limit_key``: a caller passes
+    the names its user gave them (e.g. its config keys).
+    """
     xmin, ymin, xmax, ymax = arena.bounds
     cells = ((xmax - xmin) / cell_m + 1) * ((ymax - ymin) / cell_m + 1)  # float: no overflow
     if not cells <= max_cells:
-        raise InputError(
+        raise ArgumentError(
             key, cell_m,
             f"the geodesic grid of arena {arena.name} ({xmax - xmin:g} m x {ymax - ymin:g} m) "
             f"would have {cells:.3g} cells, more than {limit_key}={max_cells} (about "

@@ -15,9 +15,8 @@ from pymoo.optimize import minimize
 
 from .arena import Arena
 from .decision import choose, hypervolume_2d
-from .distance import Distance, EuclideanDistance, make_distance
+from .distances import Distance, EuclideanDistance, LatticeSettings, make_distance
 from .feasibility import check_grid_size, check_start_clearance
-from .lattice import LatticeSettings
 from .noise import NoiseParams, NoisyStepProblem, act, execute, noise_rng, perceive
 from .params import ModelParams
 from .problem import StepProblem
@@ -110,9 +109,9 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     step's budget are kept back to resample the final front before the decision
     (boxpush.resampling); the optimiser runs on the rest. Without noise and resampling
     the run is exactly the paper's.
-    ``distance`` is one of boxpush.distance.DISTANCES, or a distance object already built
-    for this arena and model (boxpush.distance.make_distance); ``geodesic_cell_m`` is read by
-    'geodesic', ``lattice`` (boxpush.lattice.LatticeSettings, default settings if None) by
+    ``distance`` is one of boxpush.distances.DISTANCES, or a distance object already built
+    for this arena and model (boxpush.distances.make_distance); ``geodesic_cell_m`` is read by
+    'geodesic', ``lattice`` (boxpush.distances.LatticeSettings, default settings if None) by
     'lattice', whose cost-to-go is built or loaded from its disk cache here.
     """
     model = model or ModelParams()
@@ -123,7 +122,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     check_start_clearance(arena, model)
     if isinstance(distance, str):
         if distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
-            check_grid_size(arena, geodesic_cell_m, geodesic_max_cells)
+            check_grid_size(arena, geodesic_cell_m, geodesic_max_cells, key="geodesic_cell_m",
+                            limit_key="geodesic_max_cells")
         dist: Distance = make_distance(distance, arena, model, geodesic_cell_m, lattice)
     else:  # a distance object built by the caller (e.g. to draw its cost map)
         dist = distance

@@ -10,7 +10,7 @@ from pymoo.core.problem import Problem
 from . import portable_math as pm
 from .arena import Arena
 from .clearance import StepSweep
-from .distance import Distance, EuclideanDistance
+from .distances import Distance, EuclideanDistance
 from .kinematics import step_poses
 from .params import ModelParams
 from .trajectory import COMPONENT_NAMES

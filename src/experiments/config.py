@@ -48,7 +48,7 @@ class PlannerConfig:
     distance: str = "euclidean"  # distance to goal S: euclidean (paper), geodesic or lattice
     geodesic_cell_m: float = 0.1  # grid cell of the geodesic distance [m]
     geodesic_max_cells: int = 4_000_000  # larger geodesic grids are refused (~0.8 GB)
-    # the lattice distance (boxpush.lattice.LatticeSettings; ignored by the other two)
+    # the lattice distance (boxpush.distances.LatticeSettings; ignored by the other two)
     lattice_cell_m: float = 0.2  # position cell [m]
     lattice_headings: int = 32  # heading bins over a full turn
     lattice_turn_bins: int = 2  # turn primitives of 1..this many heading bins

@@ -13,10 +13,10 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ModelParams, arena_from_mapping
-from boxpush.distance import DISTANCES, Distance, make_distance
-from boxpush.errors import CacheNotWritten, InputError
+from boxpush.distances import DISTANCES, Distance, make_distance
+from boxpush.distances.lattice import lattice_settings, lattice_size_check
+from boxpush.errors import ArgumentError, CacheNotWritten, InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
-from boxpush.lattice import lattice_settings, lattice_size_check
 from boxpush.noise import NoiseParams
 
 from .algorithms import algorithm_factory
@@ -165,11 +165,13 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     arena = arena_from_mapping(arena_cfg, source=source, name=name)
     check_start_clearance(arena, model)
     if planner["distance"] == "geodesic":  # before anything that costs time on a huge arena
-        check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"])
+        check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"],
+                        key="planner.geodesic_cell_m", limit_key="planner.geodesic_max_cells")
     if planner["distance"] == "lattice":  # cheap: counts the nodes, allocates nothing
         try:
             lattice_size_check(arena, model, lattice_settings(planner))
-        except InputError as exc:
+        except ArgumentError as exc:  # it names the LatticeSettings field: planner.lattice_<it>
+            exc = exc.renamed(lambda field: f"planner.lattice_{field}")
             raise _named_as_typed(exc, overrides, planner) from None
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
@@ -183,7 +185,7 @@ LATTICE_SIZE_KEYS = ("planner.lattice_cell_m", "planner.lattice_headings")
 
 def _named_as_typed(exc: InputError, overrides: Sequence[str],
                     planner: Mapping[str, Any]) -> InputError:
-    """A too-large lattice (boxpush names planner.lattice_cell_m) named by the size key the
+    """A too-large lattice (boxpush names cell_m: planner.lattice_cell_m) named by the size key the
     command line set, if it set one: ``lattice_headings=100000`` is the culprit there."""
     if exc.key != LATTICE_SIZE_KEYS[0]:
         return exc

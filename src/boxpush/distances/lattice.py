@@ -35,14 +35,14 @@ from scipy import ndimage
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from . import portable_math as pm
-from .arena import Arena
-from .atomic import atomic_write
-from .clearance import pose_clearance
-from .errors import CacheNotWritten, InputError
-from .geometry import point_segment_distance
-from .kinematics import body_points
-from .params import ModelParams
+from .. import portable_math as pm
+from ..arena import Arena
+from ..atomic import atomic_write
+from ..clearance import pose_clearance
+from ..errors import ArgumentError, CacheNotWritten
+from ..geometry import point_segment_distance
+from ..kinematics import body_points
+from ..params import ModelParams
 
 LATTICE_VERSION = 6  # bump when the construction changes: old cache files are not reused
 CACHE_ENV = "BOXPUSH_LATTICE_CACHE"
@@ -60,7 +60,7 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class LatticeSettings:
-    """Resolution and limits of the lattice (the ``planner.lattice_*`` config keys)."""
+    """Resolution and limits of the lattice (the experiments' ``planner.lattice_*`` keys)."""
 
     cell_m: float = 0.2  # position cell [m] in x and y
     headings: int = 32  # heading bins over a full turn (11.25 deg each)
@@ -93,35 +93,36 @@ def _grid_shape(arena: Arena, settings: LatticeSettings) -> tuple[int, int, int]
 
 
 def lattice_size_check(arena: Arena, model: ModelParams, settings: LatticeSettings) -> int:
-    """Raise InputError when the settings are invalid or the lattice is over its node limit.
+    """Raise ArgumentError (named by the LatticeSettings field) when the settings are invalid
+    or the lattice is over its node limit.
 
     Cheap (no allocation): callable during config validation. Returns the node count.
     """
     s = settings
     if not (isinstance(s.cell_m, (int, float)) and math.isfinite(s.cell_m) and s.cell_m > 0):
-        raise InputError("planner.lattice_cell_m", s.cell_m, "must be a number > 0")
+        raise ArgumentError("cell_m", s.cell_m, "must be a number > 0")
     for key, value, lo in (("headings", s.headings, 8), ("turn_bins", s.turn_bins, 1),
                            ("push_cells", s.push_cells, 1), ("max_nodes", s.max_nodes, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < lo:
-            raise InputError(f"planner.lattice_{key}", value, f"must be an integer >= {lo}")
+            raise ArgumentError(key, value, f"must be an integer >= {lo}")
     if s.headings % 4:
-        raise InputError("planner.lattice_headings", s.headings,
-                         "must be a multiple of 4 (so that the axis headings are nodes)")
+        raise ArgumentError("headings", s.headings,
+                            "must be a multiple of 4 (so that the axis headings are nodes)")
     if s.turn_bins * 2 * math.pi / s.headings > model.alpha_max_rad + 1e-12:
-        raise InputError("planner.lattice_turn_bins", s.turn_bins,
-                         f"turns of {s.turn_bins} x 2 pi / {s.headings} rad exceed "
-                         f"model.alpha_max_rad={model.alpha_max_rad}")
+        raise ArgumentError("turn_bins", s.turn_bins,
+                            f"turns of {s.turn_bins} x 2 pi / {s.headings} rad exceed "
+                            f"model.alpha_max_rad={model.alpha_max_rad}")
     if not (math.isfinite(s.margin_m) and s.margin_m >= 0):
-        raise InputError("planner.lattice_margin_m", s.margin_m, "must be a number >= 0")
+        raise ArgumentError("margin_m", s.margin_m, "must be a number >= 0")
     if not (math.isfinite(s.dead_end_m) and s.dead_end_m > 0):
-        raise InputError("planner.lattice_dead_end_m", s.dead_end_m, "must be a number > 0")
+        raise ArgumentError("dead_end_m", s.dead_end_m, "must be a number > 0")
     nx, ny, nh = _grid_shape(arena, s)
     n = nx * ny * nh
     if n > s.max_nodes:
-        raise InputError("planner.lattice_cell_m", s.cell_m,
-                         f"the lattice of arena {arena.name} would have {n:,} nodes "
-                         f"({nx} x {ny} x {nh} headings), over planner.lattice_max_nodes="
-                         f"{s.max_nodes:,}; use a larger cell or fewer headings")
+        raise ArgumentError("cell_m", s.cell_m,
+                            f"the lattice of arena {arena.name} would have {n:,} nodes "
+                            f"({nx} x {ny} x {nh} headings), over $max_nodes={s.max_nodes:,}; "
+                            "use a larger cell or fewer headings", refs=("max_nodes",))
     return n
 
 

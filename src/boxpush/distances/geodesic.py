@@ -1,43 +1,25 @@
-"""Distance to the goal S: straight-line (eq. 12), geodesic around obstacles, or a pose lattice."""
+"""Geodesic distance to the goal: shortest paths through free space on a grid, interpolated."""
 
 from __future__ import annotations
 
 import logging
-from typing import Union
 
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from .arena import Arena
-from .feasibility import room_on_grid
-from .lattice import LatticeDistance, LatticeSettings
-from .params import ModelParams
+from ..arena import Arena
+from ..errors import ArgumentError
+from ..feasibility import room_on_grid
+from ..params import ModelParams
 
 log = logging.getLogger(__name__)
 
-DISTANCES = ("euclidean", "geodesic", "lattice")
 TALK_CELLS = 1_000_000  # a geodesic grid this large says it is being built, with an estimate
 # measured: arena large at a 0.03 m cell, 2,671,335 cells in 3.2 s (2 cores, beside tests);
-# the grid is capped by planner.geodesic_max_cells (4,000,000): one line is enough
+# the grid is capped by the planner's geodesic_max_cells (4,000,000): one line is enough
 CELLS_PER_S = 800_000
-
-Distance = Union["EuclideanDistance", "GeodesicDistance", LatticeDistance]
-
-
-class EuclideanDistance:
-    """S = |c - goal| (eq. 12)."""
-
-    name = "euclidean"
-
-    def __init__(self, arena: Arena) -> None:
-        self.goal = arena.goal_xy
-
-    def __call__(self, xy: np.ndarray) -> np.ndarray:
-        """Points (..., 2) -> distances (...)."""
-        d = np.asarray(xy, dtype=float) - self.goal
-        return np.sqrt(d[..., 0] ** 2 + d[..., 1] ** 2)
 
 
 class GeodesicDistance:
@@ -56,7 +38,7 @@ class GeodesicDistance:
     def __init__(self, arena: Arena, params: ModelParams, cell_m: float = 0.1,
                  inflate_m: float | None = None) -> None:
         if not cell_m > 0:
-            raise ValueError(f"planner.geodesic_cell_m={cell_m!r}: must be > 0")
+            raise ArgumentError("cell_m", cell_m, "must be > 0")
         self.goal = arena.goal_xy
         inflate = params.box_width_m / 2 if inflate_m is None else inflate_m
         xmin, ymin, xmax, ymax = arena.bounds
@@ -122,15 +104,3 @@ class GeodesicDistance:
         xmin, ymin = (float(v) for v in self.origin)
         extent = (xmin, ymin, xmin + self.cell * (nx - 1), ymin + self.cell * (ny - 1))
         return np.where(self.known, self.field, np.inf), extent
-
-
-def make_distance(kind: str, arena: Arena, params: ModelParams, cell_m: float = 0.1,
-                  lattice: LatticeSettings | None = None) -> Distance:
-    """The distance ``kind`` (one of DISTANCES) for an arena; ``lattice`` only for 'lattice'."""
-    if kind == "euclidean":
-        return EuclideanDistance(arena)
-    if kind == "geodesic":
-        return GeodesicDistance(arena, params, cell_m=cell_m)
-    if kind == "lattice":
-        return LatticeDistance(arena, params, lattice)
-    raise ValueError(f"planner.distance={kind!r}: must be one of {', '.join(DISTANCES)}")
