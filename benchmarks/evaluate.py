@@ -30,7 +30,7 @@ import boxpush.clearance
 import boxpush.geometry
 import boxpush.kinematics
 import boxpush.problem
-from boxpush import ModelParams, StepProblem, load_arena, make_distance, plan
+from boxpush import ModelParams, PlanSettings, StepProblem, load_arena, make_distance, plan
 from boxpush.distances import LatticeSettings
 from boxpush.mopso import MOPSO
 
@@ -155,7 +155,7 @@ def main() -> None:
     args = parser.parse_args()
     arena = load_arena("map1")
     if args.only_portable:
-        path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+        path = plan(arena, NSGA2(pop_size=40), 0, PlanSettings(evaluations=2000)).path()[:-1]
         portable_ratio(arena, path, np.random.default_rng(0))
         return
     rng = np.random.default_rng(0)
@@ -181,7 +181,7 @@ def main() -> None:
         print(f"| {label}, distance=lattice | {problem.sweep.sweep_edges.size} | {b100:,.0f} | "
               f"{b10k:,.0f} |")
     # the poses a real run visits: harmonic mean = total candidates / total time
-    path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+    path = plan(arena, NSGA2(pop_size=40), 0, PlanSettings(evaluations=2000)).path()[:-1]
     rates = {b: [] for b in (100, 10_000)}
     for pose in path:
         problem = StepProblem(arena, pose)

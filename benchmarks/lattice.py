@@ -18,7 +18,7 @@ import time
 
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
-from boxpush import ModelParams, load_arena, plan
+from boxpush import ModelParams, PlanSettings, load_arena, plan
 from boxpush.distances.lattice import LatticeSettings, lattice_size_check, load_or_build
 from boxpush.mopso import MOPSO
 
@@ -53,9 +53,10 @@ def main() -> None:
                 for label, factory in (("nsga2", lambda: NSGA2(pop_size=100)),
                                        ("mopso", lambda: MOPSO(pop_size=100))):
                     t0 = time.process_time()
-                    plan(arena, factory, 0, evaluations=args.evaluations,
-                         distance="lattice", lattice=settings, keep_history=False,
-                         max_steps=80 if name == "large" else 30)
+                    plan(arena, factory, 0, PlanSettings(evaluations=args.evaluations,
+                                                         max_steps=80 if name == "large" else 30,
+                                                         distance="lattice", lattice=settings),
+                         keep_history=False)
                     runs[label] = time.process_time() - t0
         if runs:
             sweep = args.runs_per_arena * (runs["nsga2"] + runs["mopso"]) / 2

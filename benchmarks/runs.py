@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from boxpush import load_arena, plan
+from boxpush import PlanSettings, load_arena, plan
 from experiments.algorithms import algorithm_config, algorithm_factory, algorithm_label
 
 
@@ -40,7 +40,7 @@ def main() -> None:
     for label, cfg in configs.items():
         t0 = time.process_time()
         traj = plan(arena, algorithm_factory(cfg), args.seed,
-                    evaluations=args.evaluations)
+                    PlanSettings(evaluations=args.evaluations))
         sec = time.process_time() - t0
         per_step[label] = sec / max(1, len(traj.steps))
         print(f"| {label} | {traj.status} | {len(traj.steps)} | {sec:.2f} | "

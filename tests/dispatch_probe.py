@@ -50,7 +50,7 @@ def _numpy_ops() -> dict[str, str]:
 
 
 def _model() -> dict[str, str]:
-    from boxpush import StepProblem, load_arena, make_distance, plan
+    from boxpush import PlanSettings, StepProblem, load_arena, make_distance, plan
     from boxpush.distances import LatticeSettings
     from boxpush.noise import NoiseParams, NoisyStepProblem, noise_rng
     from boxpush.params import ModelParams
@@ -88,12 +88,14 @@ def _model() -> dict[str, str]:
     arena = load_arena("map1")
     for name in ("mopso", "mopso_tuned", "mopso_dynamic", "nsga2", "smsemoa"):
         factory = algorithm_factory(algorithm_config(name))
-        traj = plan(arena, factory, seed=3, model=model, evaluations=1000, max_steps=3)
+        traj = plan(arena, factory, seed=3, settings=PlanSettings(evaluations=1000, max_steps=3),
+                    model=model)
         out[f"plan map1 {name}"] = _digest(*(a for s in traj.steps for a in (
             s.pose, s.next_pose, s.decision, s.front_F, s.front_X, [s.hypervolume],
             [s.components[key] for key in sorted(s.components)])))
-    traj = plan(arena, algorithm_factory(algorithm_config("nsga2")), seed=5, model=model,
-                evaluations=1000, max_steps=2, noise=_high_noise(NoiseParams))
+    traj = plan(arena, algorithm_factory(algorithm_config("nsga2")), seed=5,
+                settings=PlanSettings(evaluations=1000, max_steps=2), model=model,
+                noise=_high_noise(NoiseParams))
     out["plan map1 nsga2 high noise"] = _digest(*(a for s in traj.steps for a in (
         s.pose, s.next_pose, s.decision, s.front_F)))
     for arena_name in ("map1", "utrap"):

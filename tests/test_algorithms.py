@@ -10,7 +10,7 @@ from hydra import compose, initialize_config_dir
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import OmegaConf
 
-from boxpush import load_arena, plan
+from boxpush import PlanSettings, load_arena, plan
 from boxpush.errors import InputError
 from experiments import cli
 from experiments.algorithms import algorithm_factory, algorithm_label, build_algorithm
@@ -48,7 +48,7 @@ def test_a_new_pymoo_algorithm_is_one_yaml_file(conf_copy):
 
     assert type(alg) is SPEA2 and alg.pop_size == 20 and alg.n_offsprings == 10
     assert checked.algorithm() is not alg  # a fresh one per step
-    traj = plan(checked.arena, checked.algorithm, 0, evaluations=100, max_steps=2,
+    traj = plan(checked.arena, checked.algorithm, 0, PlanSettings(evaluations=100, max_steps=2),
                 keep_history=True)
     assert len(traj.steps) == 2 and all(len(s.front_F) for s in traj.steps)
     assert all(s.evaluations >= 100 for s in traj.steps)
@@ -100,11 +100,11 @@ def test_nsga2_config_builds_what_the_paper_runs_used():
 
     arena = load_arena("map1")
     node = OmegaConf.to_container(_compose(CONF_DIR, "algorithm=nsga2").algorithm)
-    new = plan(arena, algorithm_factory(node), 3, evaluations=500, max_steps=2,
+    new = plan(arena, algorithm_factory(node), 3, PlanSettings(evaluations=500, max_steps=2),
                keep_history=False)
     old = plan(arena, lambda: NSGA2(pop_size=100, crossover=SBX(eta=15.0, prob=0.9),
                                     mutation=PM(eta=20.0), survival=RankAndCrowding()), 3,
-               evaluations=500, max_steps=2, keep_history=False)
+               PlanSettings(evaluations=500, max_steps=2), keep_history=False)
     for s, t in zip(new.steps, old.steps, strict=True):
         np.testing.assert_array_equal(s.front_F, t.front_F)
 

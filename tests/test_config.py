@@ -48,14 +48,17 @@ def test_model_node_mirrors_every_model_param(cfg_of):
     assert model == dataclasses.asdict(boxpush.ModelParams())
 
 
-def test_planner_node_defaults_equal_plan_defaults(cfg_of):
-    planner = OmegaConf.to_container(cfg_of().planner)
-    sig = inspect.signature(boxpush.plan).parameters
-    # the lattice_* keys are the fields of the settings plan() takes as ``lattice``
+def test_planner_node_defaults_equal_plan_settings_defaults(cfg_of):
+    cfg = cfg_of()
+    planner = OmegaConf.to_container(cfg.planner)
+    defaults = {f.name: f.default for f in dataclasses.fields(boxpush.PlanSettings)}
+    # the lattice_* keys are the fields of the settings PlanSettings holds as ``lattice``
     lattice = {k: v for k, v in planner.items() if k.startswith("lattice_")}
     planner = {k: v for k, v in planner.items() if not k.startswith("lattice_")}
-    assert planner == {k: sig[k].default for k in planner}
-    assert sig["lattice"].default is None
+    assert planner == {k: defaults[k] for k in planner}
+    assert defaults["lattice"] is None
+    assert defaults["evaluations"] == cfg.budget.evaluations
+    assert defaults["resample_evaluations"] == cfg.noise.resample_evaluations
     assert lattice == {f"lattice_{k}": v for k, v in
                        dataclasses.asdict(boxpush.distances.LatticeSettings()).items()}
 

@@ -193,11 +193,12 @@ def test_the_config_composes_and_runs_inside_the_planner_within_the_budget():
     assert node["reevaluate"] == 20 and algorithm_label(node) == "MOPSO (dynamic)"
     assert algorithm_config("mopso")["reevaluate"] == 0  # the paper's MOPSO stays plain
     node.update(pop_size=20)
-    from boxpush import load_arena, plan
+    from boxpush import PlanSettings, load_arena, plan
     from boxpush.noise import NoiseParams
 
-    traj = plan(load_arena("map1"), algorithm_factory(node), 0, evaluations=400,
-                max_steps=3, noise=NoiseParams(objective_rel=0.1, clearance_m=0.02))
+    traj = plan(load_arena("map1"), algorithm_factory(node), 0,
+                PlanSettings(evaluations=400, max_steps=3),
+                noise=NoiseParams(objective_rel=0.1, clearance_m=0.02))
     assert traj.steps and all(s.evaluations == 400 for s in traj.steps)
 
 
@@ -268,11 +269,12 @@ def test_resampling_weights_values_that_are_already_means():
 
 
 def test_dynamic_mopso_with_resampling_inside_the_planner_stays_in_the_budget():
-    from boxpush import load_arena, plan
+    from boxpush import PlanSettings, load_arena, plan
     from boxpush.noise import NoiseParams
 
-    traj = plan(load_arena("map1"), MOPSO(pop_size=20, reevaluate=5), 1, evaluations=400,
-                max_steps=3, noise=NoiseParams(objective_rel=0.1), resample_evaluations=100)
+    traj = plan(load_arena("map1"), MOPSO(pop_size=20, reevaluate=5), 1,
+                PlanSettings(evaluations=400, max_steps=3, resample_evaluations=100),
+                noise=NoiseParams(objective_rel=0.1))
     assert traj.steps
     for s in traj.steps:
         assert s.evaluations <= 400 and s.noisy.resampled > 0

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from boxpush import ModelParams, load_arena
+from boxpush import ModelParams, PlanSettings, load_arena
 from boxpush.errors import InputError
 from boxpush.feasibility import goal_unreachable_reason
 from experiments import cli
@@ -513,7 +513,7 @@ def test_a_long_step_logs_its_progress(caplog):
         old = planner.PROGRESS_EVERY_S
         planner.PROGRESS_EVERY_S = 0.0  # every iteration counts as long here
         try:
-            planner.plan(arena, NSGA2(pop_size=20), 0, evaluations=60, max_steps=1)
+            planner.plan(arena, NSGA2(pop_size=20), 0, PlanSettings(evaluations=60, max_steps=1))
         finally:
             planner.PROGRESS_EVERY_S = old
     lines = [r.getMessage() for r in caplog.records if "evaluations after" in r.getMessage()]
@@ -536,7 +536,8 @@ def test_stuck_message_counts_steps_from_one(monkeypatch):
         return res
 
     monkeypatch.setattr(planner, "minimize", fake)
-    traj = planner.plan(load_arena("map1"), NSGA2(pop_size=20), 0, evaluations=40, max_steps=5)
+    traj = planner.plan(load_arena("map1"), NSGA2(pop_size=20), 0,
+                        PlanSettings(evaluations=40, max_steps=5))
     assert traj.status == "stuck" and len(traj.steps) == 1
     assert traj.message.startswith("step 2: the optimiser found no collision-free move")
 

@@ -8,7 +8,7 @@ import pytest
 import shapely
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
-from boxpush import ModelParams, arena_from_mapping, load_arena, plan
+from boxpush import ModelParams, PlanSettings, arena_from_mapping, load_arena, plan
 from boxpush.distances.lattice import (
     LatticeDistance,
     LatticeSettings,
@@ -191,15 +191,17 @@ def test_lattice_gets_through_at_a_reduced_budget(name, algorithm, tmp_path):
     factory = ((lambda: MOPSO(pop_size=40)) if algorithm == "mopso"
                else (lambda: NSGA2(pop_size=40)))
     for seed in REDUCED[name]:
-        traj = plan(arena, factory, seed, evaluations=2000, distance="lattice",
-                    lattice=LatticeSettings(cache_dir=str(tmp_path)), keep_history=False)
+        lattice = LatticeSettings(cache_dir=str(tmp_path))
+        traj = plan(arena, factory, seed,
+                    PlanSettings(evaluations=2000, distance="lattice", lattice=lattice),
+                    keep_history=False)
         assert traj.status == "reached", (name, algorithm, seed, traj.message)
         assert math.dist(traj.final_pose[:2], arena.goal) <= M.epsilon_m
 
 
 @pytest.mark.parametrize("name", ["utrap", "slalom"])
 def test_straight_line_distance_gets_stuck_where_the_lattice_gets_through(name):
-    traj = plan(load_arena(name), NSGA2(pop_size=40), 0, evaluations=2000,
+    traj = plan(load_arena(name), NSGA2(pop_size=40), 0, PlanSettings(evaluations=2000),
                 keep_history=False)
     assert traj.status == "stuck"
 
@@ -211,9 +213,10 @@ def test_lattice_gets_through_at_the_default_budget(name, algorithm, tmp_path):
     arena = load_arena(name)
     factory = ((lambda: MOPSO(pop_size=100)) if algorithm == "mopso"
                else (lambda: NSGA2(pop_size=100)))
-    traj = plan(arena, factory, 0, evaluations=10_000, distance="lattice",
-                max_steps=80 if name == "large" else 30,
-                lattice=LatticeSettings(cache_dir=str(tmp_path)), keep_history=False)
+    traj = plan(arena, factory, 0,
+                PlanSettings(evaluations=10_000, max_steps=80 if name == "large" else 30,
+                             distance="lattice", lattice=LatticeSettings(cache_dir=str(tmp_path))),
+                keep_history=False)
     assert traj.status == "reached", traj.message
 
 
@@ -252,8 +255,9 @@ def _property(seeds, settings, evaluations, pop):
             continue
         tried += 1
         factory = (lambda: MOPSO(pop_size=pop)) if seed % 2 else (lambda: NSGA2(pop_size=pop))
-        traj = plan(arena, factory, seed, evaluations=evaluations, distance="lattice",
-                    lattice=settings, keep_history=False)
+        traj = plan(arena, factory, seed,
+                    PlanSettings(evaluations=evaluations, distance="lattice", lattice=settings),
+                    keep_history=False)
         assert traj.status == "reached", (seed, traj.message, traj.final_pose)
     return tried
 

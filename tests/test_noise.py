@@ -156,10 +156,11 @@ HEAVY = NoiseParams(pose_xy_m=0.05, pose_heading_rad=0.05, clearance_m=0.05,
 def _noisy_run(seed, noise=HEAVY, resample=0):
     from pymoo.algorithms.moo.nsga2 import NSGA2
 
-    from boxpush import load_arena, plan
+    from boxpush import PlanSettings, load_arena, plan
 
-    return plan(load_arena("map1"), NSGA2(pop_size=20), seed, evaluations=400,
-                max_steps=12, noise=noise, resample_evaluations=resample)
+    return plan(load_arena("map1"), NSGA2(pop_size=20), seed,
+                PlanSettings(evaluations=400, max_steps=12, resample_evaluations=resample),
+                noise=noise)
 
 
 def test_noisy_runs_are_deterministic_per_seed():

@@ -7,6 +7,7 @@ from pymoo.algorithms.moo.nsga2 import NSGA2
 from boxpush import (
     ArenaError,
     ModelParams,
+    PlanSettings,
     arena_from_mapping,
     choose,
     hypervolume_2d,
@@ -15,6 +16,7 @@ from boxpush import (
     pose_clearance,
 )
 from boxpush.distances import GeodesicDistance
+from boxpush.errors import ArgumentError
 
 WALL = arena_from_mapping({"bounds": [0, 0, 16, 10], "start": [2, 5, 0], "goal": [14, 5],
                            "obstacles": [[[7, 2], [7.5, 2], [7.5, 8], [7, 8]]]}, name="wall")
@@ -23,7 +25,7 @@ WALL = arena_from_mapping({"bounds": [0, 0, 16, 10], "start": [2, 5, 0], "goal":
 @pytest.mark.parametrize("name", ["map1", "map2"])
 def test_nsga2_reaches_goal_on_default_arenas_with_reduced_budget(name):
     arena = load_arena(name)
-    traj = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000)
+    traj = plan(arena, NSGA2(pop_size=40), seed=0, settings=PlanSettings(evaluations=2000))
     assert traj.status == "reached", traj.message
     p = ModelParams()
     assert np.hypot(*(traj.final_pose[:2] - arena.goal_xy)) <= p.epsilon_m
@@ -41,7 +43,8 @@ def test_nsga2_reaches_goal_on_default_arenas_with_reduced_budget(name):
 
 def test_step_records_are_consistent():
     arena = load_arena("map1")
-    traj = plan(arena, NSGA2(pop_size=20), seed=3, evaluations=400, max_steps=2)
+    traj = plan(arena, NSGA2(pop_size=20), seed=3,
+                settings=PlanSettings(evaluations=400, max_steps=2))
     assert len(traj.steps) == 2 and traj.status == "max_steps"
     for s in traj.steps:
         c = s.components
@@ -54,15 +57,16 @@ def test_step_records_are_consistent():
         assert s.hypervolume == pytest.approx(hypervolume_2d(s.front_F, s.reference_point))
         assert len(s.history) >= 1 and s.history[-1][0] == 400
     assert traj.evaluations == 800
-    quiet = plan(arena, NSGA2(pop_size=20), seed=3, evaluations=400, max_steps=2,
-                 keep_history=False)
+    quiet = plan(arena, NSGA2(pop_size=20), seed=3,
+                 settings=PlanSettings(evaluations=400, max_steps=2), keep_history=False)
     assert all(s.history == [] for s in quiet.steps)
     np.testing.assert_array_equal(quiet.path(), traj.path())
 
 
 def test_same_seed_same_trajectory_other_seed_differs():
     arena = load_arena("map1")
-    runs = [plan(arena, NSGA2(pop_size=20), seed=s, evaluations=300, max_steps=2)
+    runs = [plan(arena, NSGA2(pop_size=20), seed=s,
+                 settings=PlanSettings(evaluations=300, max_steps=2))
             for s in (5, 5, 6)]
     a, b, c = ([s.decision for s in r.steps] for r in runs)
     np.testing.assert_array_equal(a, b)
@@ -70,21 +74,22 @@ def test_same_seed_same_trajectory_other_seed_differs():
 
 
 def test_wall_between_start_and_goal_stuck_with_euclidean_reached_with_geodesic():
-    stuck = plan(WALL, NSGA2(pop_size=40), seed=0, evaluations=2000, max_steps=30)
+    stuck = plan(WALL, NSGA2(pop_size=40), seed=0,
+                 settings=PlanSettings(evaluations=2000, max_steps=30))
     assert stuck.status == "stuck", stuck.message
     assert len(stuck.steps) < 10  # ended by detection, well before max_steps
     # it stalled in front of the wall, not past it
     assert stuck.final_pose[0] < 7.0
-    around = plan(WALL, NSGA2(pop_size=40), seed=0, evaluations=2000, max_steps=30,
-                  distance="geodesic")
+    around = plan(WALL, NSGA2(pop_size=40), seed=0,
+                  settings=PlanSettings(evaluations=2000, max_steps=30, distance="geodesic"))
     assert around.status == "reached", around.message
     assert np.any(np.abs(around.path()[:, 1] - 5.0) > 3.0)  # went round an end of the wall
 
 
 def test_no_progress_is_detected_by_patience():
     # a goal right behind the wall's middle: euclidean greedy pushes into the wall face
-    traj = plan(WALL, NSGA2(pop_size=40), seed=1, evaluations=2000, stall_patience=1,
-                max_steps=30)
+    traj = plan(WALL, NSGA2(pop_size=40), seed=1,
+                settings=PlanSettings(evaluations=2000, max_steps=30, stall_patience=1))
     assert traj.status == "stuck"
 
 
@@ -100,16 +105,33 @@ def test_geodesic_distance_against_hand_worked_path_round_the_wall():
     assert float(g(np.array([12.0, 5.0]))) == pytest.approx(2.0, rel=0.01)
 
 
+@pytest.mark.parametrize("kwargs, line", [
+    ({"evaluations": 0}, "evaluations=0: must be a positive integer"),
+    ({"max_steps": 0}, "max_steps=0: must be a positive integer"),
+    ({"stall_patience": True}, "stall_patience=True: must be a positive integer"),
+    ({"distance": "manhattan"}, "distance='manhattan': must be one of euclidean, geodesic, "
+                                "lattice"),
+    ({"geodesic_cell_m": 0.0}, "geodesic_cell_m=0.0: must be > 0"),
+    ({"progress_tol_m": -1e-3}, "progress_tol_m=-0.001: must be >= 0"),
+    ({"evaluations": 100, "resample_evaluations": 100},
+     "resample_evaluations=100: must be an integer in [0, evaluations=100)"),
+])
+def test_bad_plan_settings_are_named_in_their_own_terms(kwargs, line):
+    with pytest.raises(ArgumentError) as info:
+        PlanSettings(**kwargs)
+    assert str(info.value) == line
+
+
 def test_bad_planner_arguments_raise():
     arena = load_arena("map1")
-    with pytest.raises(ValueError, match=r"budget\.evaluations=0: must be a positive"):
-        plan(arena, NSGA2(pop_size=20), seed=0, evaluations=0)
-    with pytest.raises(ValueError, match=r"kind='manhattan': must be one of"):
-        plan(arena, NSGA2(pop_size=20), seed=0, evaluations=100, distance="manhattan")
+    with pytest.raises(ArgumentError, match=r"^geodesic_cell_m=0\.0001: the geodesic grid .* "
+                                            r"more than geodesic_max_cells=4000000 "):
+        plan(arena, NSGA2(pop_size=20), 0, PlanSettings(distance="geodesic",
+                                                        geodesic_cell_m=1e-4))
     squeezed = arena_from_mapping({"bounds": [0, 0, 10, 10], "start": [0.7, 5, 0],
                                    "goal": [8, 5]}, name="squeezed")
     with pytest.raises(ArenaError, match=r"start=.*clearance"):
-        plan(squeezed, NSGA2(pop_size=20), seed=0, evaluations=100)
+        plan(squeezed, NSGA2(pop_size=20), seed=0, settings=PlanSettings(evaluations=100))
 
 
 def test_choose_least_normalised_sum_with_deterministic_ties():
@@ -150,8 +172,8 @@ def test_oscillating_run_is_stuck_not_max_steps(monkeypatch):
             return c
 
     monkeypatch.setattr(planner_mod, "StepProblem", Wobble)
-    traj = plan(arena, NSGA2(pop_size=20), seed=0, evaluations=200, max_steps=30,
-                stall_patience=3)
+    traj = plan(arena, NSGA2(pop_size=20), seed=0,
+                settings=PlanSettings(evaluations=200, max_steps=30, stall_patience=3))
     assert traj.status == "stuck" and len(traj.steps) <= 5, (traj.status, len(traj.steps))
 
 
@@ -161,8 +183,8 @@ def test_calibration_every_seed_reaches_in_10_to_13_steps_at_default_budget(name
     # issue 2's calibration claim, at the default budget (10,000 evaluations, population 100)
     arena = load_arena(name)
     for seed in range(10):
-        traj = plan(arena, NSGA2(pop_size=100), seed=seed, evaluations=10_000,
-                    keep_history=False)
+        traj = plan(arena, NSGA2(pop_size=100), seed=seed,
+                    settings=PlanSettings(evaluations=10_000), keep_history=False)
         assert traj.status == "reached", (seed, traj.message)
         assert 10 <= len(traj.steps) <= 13, (seed, len(traj.steps))
 

@@ -35,7 +35,8 @@ def strict_rerun():
 @pytest.fixture(scope="module")
 def run() -> tuple[boxpush.Arena, boxpush.Trajectory, boxpush.ModelParams]:
     arena = boxpush.load_arena("map1")
-    traj = boxpush.plan(arena, NSGA2(pop_size=20), seed=0, evaluations=300, max_steps=3)
+    traj = boxpush.plan(arena, NSGA2(pop_size=20), seed=0,
+                        settings=boxpush.PlanSettings(evaluations=300, max_steps=3))
     assert len(traj.steps) == 3 and all(s.history for s in traj.steps)
     return arena, traj, boxpush.ModelParams()
 

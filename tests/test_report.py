@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from pymoo.algorithms.moo.nsga2 import NSGA2
 
-from boxpush import ModelParams, Trajectory, arena_from_mapping, load_arena, plan
+from boxpush import ModelParams, PlanSettings, Trajectory, arena_from_mapping, load_arena, plan
 from experiments.report import (
     PAPER_TABLE3,
     ReportError,
@@ -101,8 +101,8 @@ def pristine(tmp_path_factory) -> Path:
         for alg in ("nsga2", "mopso"):
             for seed in (1, 2, 3):
                 max_steps = 2 if (arena.name, alg, seed) == ("map1", "mopso", 3) else 3
-                traj = plan(arena, NSGA2(pop_size=POP[alg]), seed, model=model,
-                            evaluations=300, max_steps=max_steps)
+                traj = plan(arena, NSGA2(pop_size=POP[alg]), seed,
+                            PlanSettings(evaluations=300, max_steps=max_steps), model=model)
                 write_run(sweep, arena, alg, seed, traj, model, 300, max_steps)
     return sweep
 
@@ -415,8 +415,8 @@ def test_reads_what_experiments_runfiles_writes(pristine, tmp_path):
     runfiles = pytest.importorskip("experiments.runfiles")
     arena = arena_from_mapping(NEAR, name="near")
     model = ModelParams()
-    traj = plan(arena, NSGA2(pop_size=POP["nsga2"]), 1, model=model, evaluations=300,
-                max_steps=3)
+    traj = plan(arena, NSGA2(pop_size=POP["nsga2"]), 1, PlanSettings(evaluations=300, max_steps=3),
+                model=model)
     # this file's helper writes the same bytes as the pipeline's writer
     assert runfiles.steps_csv(traj) == (pristine / "near_nsga2_seed1" / "steps.csv").read_text()
     assert runfiles.fronts_csv(traj) == (pristine / "near_nsga2_seed1" /

@@ -327,10 +327,10 @@ def test_report_settings_do_not_change_the_config_hash():
 def test_summary_dict_carries_planning_cpu_after_the_required_keys():
     from pymoo.algorithms.moo.nsga2 import NSGA2
 
-    from boxpush import plan
+    from boxpush import PlanSettings, plan
 
     arena = load_arena("map1")
-    traj = plan(arena, NSGA2(pop_size=10), 0, evaluations=20, max_steps=1)
+    traj = plan(arena, NSGA2(pop_size=10), 0, PlanSettings(evaluations=20, max_steps=1))
     s = rf.summary_dict(traj, arena="map1", algorithm="nsga2", seed=0, distance="euclidean",
                         budget_evaluations=20, wall_clock_s=0.1, model=MODEL,
                         arena_geometry=MAP1, config={"seed": 0}, planning_cpu_s=1.25)

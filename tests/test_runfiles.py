@@ -17,7 +17,8 @@ from experiments import runfiles as rf
 @pytest.fixture(scope="module")
 def traj():
     arena = boxpush.load_arena("map1")
-    return boxpush.plan(arena, NSGA2(pop_size=20), 0, evaluations=300, max_steps=2)
+    return boxpush.plan(arena, NSGA2(pop_size=20), 0,
+                        boxpush.PlanSettings(evaluations=300, max_steps=2))
 
 
 def _summary(traj, config=None):

@@ -39,8 +39,8 @@ def sweep(tmp_path_factory) -> Path:
         d.mkdir()
         arena = boxpush.load_arena(arena_name)
         if arena_name not in cache:  # one small plan per arena is enough to test the view
-            traj = boxpush.plan(arena, NSGA2(pop_size=10), seed=0, evaluations=100,
-                                max_steps=2)
+            traj = boxpush.plan(arena, NSGA2(pop_size=10), seed=0,
+                                settings=boxpush.PlanSettings(evaluations=100, max_steps=2))
             cache[arena_name] = root / f"{arena_name}.rrd"
             write_recording(cache[arena_name], arena, traj, model, recording_id=arena_name,
                             summary={"algorithm": alg, "seed": seed})

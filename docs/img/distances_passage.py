@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Polygon  # noqa: E402
 
-from boxpush import ModelParams, load_arena, plan  # noqa: E402
+from boxpush import ModelParams, PlanSettings, load_arena, plan  # noqa: E402
 from boxpush.distances import LatticeDistance, LatticeSettings  # noqa: E402
 from boxpush.kinematics import box_corners  # noqa: E402
 from boxpush.mopso import MOPSO  # noqa: E402
@@ -27,8 +27,9 @@ settings = LatticeSettings(cache_dir=tempfile.mkdtemp())
 values, (xmin, ymin, xmax, ymax) = LatticeDistance(arena, model, settings).cost_map()
 fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
 for ax, dist in zip(axes, ["euclidean", "geodesic", "lattice"], strict=True):
-    traj = plan(arena, lambda: MOPSO(pop_size=100), seed, evaluations=10_000, distance=dist,
-                lattice=settings, keep_history=False)
+    traj = plan(arena, lambda: MOPSO(pop_size=100), seed,
+                PlanSettings(evaluations=10_000, distance=dist, lattice=settings),
+                keep_history=False)
     print(dist, traj.status, len(traj.steps), traj.final_pose.round(2), flush=True)
     if dist == "lattice":
         ax.imshow(np.where(np.isfinite(values), values, np.nan).T, origin="lower",

@@ -15,19 +15,20 @@ from pymoo.optimize import minimize
 
 from .arena import Arena
 from .decision import choose, hypervolume_2d
-from .distances import Distance, EuclideanDistance, LatticeSettings, make_distance
+from .distances import Distance, EuclideanDistance, make_distance
 from .feasibility import check_grid_size, check_start_clearance
 from .noise import NoiseParams, NoisyStepProblem, act, execute, noise_rng, perceive
 from .params import ModelParams
 from .problem import StepProblem
 from .resampling import resample_front
+from .settings import PlanSettings
 from .trajectory import COMPONENT_NAMES, NoisyStep, StepRecord, Trajectory
 
 AlgorithmFactory = Callable[[], Algorithm]
 
 log = logging.getLogger(__name__)
 
-__all__ = ["check_start_clearance", "plan", "step_seeds"]
+__all__ = ["PlanSettings", "check_start_clearance", "plan", "step_seeds"]
 
 PROGRESS_EVERY_S = 10.0  # a step that runs longer than this logs its evaluations so far
 
@@ -85,48 +86,44 @@ def step_seeds(seed: int, n: int) -> np.ndarray:
     return np.random.default_rng(seed).integers(0, 2**31 - 1, size=n)
 
 
-def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
-         model: ModelParams | None = None, evaluations: int = 10_000, max_steps: int = 30,
-         distance: str | Distance = "euclidean", geodesic_cell_m: float = 0.1,
-         geodesic_max_cells: int = 4_000_000,
-         lattice: LatticeSettings | None = None,
-         progress_tol_m: float = 1e-3, stall_patience: int = 3, keep_history: bool = True,
-         on_step: Callable[[StepRecord], Any] | None = None,
-         noise: NoiseParams | None = None, resample_evaluations: int = 0) -> Trajectory:
+def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int,
+         settings: PlanSettings | None = None, *, model: ModelParams | None = None,
+         noise: NoiseParams | None = None, keep_history: bool = True,
+         on_step: Callable[[StepRecord], Any] | None = None) -> Trajectory:
     """Plan a whole run from ``arena.start`` to ``arena.goal``.
 
     ``algorithm`` is a pymoo Algorithm (deep-copied fresh for every step) or a factory that
-    returns one. Each step gets ``evaluations`` problem evaluations and its own seed drawn
-    from ``seed``. The run ends ``reached`` when the centre is within ``model.epsilon_m``
-    of the goal, ``stuck`` when ``stall_patience`` steps in a row bring the distance to goal
-    (by the chosen metric) below the least distance reached so far by less than
-    ``progress_tol_m``, or the optimiser finds no collision-free move,
-    and ``max_steps`` otherwise. ``on_step`` is called with every finished StepRecord.
+    returns one. ``settings`` (boxpush.settings.PlanSettings; None: the defaults) gives the
+    step budget, the limits and the distance. Each step gets ``settings.evaluations``
+    problem evaluations and its own seed drawn from ``seed``. The run ends ``reached`` when
+    the centre is within ``model.epsilon_m`` of the goal, ``stuck`` when
+    ``settings.stall_patience`` steps in a row bring the distance to goal (by the chosen
+    metric) below the least distance reached so far by less than ``settings.progress_tol_m``,
+    or the optimiser finds no collision-free move, and ``max_steps`` otherwise. ``on_step``
+    is called with every finished StepRecord.
 
     ``noise`` (boxpush.noise.NoiseParams) plans on a perceived pose with noisy evaluations
     and moves the truth by the executed motion, stopped at a first contact; the run ends
-    ``collided`` after ``noise.max_collisions`` contacts. ``resample_evaluations`` of each
-    step's budget are kept back to resample the final front before the decision
+    ``collided`` after ``noise.max_collisions`` contacts. ``settings.resample_evaluations``
+    of each step's budget are kept back to resample the final front before the decision
     (boxpush.resampling); the optimiser runs on the rest. Without noise and resampling
     the run is exactly the paper's.
-    ``distance`` is one of boxpush.distances.DISTANCES, or a distance object already built
-    for this arena and model (boxpush.distances.make_distance); ``geodesic_cell_m`` is read by
-    'geodesic', ``lattice`` (boxpush.distances.LatticeSettings, default settings if None) by
+    ``settings.distance`` is one of boxpush.distances.DISTANCES, or a distance object
+    already built for this arena and model (boxpush.distances.make_distance);
+    ``geodesic_cell_m`` is read by 'geodesic', ``lattice`` (default settings if None) by
     'lattice', whose cost-to-go is built or loaded from its disk cache here.
     """
+    s = PlanSettings() if settings is None else settings
     model = model or ModelParams()
-    if evaluations < 1:
-        raise ValueError(f"budget.evaluations={evaluations!r}: must be a positive integer")
-    if max_steps < 1:
-        raise ValueError(f"planner.max_steps={max_steps!r}: must be a positive integer")
+    evaluations, max_steps = s.evaluations, s.max_steps
     check_start_clearance(arena, model)
-    if isinstance(distance, str):
-        if distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
-            check_grid_size(arena, geodesic_cell_m, geodesic_max_cells, key="geodesic_cell_m",
-                            limit_key="geodesic_max_cells")
-        dist: Distance = make_distance(distance, arena, model, geodesic_cell_m, lattice)
+    if isinstance(s.distance, str):
+        if s.distance == "geodesic":  # refuse a grid that cannot fit before numpy tries
+            check_grid_size(arena, s.geodesic_cell_m, s.geodesic_max_cells,
+                            key="geodesic_cell_m", limit_key="geodesic_max_cells")
+        dist: Distance = make_distance(s.distance, arena, model, s.geodesic_cell_m, s.lattice)
     else:  # a distance object built by the caller (e.g. to draw its cost map)
-        dist = distance
+        dist = s.distance
     # S of a pose: the lattice reads the heading, the other distances the centre only
     pose_s = bool(getattr(dist, "uses_heading", False))
     goal_metric = EuclideanDistance(arena)
@@ -137,9 +134,7 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
     noise = noise or NoiseParams()
     noisy = noise.enabled
     rng = noise_rng(seed) if noisy else None
-    if not 0 <= resample_evaluations < evaluations:
-        raise ValueError(f"noise.resample_evaluations={resample_evaluations!r}: must be in "
-                         f"[0, budget.evaluations={evaluations})")
+    resample_evaluations = s.resample_evaluations
     collisions = 0
     pose = arena.start_pose
     steps: list[StepRecord] = []
@@ -216,15 +211,15 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int, *,
         # progress is measured against the best distance so far, so a run that
         # oscillates (gain, loss, gain, ...) without getting closer also stalls
         s_next = record.components["distance_to_goal"]
-        if best - s_next < progress_tol_m:
+        if best - s_next < s.progress_tol_m:
             stalled += 1
         else:
             stalled = 0
         best = min(best, s_next)
-        if stalled >= stall_patience:
+        if stalled >= s.stall_patience:
             status = "stuck"
-            message = (f"{stall_patience} steps in a row gained less than {progress_tol_m} m "
-                       f"towards the goal ({dist.name} distance)")
+            message = (f"{s.stall_patience} steps in a row gained less than {s.progress_tol_m} "
+                       f"m towards the goal ({dist.name} distance)")
             break
     if at_goal:
         status, message = "reached", "within epsilon of the goal"

@@ -13,7 +13,7 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from boxpush import plan
+from boxpush import PlanSettings, plan
 from boxpush.errors import InputError
 
 from . import config as _config  # registers the structured schemas in the ConfigStore
@@ -101,11 +101,12 @@ def _plan_and_write(config: dict[str, Any], checked: Checked, out: Path, rid: st
     # built once: the planner uses it and the recording draws its cost map
     dist = run_distance(planner, checked)
     t0, cpu0 = time.perf_counter(), time.process_time()
-    traj = plan(checked.arena, checked.algorithm, config["seed"], model=checked.model,
-                evaluations=evaluations, max_steps=planner["max_steps"], distance=dist,
-                progress_tol_m=planner["progress_tol_m"],
-                stall_patience=planner["stall_patience"], keep_history=True,
-                noise=checked.noise, resample_evaluations=checked.resample_evaluations)
+    traj = plan(checked.arena, checked.algorithm, config["seed"],
+                PlanSettings(evaluations=evaluations, max_steps=planner["max_steps"],
+                             distance=dist, progress_tol_m=planner["progress_tol_m"],
+                             stall_patience=planner["stall_patience"],
+                             resample_evaluations=checked.resample_evaluations),
+                model=checked.model, keep_history=True, noise=checked.noise)
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],
