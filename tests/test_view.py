@@ -347,7 +347,7 @@ def headless_viewer():
     try:
         viewer = client.spawn(headless=True, port=port, hide_welcome_screen=True,
                               executable_path=str(Path(sys.executable).parent / "rerun"))
-    except Exception as exc:  # noqa: BLE001 - no graphics adapter here: nothing to test
+    except Exception as exc:  # no graphics adapter here: nothing to test
         pytest.skip(f"no headless rerun viewer here: {exc}")
     yield client, viewer, port
     viewer.quit()

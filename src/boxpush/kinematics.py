@@ -55,11 +55,6 @@ def pivot_point(pose: np.ndarray, d1: np.ndarray, params: ModelParams) -> np.nda
     return pose[..., :2] + rotate(body, pose[..., 2])
 
 
-def rotate_about(p: np.ndarray, pivot: np.ndarray, alpha: np.ndarray) -> np.ndarray:
-    """Corrected eqs. (1)-(6): rotate points p (..., 2) by alpha (...) about pivot (..., 2)."""
-    return pivot + rotate(p - pivot, alpha)
-
-
 def step_poses(pose: np.ndarray, X: np.ndarray,
                params: ModelParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Apply decisions X (n, 5) = (alpha, d1, f_rot, f_trans, d) from one pose (3,).
