@@ -82,6 +82,17 @@ def test_bad_algorithm_nodes_raise_input_error(node, key):
     assert info.value.key == key and "\n" not in str(info.value)
 
 
+def test_mopsos_errors_are_given_under_the_config_keys():
+    # MOPSO names its parameters (boxpush's terms); the pipeline says algorithm.<parameter>
+    node = {"_target_": "boxpush.mopso.MOPSO", "name": "x", "pop_size": 10}
+    with pytest.raises(InputError) as info:
+        algorithm_factory({**node, "reevaluate": 11, "archive_size": 10})
+    assert str(info.value) == "algorithm.reevaluate=11: must be an integer in [0, archive_size=10]"
+    with pytest.raises(InputError) as info:
+        algorithm_factory({**node, "foo": 1})  # the class by its public name, as configs give it
+    assert str(info.value) == "algorithm.foo=1: not an option of boxpush.mopso.MOPSO (algorithm=x)"
+
+
 def test_factory_builds_fresh_operators_every_call():
     node = OmegaConf.to_container(_compose(CONF_DIR, "algorithm=nsga2").algorithm)
     make = algorithm_factory(node)

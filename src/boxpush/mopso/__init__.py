@@ -38,6 +38,9 @@ from .kernels import (
 )
 from .pymoo_private import ArrayEvaluator
 
+# the public name, as every config's _target_ gives it (messages naming the class, pickles)
+MOPSO.__module__ = DynamicMOPSO.__module__ = __name__
+
 __all__ = [
     "MOPSO",
     "ArrayEvaluator",
