@@ -122,6 +122,21 @@ def test_bad_plan_settings_are_named_in_their_own_terms(kwargs, line):
     assert str(info.value) == line
 
 
+def test_a_settings_error_is_renamed_by_its_caller_and_pickles():
+    import pickle
+
+    with pytest.raises(ArgumentError) as info:
+        PlanSettings(evaluations=100, resample_evaluations=200)
+    err = info.value
+    assert (err.name, err.value, err.refs) == ("resample_evaluations", 200, ("evaluations",))
+    keys = {"evaluations": "budget.evaluations",
+            "resample_evaluations": "noise.resample_evaluations"}
+    assert str(err.renamed(keys.get)) == ("noise.resample_evaluations=200: must be an integer in "
+                                          "[0, budget.evaluations=100)")
+    again = pickle.loads(pickle.dumps(err))
+    assert type(again) is ArgumentError and str(again) == str(err) and again.refs == err.refs
+
+
 def test_bad_planner_arguments_raise():
     arena = load_arena("map1")
     with pytest.raises(ArgumentError, match=r"^geodesic_cell_m=0\.0001: the geodesic grid .* "
