@@ -30,13 +30,14 @@ import boxpush.kinematics
 import boxpush.problem
 from boxpush import (
     ModelParams,
+    PlanSettings,
     StepProblem,
     load_arena,
     make_distance,
     plan,
     reference_sweep,  # the kernel before the compiled kernels
 )
-from boxpush.lattice import LatticeSettings
+from boxpush.distances import LatticeSettings
 from boxpush.mopso import MOPSO
 
 
@@ -157,7 +158,7 @@ def main() -> None:
     args = parser.parse_args()
     arena = load_arena("map1")
     if args.only_portable:
-        path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+        path = plan(arena, NSGA2(pop_size=40), 0, PlanSettings(evaluations=2000)).path()[:-1]
         portable_ratio(arena, path, np.random.default_rng(0))
         return
     rng = np.random.default_rng(0)
@@ -183,7 +184,7 @@ def main() -> None:
         print(f"| {label}, distance=lattice | {problem.sweep.sweep_edges.size} | {b100:,.0f} | "
               f"{b10k:,.0f} |")
     # the poses a real run visits: harmonic mean = total candidates / total time
-    path = plan(arena, NSGA2(pop_size=40), seed=0, evaluations=2000).path()[:-1]
+    path = plan(arena, NSGA2(pop_size=40), 0, PlanSettings(evaluations=2000)).path()[:-1]
     rates = {b: [] for b in (100, 10_000)}
     for pose in path:
         problem = StepProblem(arena, pose)

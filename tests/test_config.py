@@ -9,7 +9,7 @@ import pytest
 from omegaconf import OmegaConf
 
 import boxpush
-import boxpush.lattice
+import boxpush.distances
 from boxpush.errors import InputError
 from boxpush.mopso import MOPSO
 from experiments.config.algorithms import META_KEYS, build_algorithm
@@ -43,16 +43,19 @@ def test_model_node_mirrors_every_model_param(cfg_of):
     assert model == dataclasses.asdict(boxpush.ModelParams())
 
 
-def test_planner_node_defaults_equal_plan_defaults(cfg_of):
-    planner = OmegaConf.to_container(cfg_of().planner)
-    sig = inspect.signature(boxpush.plan).parameters
-    # the lattice_* keys are the fields of the settings plan() takes as ``lattice``
+def test_planner_node_defaults_equal_plan_settings_defaults(cfg_of):
+    cfg = cfg_of()
+    planner = OmegaConf.to_container(cfg.planner)
+    defaults = {f.name: f.default for f in dataclasses.fields(boxpush.PlanSettings)}
+    # the lattice_* keys are the fields of the settings PlanSettings holds as ``lattice``
     lattice = {k: v for k, v in planner.items() if k.startswith("lattice_")}
     planner = {k: v for k, v in planner.items() if not k.startswith("lattice_")}
-    assert planner == {k: sig[k].default for k in planner}
-    assert sig["lattice"].default is None
+    assert planner == {k: defaults[k] for k in planner}
+    assert defaults["lattice"] is None
+    assert defaults["evaluations"] == cfg.budget.evaluations
+    assert defaults["resample_evaluations"] == cfg.noise.resample_evaluations
     assert lattice == {f"lattice_{k}": v for k, v in
-                       dataclasses.asdict(boxpush.lattice.LatticeSettings()).items()}
+                       dataclasses.asdict(boxpush.distances.LatticeSettings()).items()}
 
 
 def test_mopso_node_defaults_equal_the_constructor_defaults(cfg_of):
@@ -87,7 +90,8 @@ def test_every_algorithm_file_builds_its_target_class(cfg_of):
         node = OmegaConf.to_container(cfg_of(f"algorithm={name}").algorithm)
         assert node["name"] == name and node["label"] and node["pop_size"] == 100
         alg = build_algorithm(node)
-        assert type(alg) is get_class(node["_target_"])
+        # isinstance: MOPSO with reevaluate > 0 (mopso_dynamic) builds its subclass DynamicMOPSO
+        assert isinstance(alg, get_class(node["_target_"]))
         assert alg.pop_size == 100
 
 

@@ -15,9 +15,10 @@ from pymoo.indicators.igd_plus import IGDPlus
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 
-from boxpush.errors import InputError
+from boxpush.errors import ArgumentError
 from boxpush.mopso import (
     MOPSO,
+    DynamicMOPSO,
     max_evals_from_termination,
     reevaluation_choice,
     running_mean,
@@ -94,8 +95,11 @@ def test_off_is_exactly_the_plain_mopso(problem):
 
     plain, off = run(), run(reevaluate=0)
     assert np.array_equal(plain.F, off.F) and np.array_equal(plain.X, off.X)
-    assert off.algorithm.rep_samples is None  # the dynamic state is never built
+    # reevaluate=0 builds the plain class: the dynamic state is never built
+    assert type(off.algorithm) is type(plain.algorithm) is MOPSO
+    assert not hasattr(off.algorithm, "rep_samples")
     on = run(reevaluate=5)
+    assert isinstance(on.algorithm, DynamicMOPSO)  # what the configs' _target_ MOPSO builds
     assert not np.array_equal(plain.X, on.X)  # and the option does change the run
 
 
@@ -148,10 +152,22 @@ def test_reported_values_are_the_means_of_all_samples_of_objectives_and_constrai
     (True, "must be an integer in [0, archive_size=100]"),
 ])
 def test_bad_reevaluate_is_a_typed_error(value, rule):
-    with pytest.raises(InputError) as info:
+    with pytest.raises(ArgumentError) as info:
         MOPSO(reevaluate=value)
-    assert (info.value.key, info.value.value, info.value.rule) == (
-        "algorithm.reevaluate", value, rule)
+    assert (info.value.name, info.value.value, info.value.rule) == ("reevaluate", value, rule)
+
+
+def test_mopso_builds_the_dynamic_subclass_for_a_positive_reevaluate_only():
+    import inspect
+
+    assert type(MOPSO(30, 30, 10, 0.4, 0.5, "bound", -1.0, 100, 10.0, "coello", None,
+                      "coello", None, 20.0, None, 0.15, 4)) is DynamicMOPSO  # positional too
+    assert type(MOPSO(reevaluate=0)) is MOPSO
+    # the class's signature is its constructor's (experiments.config.algorithms checks keys by it)
+    assert inspect.signature(MOPSO) == inspect.signature(DynamicMOPSO)
+    assert "reevaluate" in inspect.signature(MOPSO).parameters
+    with pytest.raises(ArgumentError, match=r"reevaluate=0: must be an integer in \[1, "):
+        DynamicMOPSO(reevaluate=0)
 
 
 @pytest.mark.parametrize("value, line", [
@@ -177,11 +193,12 @@ def test_the_config_composes_and_runs_inside_the_planner_within_the_budget():
     assert node["reevaluate"] == 20 and algorithm_label(node) == "MOPSO (dynamic)"
     assert algorithm_config("mopso")["reevaluate"] == 0  # the paper's MOPSO stays plain
     node.update(pop_size=20)
-    from boxpush import load_arena, plan
+    from boxpush import PlanSettings, load_arena, plan
     from boxpush.noise import NoiseParams
 
-    traj = plan(load_arena("map1"), algorithm_factory(node), 0, evaluations=400,
-                max_steps=3, noise=NoiseParams(objective_rel=0.1, clearance_m=0.02))
+    traj = plan(load_arena("map1"), algorithm_factory(node), 0,
+                PlanSettings(evaluations=400, max_steps=3),
+                noise=NoiseParams(objective_rel=0.1, clearance_m=0.02))
     assert traj.steps and all(s.evaluations == 400 for s in traj.steps)
 
 
@@ -252,11 +269,12 @@ def test_resampling_weights_values_that_are_already_means():
 
 
 def test_dynamic_mopso_with_resampling_inside_the_planner_stays_in_the_budget():
-    from boxpush import load_arena, plan
+    from boxpush import PlanSettings, load_arena, plan
     from boxpush.noise import NoiseParams
 
-    traj = plan(load_arena("map1"), MOPSO(pop_size=20, reevaluate=5), 1, evaluations=400,
-                max_steps=3, noise=NoiseParams(objective_rel=0.1), resample_evaluations=100)
+    traj = plan(load_arena("map1"), MOPSO(pop_size=20, reevaluate=5), 1,
+                PlanSettings(evaluations=400, max_steps=3, resample_evaluations=100),
+                noise=NoiseParams(objective_rel=0.1))
     assert traj.steps
     for s in traj.steps:
         assert s.evaluations <= 400 and s.noisy.resampled > 0
