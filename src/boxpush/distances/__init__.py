@@ -16,14 +16,13 @@ from .geodesic import GeodesicDistance
 from .lattice import (
     LatticeDistance,
     LatticeSettings,
-    lattice_settings,
     lattice_size_check,
     load_or_build,
 )
 
 __all__ = [
     "DISTANCES", "Distance", "EuclideanDistance", "GeodesicDistance", "LatticeDistance",
-    "LatticeSettings", "lattice_settings", "lattice_size_check", "load_or_build",
+    "LatticeSettings", "lattice_size_check", "load_or_build",
     "make_distance",
 ]
 

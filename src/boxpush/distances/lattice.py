@@ -78,13 +78,6 @@ class LatticeSettings:
         return d
 
 
-def lattice_settings(planner: Any) -> LatticeSettings:
-    """LatticeSettings from a planner config mapping (its ``lattice_*`` keys; missing keys
-    take the defaults)."""
-    keys = {f"lattice_{f}": f for f in LatticeSettings.__dataclass_fields__}
-    return LatticeSettings(**{f: planner[k] for k, f in keys.items() if k in planner})
-
-
 def _grid_shape(arena: Arena, settings: LatticeSettings) -> tuple[int, int, int]:
     xmin, ymin, xmax, ymax = arena.bounds
     nx = int(round((xmax - xmin) / settings.cell_m)) + 1

@@ -13,6 +13,7 @@ a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at comp
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from boxpush import ModelParams
+from boxpush.mopso import MOPSO
 from boxpush.noise import NoiseParams
 from experiments.rundir.runnames import register_resolver
 
@@ -104,27 +106,26 @@ class AlgorithmConfig:
     pop_size: int = 100  # population / swarm size, the same for every algorithm
 
 
-@dataclass
-class MopsoConfig(AlgorithmConfig):
-    """Keyword arguments of boxpush.mopso.MOPSO (see its docstring for their meaning)."""
+# pymoo's own constructor arguments and the population size (AlgorithmConfig's) are not
+# MOPSO options of a config
+_NOT_MOPSO_OPTIONS = ("pop_size", "max_iter", "output", "evaluator")
 
-    _target_: str = "boxpush.mopso.MOPSO"
-    label: str = "MOPSO"
-    archive_size: int = 100
-    n_div: int = 30
-    w: float = 0.4
-    mutation_rate: float = 0.5
-    boundary: str = "bound"
-    boundary_velocity: float = -1.0
-    grid_fitness_x: float = 10.0
-    velocity: str = "coello"
-    velocity_limit: float | None = None
-    mutation: str = "coello"
-    mutation_exponent: float | None = None
-    pm_eta: float = 20.0
-    pm_prob: float | None = None
-    pm_fraction: float = 0.15
-    reevaluate: int = 0  # dynamic MOPSO: repository members re-evaluated per generation
+
+def _constructor_options(cls: type) -> list[tuple[str, Any, Any]]:
+    """(name, type, field) of every keyword argument of ``cls``, with its default."""
+    params = inspect.signature(cls.__init__, eval_str=True).parameters.values()
+    return [(p.name, p.annotation, field(default=p.default)) for p in params
+            if p.name != "self" and p.name not in _NOT_MOPSO_OPTIONS
+            and p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD]
+
+
+# Keyword arguments of boxpush.mopso.MOPSO, derived from its signature so that the two cannot
+# drift apart (its docstring says what each one means)
+MopsoConfig = make_dataclass(
+    "MopsoConfig", [("_target_", str, field(default="boxpush.mopso.MOPSO")),
+                    ("label", str, field(default="MOPSO")), *_constructor_options(MOPSO)],
+    bases=(AlgorithmConfig,))
+MopsoConfig.__doc__ = "Keyword arguments of boxpush.mopso.MOPSO (see its docstring)."
 
 
 @dataclass

@@ -1,4 +1,4 @@
-"""Every domain rule of a run config, in one place: a plain config in, checked objects out."""
+"""Every domain rule of a run config, in one place: a plain config in, RunSettings out."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
-from boxpush import Arena, ModelParams, arena_from_mapping
-from boxpush.distances import DISTANCES, Distance, make_distance
-from boxpush.distances.lattice import lattice_settings, lattice_size_check
+from boxpush import Arena, ModelParams, PlanSettings, arena_from_mapping
+from boxpush.distances import DISTANCES, Distance, LatticeSettings, make_distance
+from boxpush.distances.lattice import lattice_size_check
 from boxpush.errors import ArgumentError, CacheNotWritten, InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
 from boxpush.noise import NoiseParams
@@ -31,30 +31,57 @@ class ConfigError(InputError):
 
 
 @dataclass(frozen=True)
-class Checked:
-    """The validated pieces of a run config."""
+class RunSettings:
+    """A validated run config as the objects that plan it (validate builds it once)."""
 
     arena: Arena
     model: ModelParams
     algorithm: Callable[[], Algorithm]  # a fresh optimiser per step
+    plan: PlanSettings  # budget, planner limits, the distance (by name), resampling
     noise: NoiseParams  # all zero: the paper's noise-free model
-    resample_evaluations: int  # of each step's budget, kept back to resample the front
+    seed: int
+
+    def distance(self) -> Distance:
+        """The distance to the goal that ``plan`` names, built (validate has refused a grid
+        or lattice too large for memory). A lattice cache that cannot be written is one
+        warning line in the run's log, not a Python warning."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", CacheNotWritten)
+            distance = make_distance(self.plan.distance, self.arena, self.model,
+                                     self.plan.geodesic_cell_m, self.plan.lattice)
+        for w in caught:
+            if issubclass(w.category, CacheNotWritten):
+                log.warning("%s", w.message)
+            else:  # anything else is shown as it would have been
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        return distance
 
 
-def run_distance(planner: Mapping[str, Any], checked: Checked) -> Distance:
-    """The distance to the goal that the ``planner`` node names, for a validated run (which
-    has already refused a grid or lattice too large for memory). A lattice cache that
-    cannot be written is one warning line in the run's log, not a Python warning."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", CacheNotWritten)
-        distance = make_distance(planner["distance"], checked.arena, checked.model,
-                                 planner["geodesic_cell_m"], lattice_settings(planner))
-    for w in caught:
-        if issubclass(w.category, CacheNotWritten):
-            log.warning("%s", w.message)
-        else:  # anything else is shown as it would have been
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    return distance
+# config key of each PlanSettings field (the rest are planner.<field>)
+PLAN_KEYS = {"evaluations": "budget.evaluations",
+             "resample_evaluations": "noise.resample_evaluations"}
+
+
+def lattice_settings(planner: Mapping[str, Any]) -> LatticeSettings:
+    """LatticeSettings from a planner config node: its ``lattice_<field>`` keys (missing
+    keys take the defaults)."""
+    keys = {f"lattice_{f}": f for f in LatticeSettings.__dataclass_fields__}
+    return LatticeSettings(**{f: planner[k] for k, f in keys.items() if k in planner})
+
+
+def plan_settings(config: Mapping[str, Any]) -> PlanSettings:
+    """The PlanSettings of a plain run config; a bad value is named by its config key."""
+    planner, noise = config["planner"], config.get("noise") or {}
+    try:
+        return PlanSettings(
+            evaluations=config["budget"]["evaluations"], max_steps=planner["max_steps"],
+            distance=planner["distance"], geodesic_cell_m=planner["geodesic_cell_m"],
+            geodesic_max_cells=planner["geodesic_max_cells"],
+            lattice=lattice_settings(planner), progress_tol_m=planner["progress_tol_m"],
+            stall_patience=planner["stall_patience"],
+            resample_evaluations=noise.get("resample_evaluations", 0))
+    except ArgumentError as exc:
+        raise exc.renamed(lambda field: PLAN_KEYS.get(field, f"planner.{field}")) from None
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
@@ -100,7 +127,7 @@ def arena_source(name: str, overrides: Sequence[str] = (), arena_file: str | Non
 
 
 def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None,
-             overrides: Sequence[str] = (), arena_file: str | None = None) -> Checked:
+             overrides: Sequence[str] = (), arena_file: str | None = None) -> RunSettings:
     """Check every domain rule of a plain run config; raises an InputError (one line).
 
     ``choices`` are Hydra's config-group choices (``hydra.runtime.choices``): when given, the
@@ -175,8 +202,8 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
             raise _named_as_typed(exc, overrides, planner) from None
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
-    return Checked(arena=arena, model=model, algorithm=factory, noise=noise,
-                   resample_evaluations=resample)
+    return RunSettings(arena=arena, model=model, algorithm=factory, plan=plan_settings(config),
+                       noise=noise, seed=seed)
 
 
 # the lattice's size follows from these keys; its error names the one the user set last

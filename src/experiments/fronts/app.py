@@ -41,7 +41,7 @@ from boxpush.atomic import atomic_write
 from boxpush.errors import InputError
 from boxpush.planner import step_seeds
 from experiments.config.schema import CONF_DIR
-from experiments.config.validation import plain_config, run_distance, validate
+from experiments.config.validation import RunSettings, plain_config, validate
 from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
 from experiments.rundir.checksums import config_hash
@@ -98,7 +98,7 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
     if output_dir is None:
         raise ValueError("run_job(): output_dir is required outside a Hydra app")
     out = Path(output_dir)
-    checked = validate(config, choices)
+    settings = validate(config, choices)
     digest = config_hash(config)
     done = read_job(out)
     if done is not None and done.get("config_hash") == digest:
@@ -107,30 +107,30 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
         return done
     marker = job_started(out)
     try:
-        job = _run_states(config, checked, out, digest)
+        job = _run_states(config, settings, out, digest)
     finally:  # ended, run or failed: no longer in flight (job_finished removed it if run)
         if marker is not None:
             marker.unlink(missing_ok=True)
     return job
 
 
-def _run_states(config: dict[str, Any], checked: Any, out: Path, digest: str) -> dict[str, Any]:
+def _run_states(config: dict[str, Any], settings: RunSettings, out: Path,
+                digest: str) -> dict[str, Any]:
     """Run the optimiser at every state and write the job directory ``out``."""
     t0 = time.perf_counter()
     opts = config.get("fronts") or {}
-    evaluations = int(config["budget"]["evaluations"])
+    evaluations = settings.plan.evaluations
     pop = int(config["algorithm"]["pop_size"])
     grid = checkpoint_grid(evaluations, pop, int(opts.get("checkpoints", 10)))
-    planner = config["planner"]
-    dist = run_distance(planner, checked)
-    states = arena_states(checked.arena, checked.model)
-    seeds = step_seeds(int(config["seed"]), len(states))
+    dist = settings.distance()
+    states = arena_states(settings.arena, settings.model)
+    seeds = step_seeds(settings.seed, len(states))
     front_rows: list[dict[str, Any]] = []
     cpu_rows: list[dict[str, Any]] = []
     for st in states:
-        problem = StepProblem(checked.arena, np.array(st.pose), checked.model, distance=dist)
+        problem = StepProblem(settings.arena, np.array(st.pose), settings.model, distance=dist)
         rec = _Checkpoints(grid)
-        minimize(problem, checked.algorithm(), ("n_eval", evaluations),
+        minimize(problem, settings.algorithm(), ("n_eval", evaluations),
                  seed=int(seeds[st.index]), callback=rec, verbose=False, copy_algorithm=False)
         for checkpoint, n_eval, F in rec.rows:
             for f1, f2 in F:
@@ -148,11 +148,11 @@ def _run_states(config: dict[str, Any], checked: Any, out: Path, digest: str) ->
            "algorithm": config["algorithm"]["name"],
            "label": config["algorithm"].get("label") or config["algorithm"]["name"],
            "seed": config["seed"], "budget.evaluations": evaluations,
-           "planner.distance": planner["distance"], "checkpoints": grid,
+           "planner.distance": settings.plan.distance, "checkpoints": grid,
            "states": [_state_dict(s) for s in states], "config_hash": digest,
            "config": config}
     atomic_write(out / JOB_FILE,
-                  lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
+                 lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
     wall = time.perf_counter() - t0
     log.info("%s: %d states at %d evaluations into %s", job["name"], len(states), evaluations,
              out)

@@ -6,6 +6,7 @@ import logging
 import sys
 import time
 from collections.abc import Mapping
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -13,11 +14,11 @@ import hydra
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from boxpush import PlanSettings, plan
+from boxpush import plan
 from boxpush.errors import InputError
 from experiments.config.arenafiles import find_arena_file
 from experiments.config.schema import CONF_DIR  # importing it registers the schemas
-from experiments.config.validation import Checked, ConfigError, plain_config, run_distance, validate
+from experiments.config.validation import ConfigError, RunSettings, plain_config, validate
 from experiments.launch.faults import fault_of
 from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
@@ -30,7 +31,7 @@ from experiments.viz.recording import write_recording
 
 log = logging.getLogger(__name__)
 
-__all__ = ["Checked", "ConfigError", "main", "plain_config", "run", "run_id", "validate"]
+__all__ = ["ConfigError", "RunSettings", "main", "plain_config", "run", "run_id", "validate"]
 
 
 def run_id(config: Mapping[str, Any], overrides: list[str] | None = None) -> str:
@@ -62,7 +63,7 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
         task = list(hc.overrides.task)
         path = find_arena_file(str(config["arena"]["name"]), list(hc.searchpath or []))
         arena_file = str(path) if path else None
-    checked = validate(config, choices, overrides=task, arena_file=arena_file)
+    settings = validate(config, choices, overrides=task, arena_file=arena_file)
     rid = run_id(config, task)
     digest = config_hash(config)
     writer = write_recording if config["output"]["recording"] else None
@@ -78,39 +79,34 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
 
     marker = job_started(out)
     try:
-        return _plan_and_write(config, checked, out, rid, digest, writer)
+        return _plan_and_write(config, settings, out, rid, digest, writer)
     finally:  # ended, run or failed: no longer in flight (report_finished removed it if run)
         if marker is not None:
             marker.unlink(missing_ok=True)
 
 
-def _plan_and_write(config: dict[str, Any], checked: Checked, out: Path, rid: str,
+def _plan_and_write(config: dict[str, Any], settings: RunSettings, out: Path, rid: str,
                     digest: str, writer: Any) -> dict[str, Any]:
     """Plan the run of a validated config and write its folder ``out``; its summary."""
-    planner = config["planner"]
-    evaluations = config["budget"]["evaluations"]
+    s = settings
     log.info("%s: planning (%d evaluations per step, at most %d steps) into %s", rid,
-             evaluations, planner["max_steps"], out)
+             s.plan.evaluations, s.plan.max_steps, out)
     # built once: the planner uses it and the recording draws its cost map
-    dist = run_distance(planner, checked)
+    dist = s.distance()
     t0, cpu0 = time.perf_counter(), time.process_time()
-    traj = plan(checked.arena, checked.algorithm, config["seed"],
-                PlanSettings(evaluations=evaluations, max_steps=planner["max_steps"],
-                             distance=dist, progress_tol_m=planner["progress_tol_m"],
-                             stall_patience=planner["stall_patience"],
-                             resample_evaluations=checked.resample_evaluations),
-                model=checked.model, keep_history=True, noise=checked.noise)
+    traj = plan(s.arena, s.algorithm, s.seed, replace(s.plan, distance=dist), model=s.model,
+                keep_history=True, noise=s.noise)
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     summary = summary_dict(
         traj, arena=config["arena"]["name"], algorithm=config["algorithm"]["name"],
-        seed=config["seed"], distance=planner["distance"], budget_evaluations=evaluations,
-        wall_clock_s=wall, model=checked.model.to_dict(),
-        arena_geometry=checked.arena.geometry(), config=config, planning_cpu_s=cpu)
+        seed=s.seed, distance=config["planner"]["distance"],
+        budget_evaluations=s.plan.evaluations, wall_clock_s=wall, model=s.model.to_dict(),
+        arena_geometry=s.arena.geometry(), config=config, planning_cpu_s=cpu)
     recording = None
     if writer is not None:
         def recording(path: Path) -> None:
             cost_map = dist.cost_map() if hasattr(dist, "cost_map") else None
-            writer(path, checked.arena, traj, checked.model, recording_id=rid,
+            writer(path, s.arena, traj, s.model, recording_id=rid,
                    summary=summary, cost_map=cost_map)
     old = complete_summary(out, digest, recording=False)
     if old is None and (out / "summary.json").is_file():
