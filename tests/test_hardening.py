@@ -592,7 +592,7 @@ def test_errors_carry_their_parts():
                                                               err.source)
     with pytest.raises(InputError) as info:
         ModelParams(mass_kg=-1.0)
-    assert (info.value.key, info.value.value, info.value.rule) == ("model.mass_kg", -1.0,
+    assert (info.value.key, info.value.value, info.value.rule) == ("mass_kg", -1.0,
                                                                    "must be > 0")
 
 

@@ -36,8 +36,8 @@ def test_defaults_are_noise_free_and_bad_values_are_typed_errors():
     assert NoiseParams(pose_xy_m=0.01).enabled and not NoiseParams(margin_k=3).enabled
     with pytest.raises(InputError) as info:
         NoiseParams(d_rel=-0.1)
-    assert (info.value.key, info.value.value) == ("noise.d_rel", -0.1)
-    with pytest.raises(InputError, match=r"^noise.max_collisions=0: "):
+    assert (info.value.key, info.value.value) == ("d_rel", -0.1)  # the core's name
+    with pytest.raises(InputError, match=r"^max_collisions=0: "):
         NoiseParams(max_collisions=0)
     assert NoiseParams(clearance_m=0.02, margin_k=2).planning_clearance(0.05) == \
         pytest.approx(0.09)

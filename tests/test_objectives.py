@@ -70,12 +70,12 @@ def test_vectorised_equals_one_at_a_time():
                                        ("box_width_m", 0.0)])
 def test_bad_parameters_raise_clear_errors(key, value):
     from boxpush import ParameterError
-    with pytest.raises(ParameterError, match=rf"^model\.{key}={value!r}: must be"):
+    with pytest.raises(ParameterError, match=rf"^{key}={value!r}: must be"):
         ModelParams(**{key: value})
 
 
 def test_lower_bound_above_upper_bound_is_rejected():
     from boxpush import ParameterError
-    with pytest.raises(ParameterError, match=r"^model\.f_trans_min_n=50.0: lower bound must "
-                       r"not exceed upper bound model\.f_trans_max_n=10\.0$"):
+    with pytest.raises(ParameterError, match=r"^f_trans_min_n=50.0: lower bound must "
+                       r"not exceed upper bound f_trans_max_n=10\.0$"):
         ModelParams(f_trans_min_n=50.0, f_trans_max_n=10.0)

@@ -77,12 +77,13 @@ class ArgumentError(InputError):
         return (type(self), (self.name, self.value, self.template, self.refs, self.source))
 
 
-def reject_unknown_keys(prefix: str, values: dict[str, Any], known: set[str],
-                        error: type[InputError] = InputError) -> None:
-    """Raise ``error`` for the first key of ``values`` (sorted) that is not in ``known``."""
+def reject_unknown_keys(values: dict[str, Any], known: set[str],
+                        error: type[ArgumentError] = ArgumentError) -> None:
+    """Raise ``error`` (named by the key) for the first key of ``values`` (sorted) that is not
+    in ``known``."""
     unknown = sorted(set(values) - known)
     if unknown:
-        raise error(f"{prefix}.{unknown[0]}", values[unknown[0]],
+        raise error(unknown[0], values[unknown[0]],
                     f"unknown key (allowed: {', '.join(sorted(known))})")
 
 
@@ -96,5 +97,5 @@ class CacheNotWritten(UserWarning):
         self.folder = folder
         self.reason = reason
         super().__init__(f"lattice cache not written in {folder} ({reason}): every run "
-                         "rebuilds the lattice; planner.lattice_cache_dir (or "
+                         "rebuilds the lattice; LatticeSettings.cache_dir (or "
                          "$BOXPUSH_LATTICE_CACHE) names a writable folder")

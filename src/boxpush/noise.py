@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from . import portable_math as pm
-from .errors import InputError, reject_unknown_keys
+from .errors import ArgumentError, reject_unknown_keys
 from .problem import StepProblem
 
 # A motion stops this far before the first contact: the box never overlaps an obstacle,
@@ -43,12 +43,12 @@ class NoiseParams:
             v = getattr(self, f.name)
             if f.name == "max_collisions":
                 if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                    raise InputError("noise.max_collisions", v, "must be a positive integer")
+                    raise ArgumentError("max_collisions", v, "must be a positive integer")
             elif isinstance(v, bool) or not isinstance(v, (int, float)) \
                     or not math.isfinite(v) or v < 0:
-                raise InputError(f"noise.{f.name}", v, "must be a finite number >= 0")
+                raise ArgumentError(f.name, v, "must be a finite number >= 0")
             elif v > 10:
-                raise InputError(f"noise.{f.name}", v, "must be at most 10")
+                raise ArgumentError(f.name, v, "must be at most 10")
 
     @property
     def enabled(self) -> bool:
@@ -66,7 +66,7 @@ class NoiseParams:
 
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> NoiseParams:
-        reject_unknown_keys("noise", values, {f.name for f in fields(cls)})
+        reject_unknown_keys(values, {f.name for f in fields(cls)})
         return cls(**values)
 
 

@@ -6,15 +6,16 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-from .errors import InputError, reject_unknown_keys
+from .errors import ArgumentError, reject_unknown_keys
 
 # Every constant is at most this in magnitude: products of the largest ones (energy of a
 # 1e9 N push over 1e9 m) stay far inside float64, so no evaluation overflows.
 MAX_MAGNITUDE = 1e9
 
 
-class ParameterError(InputError):
-    """A model constant or bound is out of its allowed range (fields: key, value, rule)."""
+class ParameterError(ArgumentError):
+    """A model constant or bound is out of its allowed range, named by its field
+    (``mass_kg``); the experiments layer gives it as ``model.<field>``."""
 
 
 @dataclass(frozen=True)
@@ -56,34 +57,35 @@ class ModelParams:
         for f in fields(self):
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ParameterError(f"model.{f.name}", v, "must be a finite number")
+                raise ParameterError(f.name, v, "must be a finite number")
             if abs(v) > MAX_MAGNITUDE:
-                raise ParameterError(f"model.{f.name}", v,
+                raise ParameterError(f.name, v,
                                      f"must be at most {MAX_MAGNITUDE:g} in magnitude (larger "
                                      "values overflow the objectives)")
         for name in positive:
             if getattr(self, name) <= 0:
-                raise ParameterError(f"model.{name}", getattr(self, name), "must be > 0")
+                raise ParameterError(name, getattr(self, name), "must be > 0")
         for name in non_negative:
             if getattr(self, name) < 0:
-                raise ParameterError(f"model.{name}", getattr(self, name), "must be >= 0")
+                raise ParameterError(name, getattr(self, name), "must be >= 0")
         for lo, hi in (("f_rot_min_n", "f_rot_max_n"), ("f_trans_min_n", "f_trans_max_n"),
                        ("d_min_m", "d_max_m")):
             if getattr(self, lo) > getattr(self, hi):
                 raise ParameterError(
-                    f"model.{lo}", getattr(self, lo),
-                    f"lower bound must not exceed upper bound model.{hi}={getattr(self, hi)!r}")
+                    lo, getattr(self, lo),
+                    f"lower bound must not exceed upper bound ${hi}={getattr(self, hi)!r}",
+                    refs=(hi,))
         if self.alpha_max_rad > math.pi / 2:
-            raise ParameterError("model.alpha_max_rad", self.alpha_max_rad,
+            raise ParameterError("alpha_max_rad", self.alpha_max_rad,
                                  "must be in (0, pi/2]")
         if self.contact_offset_m >= self.box_width_m / 2:
             raise ParameterError(
-                "model.contact_offset_m", self.contact_offset_m,
+                "contact_offset_m", self.contact_offset_m,
                 f"must be < box_width_m/2 = {self.box_width_m / 2!r} (contacts lie on the "
                 "rear edge)")
         if 2 * self.d1_min_m >= 2 * self.contact_offset_m:
             raise ParameterError(
-                "model.d1_min_m", self.d1_min_m,
+                "d1_min_m", self.d1_min_m,
                 f"must be < contact_offset_m = {self.contact_offset_m!r} (the pivot lies "
                 "strictly between the contacts)")
 
@@ -115,7 +117,7 @@ class ModelParams:
     @classmethod
     def from_mapping(cls, values: dict[str, Any]) -> ModelParams:
         """Build from a mapping, rejecting unknown keys with a clear message."""
-        reject_unknown_keys("model", values, {f.name for f in fields(cls)}, ParameterError)
+        reject_unknown_keys(values, {f.name for f in fields(cls)}, ParameterError)
         return cls(**{k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
                       for k, v in values.items()})
 

@@ -50,11 +50,22 @@ class RunSettings:
             distance = make_distance(self.plan.distance, self.arena, self.model,
                                      self.plan.geodesic_cell_m, self.plan.lattice)
         for w in caught:
-            if issubclass(w.category, CacheNotWritten):
-                log.warning("%s", w.message)
+            if isinstance(w.message, CacheNotWritten):  # said with the config's key
+                log.warning("lattice cache not written in %s (%s): every run rebuilds the "
+                            "lattice; planner.lattice_cache_dir (or $BOXPUSH_LATTICE_CACHE) "
+                            "names a writable folder", w.message.folder, w.message.reason)
             else:  # anything else is shown as it would have been
                 warnings.showwarning(w.message, w.category, w.filename, w.lineno)
         return distance
+
+
+def _renamed_errors(node: str, build: Callable[[dict[str, Any]], Any],
+                    values: dict[str, Any]) -> Any:
+    """``build(values)``; an ArgumentError of the core comes out named ``<node>.<field>``."""
+    try:
+        return build(values)
+    except ArgumentError as exc:
+        raise exc.renamed(lambda field: f"{node}.{field}", ConfigError) from None
 
 
 # config key of each PlanSettings field (the rest are planner.<field>)
@@ -167,10 +178,11 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
         v = planner[key]
         if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
             raise ConfigError(f"planner.{key}", v, f"must be {'>' if strict else '>='} 0")
-    model = ModelParams.from_mapping(dict(config["model"]))
     noise_cfg = dict(config.get("noise") or {})
-    resample = noise_cfg.pop("resample_evaluations", 0)
-    noise = NoiseParams.from_mapping(noise_cfg)
+    resample = noise_cfg.pop("resample_evaluations", 0)  # the planner's (PlanSettings)
+    # the core names its fields; the user typed model.<field> and noise.<field>
+    model = _renamed_errors("model", ModelParams.from_mapping, dict(config["model"]))
+    noise = _renamed_errors("noise", NoiseParams.from_mapping, noise_cfg)
     if isinstance(resample, bool) or not isinstance(resample, int) or resample < 0 \
             or resample >= evaluations:
         raise ConfigError("noise.resample_evaluations", resample,
