@@ -5,8 +5,8 @@
 #     the running mean of all its samples (objectives and constraint values), and
 #     non-dominance and the grid are re-applied to the means. The re-evaluations are paid
 #     from the same budget.evaluations as the swarm (a generation costs pop_size +
-#     reevaluate evaluations), so the swarm makes fewer moves. docs/model.md ("Noise",
-#     MOPSO's own noise handling) explains it; the code: boxpush/mopso/dynamic.py.
+#     reevaluate evaluations), so the swarm makes fewer moves. docs/noise.md ("Noise
+#     handling") explains it; the code: boxpush/mopso/dynamic.py.
 # Use: python -m experiments run algorithm=mopso_dynamic noise=high
 defaults:
   - mopso
