@@ -43,7 +43,8 @@ import pyarrow.compute as pc
 import rerun as rr
 from rerun.chunk import Chunk, RrdReader
 
-from experiments.viz import blueprint, view, viewer_control
+from experiments.viz import blueprint as layout  # `blueprint` is a Blueprint object below
+from experiments.viz import view, viewer_control
 
 ROOT = Path(__file__).resolve().parents[1]
 WINDOW = "1600x1000"
@@ -68,7 +69,7 @@ def step_starts(rrd: Path, box: str = "/world/box") -> list[int]:
     times: list[int] = []
     for c in RrdReader(rrd).stream().to_chunks():
         if c.entity_path.endswith(box) and not c.is_static:
-            times += c.to_record_batch().column(blueprint.EVAL_TIMELINE).to_pylist()
+            times += c.to_record_batch().column(layout.EVAL_TIMELINE).to_pylist()
     return sorted(set(times))
 
 
@@ -86,7 +87,7 @@ def cut(src: Path, dst: Path, until: int | None, blueprint: object) -> Path:
             continue
         if until is not None and not c.is_static:
             rb = c.to_record_batch()
-            rb = rb.filter(pc.less_equal(rb.column(blueprint.EVAL_TIMELINE), until))
+            rb = rb.filter(pc.less_equal(rb.column(layout.EVAL_TIMELINE), until))
             if rb.num_rows == 0:
                 continue
             kept += Chunk.from_record_batch(rb)
@@ -177,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sweep", help="a sweep directory holding the map2 runs (skips planning)")
     ap.add_argument("--readme", action="store_true", help="also write docs/img/recording.png")
     args = ap.parse_args(argv)
-    headless = not blueprint.blueprint_holds_play_state()
+    headless = not layout.blueprint_holds_play_state()
     if headless and viewer_control.client_class() is None:
         print(f"error: rerun-sdk {rr.__version__}: neither a blueprint play state nor a viewer "
               "control API to place the cursor (use 0.38-0.46)", file=sys.stderr)
@@ -194,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     geo = runs.get("map2_nsga2_seed0_geodesic")
 
     def bp(run: view.RecordedRun) -> object:
-        return blueprint.blueprint(tuple(run.summary["arena_geometry"]["bounds"]),
+        return layout.blueprint(tuple(run.summary["arena_geometry"]["bounds"]),
                                    int(run.summary["evaluations"]), play_state="following")
 
     # name: (recording, the evaluations time it shows; None: where a file opens, its start)
