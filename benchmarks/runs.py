@@ -2,8 +2,10 @@
 
 Every run uses the experiment's defaults (budget.evaluations = 10,000 per step, population
 100, seed 0) and its algorithm's conf/algorithm/<name>.yaml, in this one process, so the
-printed ratios X / NSGA-II are measured under the same machine load. Also times writing the
-report of an existing sweep when given one.
+printed ratios X / NSGA-II are measured under the same machine load. Each step's CPU time is
+split into the evaluations (the CPU time spent inside StepProblem._evaluate, the box model
+on whole populations) and the optimiser's own overhead (the rest of the step). Also times
+writing the report of an existing sweep when given one.
 Usage:
     python benchmarks/runs.py [--arena map1] [--seed 0] [--algorithms mopso,nsga2,smsemoa]
                               [--report-dir results/reference]
@@ -12,10 +14,33 @@ Usage:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import time
+from collections.abc import Iterator
 
 from boxpush import PlanSettings, load_arena, plan
+from boxpush.problem import StepProblem
 from experiments.config.algorithms import algorithm_config, algorithm_factory, algorithm_label
+
+
+@contextlib.contextmanager
+def evaluation_clock() -> Iterator[list[float]]:
+    """[CPU s spent in StepProblem._evaluate] while the block runs (subclasses included)."""
+    spent = [0.0]
+    inner = StepProblem._evaluate
+
+    def timed(self, X, out, *args, **kwargs):  # pymoo's _evaluate signature
+        t0 = time.process_time()
+        try:
+            return inner(self, X, out, *args, **kwargs)
+        finally:
+            spent[0] += time.process_time() - t0
+
+    StepProblem._evaluate = timed
+    try:
+        yield spent
+    finally:
+        StepProblem._evaluate = inner
 
 
 def main() -> None:
@@ -34,17 +59,22 @@ def main() -> None:
         node = algorithm_config(name)
         configs[algorithm_label(node)] = node
     per_step = {}
-    print(f"| algorithm | status | steps | CPU s | CPU s per step |  ({args.arena}, seed "
-          f"{args.seed}, {args.evaluations} evaluations per step)")
-    print("|---|---|---|---|---|")
+    print(f"| algorithm | status | steps | CPU s | CPU s per step | evaluation s per step | "
+          f"overhead s per step | overhead / evaluation |  ({args.arena}, seed {args.seed}, "
+          f"{args.evaluations} evaluations per step)")
+    print("|---|---|---|---|---|---|---|---|")
     for label, cfg in configs.items():
-        t0 = time.process_time()
-        traj = plan(arena, algorithm_factory(cfg), args.seed,
-                    PlanSettings(evaluations=args.evaluations))
-        sec = time.process_time() - t0
-        per_step[label] = sec / max(1, len(traj.steps))
+        with evaluation_clock() as spent:
+            t0 = time.process_time()
+            traj = plan(arena, algorithm_factory(cfg), args.seed,
+                        PlanSettings(evaluations=args.evaluations))
+            sec = time.process_time() - t0
+        steps = max(1, len(traj.steps))
+        per_step[label] = sec / steps
+        evaluation, overhead = spent[0] / steps, (sec - spent[0]) / steps
         print(f"| {label} | {traj.status} | {len(traj.steps)} | {sec:.2f} | "
-              f"{per_step[label]:.3f} |")
+              f"{per_step[label]:.3f} | {evaluation:.3f} | {overhead:.3f} | "
+              f"{overhead / evaluation if evaluation > 0 else float('nan'):.2f} |")
     base = per_step.get("NSGA-II")
     for label, sec in per_step.items():
         if base and label != "NSGA-II":
