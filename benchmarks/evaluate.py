@@ -2,9 +2,9 @@
 
 Prints candidates per second in batches of 100 and 10,000 (from the start pose and from a
 pose next to an obstacle, with the default euclidean distance and with the lattice); the
-harmonic mean over the poses of a real map1 run (issue 9's measure: batches of 100, near
-obstacles included), each pose also with the pre-issue-9 sweep kernel that
-tests/reference_sweep.py keeps, interleaved in this run so that the ratio holds under load;
+harmonic mean over the poses of a real map1 run (batches of 100, near obstacles included),
+each pose also with the plain-numpy sweep kernel that boxpush/reference_sweep.py keeps,
+interleaved in this run so that the ratio holds under load;
 the same poses with this kernel against itself computing its angles and exponentials with
 numpy's functions instead of boxpush.portable_math's (issue 16's measure: what the same bits
 on every CPU cost), interleaved; and the fraction of one NSGA-II step (and one MOPSO step)
@@ -52,7 +52,7 @@ def throughput(problem: StepProblem, batch: int, total: int, rng: np.random.Gene
 
 
 def reference_problem(arena, pose) -> StepProblem:
-    """A StepProblem whose sweep is the pre-issue-9 kernel (same values, bit for bit)."""
+    """A StepProblem whose sweep is the frozen numpy kernel (same values, bit for bit)."""
     original = boxpush.problem.StepSweep
     boxpush.problem.StepSweep = reference_sweep.StepSweep
     try:
@@ -194,10 +194,10 @@ def main() -> None:
     print(f"| all {len(path)} poses of a map1 run (harmonic mean) | - | {mean[100]:,.0f} | "
           f"{mean[10_000]:,.0f} |")
     print()
-    print(f"Issue 9's measure: the {len(path)} poses of that run, batches of 100, this kernel "
-          "and the pre-issue-9 one (tests/reference_sweep.py) interleaved, best of 7 rounds:")
+    print(f"The {len(path)} poses of that run, batches of 100, this kernel "
+          "and the numpy one (boxpush/reference_sweep.py) interleaved, best of 7 rounds:")
     print("| pose (x, y, heading) | obstacle edges in sweep | candidates/s | "
-          "pre-issue-9 candidates/s | speed-up |")
+          "numpy-kernel candidates/s | speed-up |")
     print("|---|---|---|---|---|")
     new, old = [], []
     for pose, problem, a, b in paired_over_path(arena, path, rng, reference_problem):

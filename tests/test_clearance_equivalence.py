@@ -1,6 +1,6 @@
-"""The sweep kernel gives the same floats, bit for bit, as before its speed work (issue 9).
+"""The compiled sweep kernel gives the same floats, bit for bit, as the plain-numpy one.
 
-tests/reference_sweep.py keeps the kernel as it was; every value (swept and final
+boxpush/reference_sweep.py keeps that kernel frozen; every value (swept and final
 clearance, and StepProblem's F and G) must be array_equal to it, on random batches from
 poses near obstacles on every shipped arena, and on edge cases.
 """
