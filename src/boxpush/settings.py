@@ -42,7 +42,7 @@ class PlanSettings:
     resample_evaluations: int = 0
 
     def __post_init__(self) -> None:
-        for name in ("evaluations", "max_steps", "geodesic_max_cells", "stall_patience"):
+        for name in ("evaluations", "max_steps", "stall_patience", "geodesic_max_cells"):
             value = getattr(self, name)
             if not _integer(value) or value < 1:
                 raise ArgumentError(name, value, "must be a positive integer")

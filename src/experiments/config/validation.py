@@ -13,7 +13,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 from pymoo.core.algorithm import Algorithm
 
 from boxpush import Arena, ModelParams, PlanSettings, arena_from_mapping
-from boxpush.distances import DISTANCES, Distance, LatticeSettings, make_distance
+from boxpush.distances import Distance, LatticeSettings, make_distance
 from boxpush.distances.lattice import lattice_size_check
 from boxpush.errors import ArgumentError, CacheNotWritten, InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
@@ -80,9 +80,13 @@ def lattice_settings(planner: Mapping[str, Any]) -> LatticeSettings:
     return LatticeSettings(**{f: planner[k] for k, f in keys.items() if k in planner})
 
 
-def plan_settings(config: Mapping[str, Any]) -> PlanSettings:
-    """The PlanSettings of a plain run config; a bad value is named by its config key."""
+def plan_settings(config: Mapping[str, Any],
+                  resample_evaluations: int | None = None) -> PlanSettings:
+    """The PlanSettings of a plain run config; a bad value is named by its config key.
+    ``resample_evaluations`` replaces the config's noise.resample_evaluations if given."""
     planner, noise = config["planner"], config.get("noise") or {}
+    if resample_evaluations is None:
+        resample_evaluations = noise.get("resample_evaluations", 0)
     try:
         return PlanSettings(
             evaluations=config["budget"]["evaluations"], max_steps=planner["max_steps"],
@@ -90,7 +94,7 @@ def plan_settings(config: Mapping[str, Any]) -> PlanSettings:
             geodesic_max_cells=planner["geodesic_max_cells"],
             lattice=lattice_settings(planner), progress_tol_m=planner["progress_tol_m"],
             stall_patience=planner["stall_patience"],
-            resample_evaluations=noise.get("resample_evaluations", 0))
+            resample_evaluations=resample_evaluations)
     except ArgumentError as exc:
         raise exc.renamed(lambda field: PLAN_KEYS.get(field, f"planner.{field}")) from None
 
@@ -168,25 +172,15 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
                           f"must be a multiple of algorithm.pop_size={alg['pop_size']} (each "
                           "step runs whole generations)")
     planner = config["planner"]
-    _positive_int(planner["max_steps"], "planner.max_steps")
-    _positive_int(planner["stall_patience"], "planner.stall_patience")
-    _positive_int(planner["geodesic_max_cells"], "planner.geodesic_max_cells")
-    if planner["distance"] not in DISTANCES:
-        raise ConfigError("planner.distance", planner["distance"],
-                          f"must be one of {', '.join(DISTANCES)}")
-    for key, strict in (("geodesic_cell_m", True), ("progress_tol_m", False)):
-        v = planner[key]
-        if not (math.isfinite(v) and (v > 0 if strict else v >= 0)):
-            raise ConfigError(f"planner.{key}", v, f"must be {'>' if strict else '>='} 0")
+    # the planner's keys are PlanSettings' own checks (named by their config keys), in the
+    # order of the config: planner.*, then model.*, noise.*, then noise.resample_evaluations
+    plan_settings(config, resample_evaluations=0)
     noise_cfg = dict(config.get("noise") or {})
     resample = noise_cfg.pop("resample_evaluations", 0)  # the planner's (PlanSettings)
     # the core names its fields; the user typed model.<field> and noise.<field>
     model = _renamed_errors("model", ModelParams.from_mapping, dict(config["model"]))
     noise = _renamed_errors("noise", NoiseParams.from_mapping, noise_cfg)
-    if isinstance(resample, bool) or not isinstance(resample, int) or resample < 0 \
-            or resample >= evaluations:
-        raise ConfigError("noise.resample_evaluations", resample,
-                          f"must be an integer in [0, budget.evaluations={evaluations})")
+    plan = plan_settings(config)
     if (evaluations - resample) % alg["pop_size"]:
         raise ConfigError("noise.resample_evaluations", resample,
                           f"budget.evaluations - this must be a multiple of algorithm.pop_size="
@@ -203,19 +197,19 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
     source = arena_source(str(name), overrides, arena_file)
     arena = arena_from_mapping(arena_cfg, source=source, name=name)
     check_start_clearance(arena, model)
-    if planner["distance"] == "geodesic":  # before anything that costs time on a huge arena
-        check_grid_size(arena, planner["geodesic_cell_m"], planner["geodesic_max_cells"],
+    if plan.distance == "geodesic":  # before anything that costs time on a huge arena
+        check_grid_size(arena, plan.geodesic_cell_m, plan.geodesic_max_cells,
                         key="planner.geodesic_cell_m", limit_key="planner.geodesic_max_cells")
-    if planner["distance"] == "lattice":  # cheap: counts the nodes, allocates nothing
+    if plan.distance == "lattice":  # cheap: counts the nodes, allocates nothing
         try:
-            lattice_size_check(arena, model, lattice_settings(planner))
+            lattice_size_check(arena, model, plan.lattice)
         except ArgumentError as exc:  # it names the LatticeSettings field: planner.lattice_<it>
             exc = exc.renamed(lambda field: f"planner.lattice_{field}")
             raise _named_as_typed(exc, overrides, planner) from None
     check_goal_reachable(arena, model)
     factory = algorithm_factory(alg)
-    return RunSettings(arena=arena, model=model, algorithm=factory, plan=plan_settings(config),
-                       noise=noise, seed=seed)
+    return RunSettings(arena=arena, model=model, algorithm=factory, plan=plan, noise=noise,
+                       seed=seed)
 
 
 # the lattice's size follows from these keys; its error names the one the user set last
