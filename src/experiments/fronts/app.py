@@ -45,7 +45,7 @@ from experiments.config.validation import RunSettings, plain_config, validate
 from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
 from experiments.rundir.checksums import config_hash
-from experiments.rundir.progress import job_finished, job_started
+from experiments.rundir.progress import job_finished, job_in_flight
 
 from .files import CPU_FILE, FRONTS_FILE, JOB_FILE, complete_jobs, dir_name, job_name, read_job
 from .states import State, arena_states
@@ -105,13 +105,8 @@ def run_job(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None =
         log.info("%s: skipped, complete (%s)", job_name(config), out)
         job_finished(out, {}, skipped=True, what="skipped (complete)")
         return done
-    marker = job_started(out)
-    try:
-        job = _run_states(config, settings, out, digest)
-    finally:  # ended, run or failed: no longer in flight (job_finished removed it if run)
-        if marker is not None:
-            marker.unlink(missing_ok=True)
-    return job
+    with job_in_flight(out):
+        return _run_states(config, settings, out, digest)
 
 
 def _run_states(config: dict[str, Any], settings: RunSettings, out: Path,

@@ -24,7 +24,7 @@ from experiments.launch.interrupts import interruptible_job
 from experiments.launch.sweep import AppCommand
 from experiments.rundir.checksums import complete_summary, config_hash, damaged_files
 from experiments.rundir.layout import RECORDING
-from experiments.rundir.progress import complete_runs, hydra_sweep_dir, job_finished, job_started
+from experiments.rundir.progress import complete_runs, hydra_sweep_dir, job_finished, job_in_flight
 from experiments.rundir.runfiles import summary_dict, write_run
 from experiments.rundir.runnames import run_name
 from experiments.viz.recording import write_recording
@@ -77,12 +77,8 @@ def run(cfg: DictConfig | Mapping[str, Any], output_dir: str | Path | None = Non
         job_finished(out, done, skipped=True)
         return done
 
-    marker = job_started(out)
-    try:
+    with job_in_flight(out):
         return _plan_and_write(config, settings, out, rid, digest, writer)
-    finally:  # ended, run or failed: no longer in flight (report_finished removed it if run)
-        if marker is not None:
-            marker.unlink(missing_ok=True)
 
 
 def _plan_and_write(config: dict[str, Any], settings: RunSettings, out: Path, rid: str,

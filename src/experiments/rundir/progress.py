@@ -20,12 +20,13 @@ counted. Early in a sweep it can still be off: the first kinds to finish are the
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
 import time
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -272,15 +273,21 @@ def hydra_sweep_dir() -> Path | None:
     return Path(str(hc.sweep.dir)) if hc.mode == RunMode.MULTIRUN else None
 
 
-def job_started(out: Path) -> Path | None:
-    """Mark the job writing ``out`` in flight for the sweep's ETA; its marker, or None.
-    A courtesy: never fails the job."""
+@contextlib.contextmanager
+def job_in_flight(out: Path) -> Iterator[None]:
+    """The job writing ``out`` is marked in flight for the sweep's ETA while the block runs;
+    ended, run or failed, it no longer is. A courtesy: never fails the job."""
     sweep = hydra_sweep_dir()
+    marker = None
     try:
-        return mark_started(sweep, out.name) if sweep is not None else None
+        marker = mark_started(sweep, out.name) if sweep is not None else None
     except OSError as exc:
         log.warning("progress not counted in %s: %s", sweep, exc)
-        return None
+    try:
+        yield
+    finally:  # job_finished removed it already if the job ran
+        if marker is not None:
+            marker.unlink(missing_ok=True)
 
 
 def job_finished(out: Path, summary: Mapping[str, Any], *, skipped: bool,
