@@ -72,6 +72,17 @@ output:
 
 report:                    # the sweep's report (python -m experiments report DIR --baseline NAME)
   baseline: nsga2          # algorithm.name that every other algorithm is compared with
+  # The comparisons that test a claim (docs/statistics.md#families): Holm runs within this
+  # family only; every other comparison is exploratory. The default is the paper's claim.
+  # null: no confirmatory family.
+  confirmatory:
+    algorithms: [mopso]                        # each against the baseline
+    metrics: [total_energy_J, total_time_s]
+    where:                                     # config values a group must have
+      arena: [map1, map2]
+      budget: {evaluations: [10000]}
+      planner: {distance: [euclidean]}
+  equivalence_margin: 0.01 # TOST margin and Bayesian ROPE: +-this fraction of the baseline median
 
 hydra:
   job:

@@ -103,6 +103,11 @@ BAD = [
     (["model.f_rot_max_n=-5"], "error: model.f_rot_max_n=-5.0: must be > 0"),
     (["-m", "seed=0..99999999"], "error: seed=0..99999999: range too large"),
     (["seed=1..3"], "error: seed=1..3: a sweep needs -m (python -m experiments run -m seed=1..3)"),
+    (["-m", "seed=0,1", "report.confirmatory.metrics=[energy]"],
+     "error: report.confirmatory.metrics='energy': must be among total_energy_J, "),
+    (["report.equivalence_margin=0"], "error: report.equivalence_margin=0.0: must be a number "
+                                      "between 0 and 1"),
+    (["report.confirmatory.metrics=energy"], "error: report.confirmatory.metrics=energy: "),
 ]
 
 

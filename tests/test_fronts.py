@@ -129,11 +129,14 @@ def test_front_quality_hand_worked(tmp_path):
 def test_front_quality_calls_the_report_statistics(tmp_path, monkeypatch):
     calls = {}
 
+    real = fronts_report.compare
+
     def compare(df, *, metrics, group_keys, baseline, algorithm_col="algorithm",
                 higher_is_better=None):
         calls.update(df=df.copy(), metrics=metrics, group_keys=group_keys, baseline=baseline,
                      higher_is_better=higher_is_better)
-        return pd.DataFrame({"metric": ["hv_norm"], "algorithm": ["b"], "baseline": ["a"]})
+        return real(df, metrics=metrics, group_keys=group_keys, baseline=baseline,
+                    algorithm_col=algorithm_col, higher_is_better=higher_is_better)
 
     monkeypatch.setattr(fronts_report, "compare", compare)
     for seed in (0, 1):

@@ -112,13 +112,17 @@ def test_group_keys_are_the_varying_config_keys(budget_report):
         (b, a) for b in ("1000", "10000") for a in ("nsga2", "mopso", "smsemoa")]
 
 
+def _u(x, y, axis=-1):
+    return ss.mannwhitneyu(x, y, axis=axis).statistic
+
+
 def test_stats_csv_columns_and_values_against_scipy(budget_report):
     root, _ = budget_report
     rows = read_csv(root / "stats.csv")
     assert list(rows[0]) == [*COLUMNS, "arena", "budget.evaluations"]
     summaries = [json.loads(p.read_text()) for p in sorted(root.glob("*/summary.json"))]
-    ps = []
-    for row in rows:
+    ps: dict[str, list[tuple[int, float]]] = {}
+    for i, row in enumerate(rows):
         mine = [s for s in summaries if s["algorithm"] == row["algorithm"]
                 and str(s["budget_evaluations"]) == row["budget.evaluations"]]
         base = [s for s in summaries if s["algorithm"] == "nsga2"
@@ -127,31 +131,50 @@ def test_stats_csv_columns_and_values_against_scipy(budget_report):
             sx = sum(s["status"] == "reached" for s in mine)
             sy = sum(s["status"] == "reached" for s in base)
             want = ss.fisher_exact([[sx, len(mine) - sx], [sy, len(base) - sy]]).pvalue
-            assert row["U"] == "" and row["a12"] == ""
+            assert row["U"] == "" and row["a12"] == "" and row["test"] == "Fisher exact"
         else:
-            x = [s[row["metric"]] for s in mine if s["status"] == "reached"]
-            y = [s[row["metric"]] for s in base if s["status"] == "reached"]
+            metric = row["metric"].removesuffix("_all_runs")
+            every = row["metric"].endswith("_all_runs")  # a failed run counted as +inf
+            x = [s[metric] if s["status"] == "reached" else math.inf for s in mine
+                 if every or s["status"] == "reached"]
+            y = [s[metric] if s["status"] == "reached" else math.inf for s in base
+                 if every or s["status"] == "reached"]
             assert (int(row["n"]), int(row["n_baseline"])) == (len(x), len(y))
-            res = ss.mannwhitneyu(x, y, alternative="two-sided")
+            res = ss.permutation_test((np.array(x), np.array(y)), _u,
+                                      permutation_type="independent", n_resamples=np.inf)
             want = res.pvalue
-            assert float(row["U"]) == pytest.approx(res.statistic)
-            assert float(row["a12"]) == pytest.approx(res.statistic / (len(x) * len(y)))
-        assert float(row["p"]) == pytest.approx(want, rel=1e-12)
-        ps.append(want)
-    # Holm by hand over the whole sweep
-    order = np.argsort(ps, kind="stable")
-    adj = np.maximum.accumulate(np.minimum(1, (len(ps) - np.arange(len(ps)))
-                                           * np.asarray(ps)[order]))
-    want_holm = np.empty(len(ps))
-    want_holm[order] = adj
-    assert [float(r["p_holm"]) for r in rows] == pytest.approx(want_holm.tolist(), rel=1e-12)
+            assert float(row["U"]) == pytest.approx(_u(x, y))
+            assert float(row["a12"]) == pytest.approx(_u(x, y) / (len(x) * len(y)))
+        assert float(row["p"]) == pytest.approx(want, rel=1e-9)
+        if row["family"] != "none (no variation)":
+            ps.setdefault(row["family"], []).append((i, want))
+    # the declared family (conf: the paper's claim) holds mopso's totals at 10,000 only
+    conf = [rows[i] for i, _ in ps["confirmatory"]]
+    claim = {("mopso", "total_energy_J", "10000"), ("mopso", "total_time_s", "10000")}
+    got = {(r["algorithm"], r["metric"], r["budget.evaluations"]) for r in conf}
+    # a comparison of two equal constants is in no family, the claim's included
+    none = {(r["algorithm"], r["metric"], r["budget.evaluations"]) for r in rows
+            if r["family"] == "none (no variation)"}
+    assert got and got == claim - none
+    # Holm by hand within each family
+    for fam, items in ps.items():
+        assert fam == "confirmatory" or fam.startswith("exploratory: ")
+        p_raw = np.asarray([p for _, p in items])
+        order = np.argsort(p_raw, kind="stable")
+        adj = np.maximum.accumulate(np.minimum(1, (len(p_raw) - np.arange(len(p_raw)))
+                                               * p_raw[order]))
+        want_holm = np.empty(len(p_raw))
+        want_holm[order] = adj
+        assert [float(rows[i]["p_holm"]) for i, _ in items] == pytest.approx(
+            want_holm.tolist(), rel=1e-9), fam
     # smsemoa's stuck run is out of the continuous metrics but counted in success
     e = [r for r in rows if r["algorithm"] == "smsemoa" and r["metric"] == "total_energy_J"]
     assert {r["n"] for r in e} == {"4"}
     s = [r for r in rows if r["algorithm"] == "smsemoa" and r["metric"] == "success"]
     assert {r["n"] for r in s} == {"5"} and {r["median"] for r in s} == {"0.8"}
     md = (root / "stats.md").read_text()
-    assert "## arena = map1, budget.evaluations = 1000" in md and "Friedman" in md
+    assert "### arena = map1, budget.evaluations = 1000" in md and "Friedman" in md
+    assert "## The confirmatory family" in md and "Bayesian signed-rank" in md
 
 
 def test_table3_verdicts_and_cpu_per_step(budget_report):
@@ -165,9 +188,14 @@ def test_table3_verdicts_and_cpu_per_step(budget_report):
             continue
         st = stats[(budget, alg, "total_energy_J")]
         p = float(st["p_holm"])
-        word = "no sig. difference" if p >= 0.05 else (
-            "worse" if float(st["a12"]) > 0.5 else "better")
-        assert row["verdict_total_energy_J"].startswith(f"{word}, {st['magnitude']}, p_holm")
+        if p < 0.05:
+            word = "worse" if float(st["a12"]) > 0.5 else "better"
+        else:
+            word = "equivalent" if float(st["p_tost_holm"]) < 0.05 else "inconclusive"
+        tag = "(C)" if st["family"] == "confirmatory" else "(E)"
+        text = row["verdict_total_energy_J"]
+        assert text.startswith(f"{word}, {float(st['shift_pct']):+.1f} % [") and \
+            text.endswith(f"p_holm {p:.3f} {tag}") or p < 0.001, text
     # mopso's energies are all above nsga2's: A12 = 1 (large)
     assert float(stats[("1000", "mopso", "total_energy_J")]["a12"]) == 1.0
     # planning CPU s per step: mean over the runs of planning_cpu_s / steps, by hand
@@ -177,7 +205,7 @@ def test_table3_verdicts_and_cpu_per_step(budget_report):
     assert float(t3[("1000", "mopso")]["planning_cpu_s_per_step_std"]) == pytest.approx(
         np.std(cpu, ddof=1), rel=1e-9)
     md = (root / "table3.md").read_text()
-    assert "CPU s / step" in md and "Energy vs NSGA-II (U test)" in md
+    assert "CPU s / step" in md and "| Energy vs NSGA-II " in md
     assert "| budget.evaluations" in md.replace("  ", " ")
 
 
@@ -187,13 +215,13 @@ def test_budget_and_cd_figures_and_ranks(budget_report):
 
     names = {p.name for p in res.files}
     assert "fig_budget_map1.png" in names and "ranks.csv" in names
-    assert "fig_cd.png" in names
-    for n in ("fig_budget_map1.png", "fig_cd.png"):
+    assert {"fig_cd.png", "fig_profiles.png", "profiles.csv", "across.csv"} <= names
+    for n in ("fig_budget_map1.png", "fig_cd.png", "fig_profiles.png"):
         img = imread(root / n)
         assert img[..., :3].std() > 0.01
     ranks = [r for r in read_csv(root / "ranks.csv") if r["metric"] == "total_energy_J"]
-    # blocks: (budget, seed) with every algorithm reached: 2 x 5 less smsemoa's stuck seed 0
-    assert {r["blocks"] for r in ranks} == {"8"}
+    # blocks: the problems (arena x budget), each algorithm's median over its reached seeds
+    assert {r["problems"] for r in ranks} == {"2"}
     # smsemoa is the cheapest in every block, mopso the dearest: ranks 1, 3
     mean = {r["algorithm"]: float(r["mean_rank"]) for r in ranks}
     assert mean == {"smsemoa": 1.0, "nsga2": 2.0, "mopso": 3.0}
@@ -364,8 +392,10 @@ def test_reference_report_keeps_table3_and_steps(tmp_path):
         assert len(old) == len(new)
         assert list(new[0])[:len(old[0])] == list(old[0]), name
         assert [{k: r[k] for k in o} for r, o in zip(new, old, strict=True)] == old, name
-    # the verdict column of Table III says what stats.csv holds (map2's energy: worse, large)
+    # the verdict column of Table III says what stats.csv holds (map2's energy: worse, in
+    # the confirmatory family)
     stats = {(r["arena"], r["metric"]): r for r in read_csv(dst / "stats.csv")}
     e = stats[("map2", "total_energy_J")]
-    if float(e["p_holm"]) < 0.05 and float(e["a12"]) >= 0.71:
-        assert "worse, large" in (dst / "table3.md").read_text()
+    assert e["family"] == "confirmatory"
+    shown = f"{e['verdict']}, {float(e['shift_pct']):+.1f} % ["
+    assert shown in (dst / "table3.md").read_text()

@@ -139,14 +139,40 @@ def test_compare_matches_scipy_per_group_and_holm_over_the_sweep():
         assert (row["n"], row["n_baseline"]) == (len(x), len(y))  # unreached left out
         want = ss.mannwhitneyu(x, y, alternative="two-sided")
         assert row["U"] == pytest.approx(want.statistic)
-        assert row["p"] == pytest.approx(want.pvalue, rel=1e-12)
+        # the exact conditional permutation p (these samples have ties), by enumeration
+        perm = ss.permutation_test((x, y), _u_statistic, permutation_type="independent",
+                                   n_resamples=np.inf, alternative="two-sided")
+        assert row["p"] == pytest.approx(perm.pvalue, rel=1e-9)
+        assert row["test"] == "exact permutation (ties)"
         assert row["a12"] == pytest.approx(pairwise_a12(x, y), rel=1e-12)
         assert row["magnitude"] == magnitude(pairwise_a12(x, y))
         assert row["median"] == pytest.approx(np.median(x))
         assert row["median_baseline"] == pytest.approx(np.median(y))
-    # Holm over every comparison of the sweep at once, not per group or metric
+    # one family by default: Holm over every comparison of the sweep at once
+    assert set(out["family"]) == {"exploratory"}
     assert out["p_holm"].to_numpy() == pytest.approx(
         multipletests(out["p"].to_numpy(), method="holm")[1], rel=1e-12)
+
+
+def _u_statistic(x, y, axis=-1):
+    return ss.mannwhitneyu(x, y, axis=axis).statistic
+
+
+def test_families_are_adjusted_apart_and_degenerate_comparisons_in_none():
+    df = _frame()
+    df.loc[df["arena"] == "map2", "steps"] = 10.0  # every map2 steps comparison degenerate
+    keys = ["arena", "budget.evaluations"]
+    out = compare(df, metrics=METRICS, group_keys=keys, baseline="nsga2",
+                  family_of=lambda row: "c" if row["metric"] == "total_energy_J" else "e")
+    degenerate = (out["arena"] == "map2") & (out["metric"] == "steps")
+    assert (out.loc[degenerate, "family"] == "none (no variation)").all()
+    assert out.loc[degenerate, "p_holm"].isna().all()
+    assert (out.loc[degenerate, "verdict"] == "equivalent").all()
+    for fam in ("c", "e"):
+        sub = out[out["family"] == fam]
+        assert len(sub) == (8 if fam == "c" else 16 - 4)
+        assert sub["p_holm"].to_numpy() == pytest.approx(
+            multipletests(sub["p"].to_numpy(), method="holm")[1], rel=1e-12)
 
 
 def test_compare_without_groups_and_without_success_column():
@@ -179,18 +205,32 @@ def test_group_without_reached_runs_has_n_zero():
 
 
 def test_verdicts():
-    base = {"metric": "total_energy_J", "median": 2.0, "median_baseline": 1.0}
-    assert verdict({**base, "p_holm": 0.003, "a12": 0.9, "magnitude": "large"}) == \
-        "worse, large, p_holm 0.003"
-    assert verdict({**base, "p_holm": 0.0001, "a12": 0.1, "magnitude": "large"}) == \
-        "better, large, p_holm < 0.001"
-    assert verdict({**base, "p_holm": 0.4, "a12": 0.55, "magnitude": "negligible"}) == \
-        "no sig. difference, negligible, p_holm 0.400"
+    base = {"metric": "total_energy_J", "median": 2.0, "median_baseline": 1.0,
+            "family": "confirmatory", "shift_pct": 2.06, "shift_low_pct": 0.81,
+            "shift_high_pct": 3.5}
+    assert verdict({**base, "p_holm": 0.003, "verdict": "worse"}) == \
+        "worse, +2.1 % [+0.8, +3.5], p_holm 0.003 (C)"
+    assert verdict({**base, "p_holm": 0.0001, "verdict": "better", "family": "e"}) == \
+        "better, +2.1 % [+0.8, +3.5], p_holm < 0.001 (E)"
     ok = {"metric": "success", "median": 1.0, "median_baseline": 0.2, "p_holm": 0.01,
-          "a12": math.nan, "magnitude": ""}
-    assert verdict(ok, higher_is_better=True) == "better, p_holm 0.010"
-    assert verdict({**base, "p_holm": math.nan, "a12": math.nan, "magnitude": ""}).startswith(
-        "n/a")
+          "verdict": "better", "family": "exploratory: success"}
+    assert verdict(ok, higher_is_better=True) == "better, p_holm 0.010 (E)"
+    assert verdict({**base, "p_holm": math.nan, "verdict": ""}).startswith("n/a")
+    same = {**base, "family": "none (no variation)", "verdict": "equivalent"}
+    assert verdict(same) == "equivalent (every value the same)"
+
+
+def test_verdict_column_better_worse_equivalent_inconclusive():
+    rng = np.random.default_rng(5)
+    y = 100 + rng.normal(0, 1, 12)
+    cases = {"worse": y + 5, "better": y - 5, "equivalent": y + 0.01 * rng.normal(0, 1, 12),
+             "inconclusive": y + 20 * (-1) ** np.arange(12)}  # no shift, far too spread
+    for want, x in cases.items():
+        df = pd.DataFrame({"algorithm": ["a"] * 12 + ["b"] * 12,
+                           "e": np.concatenate([x, y])})
+        row = compare(df, metrics=["e"], group_keys=[], baseline="b",
+                      margin=0.01).iloc[0]
+        assert row["verdict"] == want, (want, row.to_dict())
 
 
 # ---------------------------------------------------------------------------- ranks

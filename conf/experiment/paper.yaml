@@ -9,6 +9,19 @@ budget:
 planner:
   distance: euclidean
 
+# The claim this experiment tests (its confirmatory family, declared before the runs): the
+# faithful MOPSO against NSGA-II on total energy and total time, on both maps, at 10,000
+# evaluations with the Euclidean distance. conf/config.yaml holds the same as its default.
+report:
+  baseline: nsga2
+  confirmatory:
+    algorithms: [mopso]
+    metrics: [total_energy_J, total_time_s]
+    where:
+      arena: [map1, map2]
+      budget: {evaluations: [10000]}
+      planner: {distance: [euclidean]}
+
 hydra:
   sweeper:
     params:

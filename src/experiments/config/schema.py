@@ -79,11 +79,39 @@ class OutputConfig:
     recording: bool = True  # write recording.rrd (rerun) next to the CSV files
 
 
+def _paper_claim_where() -> dict[str, Any]:
+    return {"arena": ["map1", "map2"], "budget": {"evaluations": [10_000]},
+            "planner": {"distance": ["euclidean"]}}
+
+
+@dataclass
+class ConfirmatoryConfig:
+    """The comparisons that test a claim, declared before the runs (experiments.report.families).
+
+    The default is the paper's claim: the faithful MOPSO against NSGA-II (the baseline) on
+    total energy and total time, on map1 and map2, at 10,000 evaluations per step with the
+    paper's Euclidean distance.
+    """
+
+    algorithms: list[str] = field(default_factory=lambda: ["mopso"])
+    metrics: list[str] = field(default_factory=lambda: ["total_energy_J", "total_time_s"])
+    # config values a group must have, nested like the config (lists of allowed values)
+    where: dict[str, Any] = field(default_factory=_paper_claim_where)
+
+
+# the default equivalence margin and ROPE: +-1 % of the baseline's median
+DEFAULT_MARGIN = 0.01
+
+
 @dataclass
 class ReportConfig:
     """How the sweep's report compares the algorithms (not part of the runs' config hash)."""
 
     baseline: str = DEFAULT_BASELINE  # algorithm.name every other algorithm is compared with
+    # Holm runs within this family; null: every comparison exploratory
+    confirmatory: ConfirmatoryConfig | None = field(default_factory=ConfirmatoryConfig)
+    # equivalence (TOST) margin and the Bayesian test's ROPE, a fraction of the baseline median
+    equivalence_margin: float = DEFAULT_MARGIN
 
 
 @dataclass

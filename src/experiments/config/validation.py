@@ -18,6 +18,7 @@ from boxpush.distances.lattice import lattice_size_check
 from boxpush.errors import ArgumentError, CacheNotWritten, InputError
 from boxpush.feasibility import check_goal_reachable, check_grid_size, check_start_clearance
 from boxpush.noise import NoiseParams
+from experiments.rundir.layout import STATS_METRICS
 
 from .algorithms import algorithm_factory
 
@@ -132,6 +133,21 @@ def _positive_int(value: Any, key: str) -> None:
         raise ConfigError(key, value, "must be a positive integer")
 
 
+def check_report(report: Mapping[str, Any]) -> None:
+    """report.confirmatory's metrics and report.equivalence_margin, before any run (the report
+    reads them only when the sweep ends)."""
+    family = report.get("confirmatory")
+    if isinstance(family, Mapping):
+        for metric in family.get("metrics") or []:
+            if metric not in STATS_METRICS:
+                raise ConfigError("report.confirmatory.metrics", metric,
+                                  f"must be among {', '.join(STATS_METRICS)}")
+    margin = report.get("equivalence_margin", 0.01)
+    if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0 < margin < 1:
+        raise ConfigError("report.equivalence_margin", margin,
+                          "must be a number between 0 and 1 (a fraction of the baseline median)")
+
+
 def arena_source(name: str, overrides: Sequence[str] = (), arena_file: str | None = None) -> str:
     """Where an arena's values come from, for messages: its file, or the command line too."""
     cli_keys = [ov.lstrip("+~").partition("=")[0] for ov in overrides]
@@ -159,6 +175,7 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
                                         "integers)")
     evaluations = config["budget"]["evaluations"]
     _positive_int(evaluations, "budget.evaluations")
+    check_report(config.get("report") or {})
     alg = dict(config["algorithm"])
     check_finite_floats(alg, "algorithm")  # every option, operators' included
     _positive_int(alg.get("pop_size"), "algorithm.pop_size")

@@ -272,9 +272,17 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
         "",
     ]
     if stats is not None:
+        from experiments.report.statspage import comparison_view
+
+        keys = [*GROUP, "budget.evaluations"]
         lines += [f"Each algorithm against `{baseline}` on the per-run means "
-                  "(experiments.report.stats.compare).", "",
-                  stats.to_markdown(index=False, floatfmt=".4g"), ""]
+                  "(experiments.report.stats.compare: exact Mann-Whitney U or the exact "
+                  "permutation test with ties, Hodges-Lehmann shift and A12 with 95 % "
+                  "intervals, TOST within +-1 % of the baseline median, Holm over one "
+                  "exploratory family; docs/statistics.md). Every column: "
+                  "front_quality_stats.csv.", "",
+                  comparison_view(stats, keys, baseline, str, with_keys=True)
+                  .to_markdown(index=False, disable_numparse=True), ""]
     else:
         lines += [stats_note, ""]
     lines += ["## Empirical attainment", ""]

@@ -318,6 +318,8 @@ def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str, *,
     fig = Figure(figsize=(8.0, panel * len(all_ranks)))
     for j, ranks in enumerate(all_ranks):
         shown = {a: names(a) for a in ranks.mean_ranks.index}
+        if len(set(shown.values())) < len(shown):  # two configs with one label: name both
+            shown = {a: f"{label} ({a})" for a, label in shown.items()}
         mean = ranks.mean_ranks.rename(index=shown)
         sig = ranks.pairwise.rename(index=shown, columns=shown)
         order = sorted(ranks.mean_ranks.index, key=lambda a: method_key(a, baseline))
@@ -327,7 +329,7 @@ def plot_cd(all_ranks: list[Ranks], path: Path, baseline: str, *,
         sp.critical_difference_diagram(mean, sig, ax=ax, alpha=ALPHA, color_palette=palette,
                                        label_fmt_left="{label} ({rank:.2f})",
                                        label_fmt_right="({rank:.2f}) {label}")
-        ax.set_title(f"{ranks.metric}: mean rank over {ranks.blocks} blocks (1 = best); bars "
+        ax.set_title(f"{ranks.metric}: mean rank over {ranks.blocks} problems (1 = best); bars "
                      f"join ranks not different at alpha {ALPHA} (Nemenyi)", fontsize=8)
     save_png(fig, path)
     return True

@@ -13,7 +13,7 @@ import pandas as pd
 from experiments.rundir.reading import flatten
 
 from .naming import Names, method_name, natural
-from .stats import ALPHA, SUCCESS, Ranks
+from .stats import ALPHA, SUCCESS
 from .sweep import NOT_SET, SWEEP_JOBS, Sweep
 
 # Table III of Ghosh et al. 2012, as published: sums of the chosen objective values.
@@ -77,8 +77,8 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
         "CPU s / step": [_fmt(m, s, 3) for m, s in zip(
             t3["planning_cpu_s_per_step_mean"], t3["planning_cpu_s_per_step_std"],
             strict=True)],
-        f"Energy vs {base} (U test)": t3["verdict_total_energy_J"],
-        f"Time vs {base} (U test)": t3["verdict_total_time_s"],
+        f"Energy vs {base}": t3["verdict_total_energy_J"],
+        f"Time vs {base}": t3["verdict_total_time_s"],
     })
     rel = t3[t3["algorithm"] != baseline]
     rel_view = pd.DataFrame({
@@ -99,10 +99,12 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
         "and t1 + t2: what the robots spend. Blank: no run reached the goal.", "",
         "CPU s / step: the planning CPU seconds (summary.json `planning_cpu_s`, measured, so "
         "they vary between equal runs) divided by the run's steps, over the finished runs; "
-        "blank for runs made before it was measured. The verdicts are the two-sided "
-        f"Mann-Whitney U test against {base} in the same group, Holm-adjusted over every "
-        f"comparison of the sweep (significant when p_holm < {ALPHA}), with the "
-        "Vargha-Delaney A12 magnitude; see [stats.md](stats.md).", "",
+        "blank for runs made before it was measured. The verdicts against "
+        f"{base} in the same group: better, worse (exact two-sided Mann-Whitney U test, "
+        f"p_holm < {ALPHA} within its family: (C) the declared confirmatory family, (E) an "
+        "exploratory one), equivalent (TOST within the equivalence margin) or inconclusive, "
+        "with the Hodges-Lehmann shift in % of the baseline's median and its 95 % interval; "
+        "see [stats.md](stats.md). LaTeX: [table3.tex](table3.tex).", "",
         md(view), "",
         f"## Relative difference to {base}", "",
         f"(method - {base}) / {base} of the means above, {groups}, in %; negative means "
@@ -153,81 +155,6 @@ def paper_table3_markdown() -> str:
                         columns=["World map", "Method", "Total Energy (kJ)", "Total Time (s)",
                                  "Total No of steps"])
     return md(view)
-
-
-def _num(v: float, nd: int = 6) -> str:
-    if v is None or (isinstance(v, float) and math.isnan(v)):
-        return ""
-    return f"{v:.{nd}g}"
-
-
-def _p(v: float) -> str:
-    if v is None or math.isnan(v):
-        return ""
-    return f"{v:.2e}" if v < 1e-3 else f"{v:.4f}"
-
-
-def stats_markdown(stats: pd.DataFrame | None, keys: list[str], baseline: str,
-                   ranks: list[Ranks], note: str = "", *, names: Names = method_name) -> str:
-    """stats.md: the tests against the baseline per group, then the rank comparison."""
-    base = names(baseline)
-    p = ["# Statistics: every algorithm against the baseline", "",
-         f"Baseline: {base} (`{baseline}`; `report.baseline`, or `python -m experiments report "
-         "DIR --baseline NAME`). Per group (the config keys that vary apart from the seed: "
-         f"{', '.join(f'`{k}`' for k in keys)}) and metric: two-sided Mann-Whitney U of the "
-         "algorithm's values against the baseline's (U is the algorithm's statistic; scipy, "
-         "exact for small samples without ties, else the normal approximation), p_holm "
-         "Holm-adjusted over every comparison in this sweep, and the Vargha-Delaney A12 = "
-         "P(X > Y) + P(X = Y) / 2 of an algorithm run X against a baseline run Y (0.5: no "
-         "difference; above 0.5 the algorithm's values are larger) with its magnitude "
-         "(negligible < 0.56 <= small < 0.64 <= medium < 0.71 <= large, symmetric below "
-         "0.5). Runs that did not reach the goal are left out of the continuous metrics, as in "
-         "Table III; n counts what was compared. `success`: Fisher's exact test of the "
-         "success counts; its median columns hold the success rates, U and A12 are empty. "
-         "Lower is better for every metric except success. All values are in "
-         "[stats.csv](stats.csv).", ""]
-    if note:
-        p += [note, ""]
-    if stats is None or not len(stats):
-        p += ["No comparison (no algorithm other than the baseline with runs).", ""]
-    else:
-        index: dict[tuple[str, ...], list[int]] = {}
-        for i, row in enumerate(stats[keys].itertuples(index=False, name=None)):
-            index.setdefault(tuple(str(v) for v in row), []).append(i)
-        for group, rows in index.items():
-            sub = stats.iloc[rows]
-            title = ", ".join(f"{k} = {v}" for k, v in zip(keys, group, strict=True))
-            view = pd.DataFrame({
-                "Metric": sub["metric"], "Method": sub["algorithm"].map(names),
-                "n": sub["n"].astype(str), f"n {base}": sub["n_baseline"].astype(str),
-                "Median": [_num(v) for v in sub["median"]],
-                f"Median {base}": [_num(v) for v in sub["median_baseline"]],
-                "U": [_num(v, 6) for v in sub["U"]], "p": [_p(v) for v in sub["p"]],
-                "p_holm": [_p(v) for v in sub["p_holm"]],
-                "A12": [_num(v, 3) for v in sub["a12"]], "Magnitude": sub["magnitude"],
-                "Significant": ["yes" if v < ALPHA else "" for v in sub["p_holm"]],
-            })
-            p += [f"## {title}", "", md(view), ""]
-    if ranks:
-        p += ["## Rank comparison of all algorithms", "",
-              "Friedman's test over blocks (one block: one group and seed, where every "
-              "algorithm has a value; for the continuous metrics only runs that reached the "
-              "goal), then the Nemenyi post-hoc test (scikit-posthocs); mean rank 1 is the "
-              f"best. CD: the Nemenyi critical difference at alpha = {ALPHA}. The "
-              "critical-difference diagrams join algorithms whose ranks do not differ "
-              "significantly (no panel for a metric where every mean rank is the same). "
-              "Pairwise p values in [ranks.csv](ranks.csv).", "",
-              "![Critical-difference diagrams](fig_cd.png)", ""]
-        for r in ranks:
-            view = pd.DataFrame({
-                "Method": [names(a) for a in r.mean_ranks.index],
-                "Mean rank": [f"{v:.3f}" for v in r.mean_ranks],
-                **{f"p vs {names(b)}": [_p(r.pairwise.loc[a, b]) if a != b else "—"
-                                              for a in r.mean_ranks.index]
-                   for b in r.mean_ranks.index}})
-            p += [f"### {r.metric}: {r.blocks} blocks, Friedman chi2 = {_num(r.statistic)}, "
-                  f"p = {_p(r.p)}, CD = {r.cd:.3f}", "", md(view), ""]
-    return "\n".join(p).rstrip("\n") + "\n"
 
 
 # ---------------------------------------------------------------------------- report.md
@@ -344,8 +271,10 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
         f"{count['incomplete']}; missing: {count['missing']}; duplicate: {count['duplicate']}.",
         "",
         *expected_runs_lines(sweep),
-        "Files: [table3.md](table3.md) / [table3.csv](table3.csv), [stats.md](stats.md) / "
-        "[stats.csv](stats.csv), [steps.md](steps.md) / [steps.csv](steps.csv), "
+        "Files: [table3.md](table3.md) / [table3.csv](table3.csv) / [table3.tex](table3.tex), "
+        "[stats.md](stats.md) / [stats.csv](stats.csv) / [stats.tex](stats.tex) (with "
+        "families.csv, across.csv, profiles.csv, ranks.csv), [steps.md](steps.md) / "
+        "[steps.csv](steps.csv), "
         "[runs.csv](runs.csv) (one row per run, including missing and incomplete ones), and "
         "the figures below.", "",
         "## Configuration", "",
@@ -416,8 +345,12 @@ def report_markdown(sweep: Sweep, baseline: str, t3_md: str, steps_md: str,
                 p += [f"![Success rate and total energy against the budget, {arena}]"
                       f"({fname})", ""]
     for fname in figures.get("", []):
-        p += ["### All arenas: rank comparison", "",
-              f"![Critical-difference diagrams (see stats.md)]({fname})", ""]
+        if fname == "fig_cd.png":
+            p += ["### All arenas: rank comparison", "",
+                  f"![Critical-difference diagrams (see stats.md)]({fname})", ""]
+        else:
+            p += ["### All arenas: performance profiles", "",
+                  f"![Performance profiles (see stats.md)]({fname})", ""]
     return "\n".join(p).rstrip("\n") + "\n"
 
 
@@ -428,4 +361,4 @@ def _combos(sweep: Sweep, baseline: str) -> list[tuple[tuple[str, ...], str]]:
 
 
 __all__ = ["PAPER_TABLE3", "SUCCESS", "md", "paper_table3_markdown", "report_markdown",
-           "stats_markdown", "steps_markdown", "table3_markdown"]
+           "steps_markdown", "table3_markdown"]

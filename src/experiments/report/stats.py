@@ -1,22 +1,28 @@
-"""Statistics of a sweep: each algorithm against a baseline (U test, Holm, A12, Fisher) and ranks.
+"""Statistics of a sweep: every algorithm against a baseline, per group and metric.
 
-``compare`` tests, per group and metric, every algorithm against the baseline: two-sided
-Mann-Whitney U (scipy, ``method="auto"``: exact for small samples without ties, else the
-normal approximation with continuity correction), the Vargha-Delaney A12 = P(X > Y) +
-P(X = Y) / 2 of the algorithm's value X against the baseline's Y with its magnitude label,
-and for the 0/1 column ``success`` Fisher's exact test (U and A12 empty; the median
-columns then hold the success rates). All p values of one call are Holm-adjusted together.
+``compare`` tests, per group and metric, every algorithm against the baseline with exact
+p values (experiments.report.exact): the two-sided Mann-Whitney U test, exact without
+ties, the exact conditional permutation test with ties (no random permutations: the
+distribution is counted), the normal approximation only above ``exact.EXACT_LIMIT``; for
+the 0/1 column ``success`` Fisher's exact test. The ``test`` column names which gave p.
+Effect sizes: the Vargha-Delaney A12 = P(X > Y) + P(X = Y) / 2 with a seeded bootstrap 95 %
+interval and its magnitude label, and the Hodges-Lehmann shift of the algorithm against
+the baseline with its distribution-free 95 % interval, in the metric's units and in % of
+the baseline's median. Equivalence: two one-sided Mann-Whitney tests (TOST) with a margin
+of ``margin`` times the baseline's median. Comparisons where both samples hold one and the
+same value are degenerate: reported, in no family. Every other comparison belongs to one
+family (``family_of``); Holm adjusts the p values, and separately the TOST p values, within
+each family, and the verdict is better, worse, equivalent or inconclusive.
 
-``rank_comparison`` ranks three or more algorithms in blocks (one block = one group and
-seed: the same arena, budget, ... and planner seed) with Friedman's test and the Nemenyi
-post-hoc test (scikit-posthocs), the input of a critical-difference diagram.
+``rank_comparison`` ranks three or more algorithms in blocks with Friedman's test and the
+Nemenyi post-hoc test (scikit-posthocs), the input of a critical-difference diagram.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,26 +31,26 @@ import pandas as pd
 
 from boxpush.errors import InputError, Typed
 
-COLUMNS: tuple[str, ...] = ("metric", "algorithm", "baseline", "n", "n_baseline", "median",
-                            "median_baseline", "U", "p", "p_holm", "a12", "magnitude")
+from . import exact
+from .effects import a12, a12_interval
+
+COLUMNS: tuple[str, ...] = (
+    "metric", "algorithm", "baseline", "n", "n_baseline", "median", "median_baseline",
+    "test", "U", "p", "family", "p_holm", "a12", "a12_low", "a12_high", "magnitude",
+    "shift", "shift_low", "shift_high", "shift_pct", "shift_low_pct", "shift_high_pct",
+    "margin", "p_tost", "p_tost_holm", "verdict")
 SUCCESS = "success"  # the 0/1 column tested with Fisher's exact test
+FISHER = "Fisher exact"
+DEGENERATE = "none (no variation)"
+CONFIRMATORY = "confirmatory"  # the family of a comparison of two equal constants
+VERDICTS = ("better", "worse", "equivalent", "inconclusive")
 # Vargha & Delaney (2000): upper bounds of max(A12, 1 - A12) for each label
 MAGNITUDES: tuple[tuple[float, str], ...] = ((0.56, "negligible"), (0.64, "small"),
                                              (0.71, "medium"))
-ALPHA = 0.05  # significance level of the verdicts and the CD diagram
+ALPHA = 0.05  # significance level of the verdicts, the intervals and the CD diagram
+MARGIN = 0.01  # default equivalence margin: a fraction of the baseline's median
 
-
-def a12(x: Sequence[float], y: Sequence[float]) -> float:
-    """Vargha-Delaney A12: P(X > Y) + 0.5 P(X = Y) over all pairs (nan if a sample is empty)."""
-    xa, ya = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    if not len(xa) or not len(ya):
-        return math.nan
-    # via ranks, O((n + m) log(n + m)): the rank sum of x less its minimum is the pair count
-    from scipy.stats import rankdata
-
-    ranks = rankdata(np.concatenate([xa, ya]))
-    u = ranks[:len(xa)].sum() - len(xa) * (len(xa) + 1) / 2
-    return float(u / (len(xa) * len(ya)))
+FamilyOf = Callable[[Mapping[str, Any]], str]
 
 
 def magnitude(value: float) -> str:
@@ -73,16 +79,9 @@ def holm(p: Sequence[float]) -> np.ndarray:
 
 
 def mann_whitney(x: Sequence[float], y: Sequence[float]) -> tuple[float, float]:
-    """Two-sided Mann-Whitney U of x (the algorithm) against y, and its p value."""
-    if not len(x) or not len(y):
-        return math.nan, math.nan
-    from scipy.stats import mannwhitneyu
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        res = mannwhitneyu(np.asarray(x, dtype=float), np.asarray(y, dtype=float),
-                           alternative="two-sided")
-    return float(res.statistic), float(res.pvalue)
+    """Two-sided Mann-Whitney U of x (the algorithm) against y and its exact p value."""
+    res = exact.mann_whitney(x, y)
+    return res.u, res.p_two_sided
 
 
 def fisher(success_x: int, n_x: int, success_y: int, n_y: int) -> float:
@@ -102,27 +101,83 @@ def _order(values: Sequence[Any]) -> list[Any]:
     return list(seen)
 
 
+def _pct(value: float, base: float) -> float:
+    return 100.0 * value / abs(base) if base and math.isfinite(base) else math.nan
+
+
+def _continuous(x: np.ndarray, y: np.ndarray, margin: float) -> dict[str, Any]:
+    """The tests and effect sizes of one comparison of two samples of a continuous metric."""
+    med_y = float(np.median(y)) if len(y) else math.nan
+    row: dict[str, Any] = {
+        "n": len(x), "n_baseline": len(y),
+        "median": float(np.median(x)) if len(x) else math.nan, "median_baseline": med_y}
+    if not len(x) or not len(y):
+        return row
+    res = exact.mann_whitney(x, y)
+    a = a12(x, y)
+    lo, hi = a12_interval(x, y, 1 - ALPHA)
+    row.update(test=res.test, U=res.u, p=res.p_two_sided, a12=a, a12_low=lo, a12_high=hi,
+               magnitude=magnitude(a))
+    if np.isfinite(x).all() and np.isfinite(y).all():
+        sh = exact.hodges_lehmann(x, y, ALPHA)
+        row.update(shift=sh.estimate, shift_low=sh.low, shift_high=sh.high,
+                   shift_pct=_pct(sh.estimate, med_y), shift_low_pct=_pct(sh.low, med_y),
+                   shift_high_pct=_pct(sh.high, med_y))
+        if math.isfinite(med_y) and med_y:
+            row["margin"] = margin * abs(med_y)
+            row["p_tost"] = exact.tost(x, y, row["margin"])
+    if np.unique(np.concatenate([x, y])).size == 1:
+        row.update(family=DEGENERATE, test=f"{res.test} (no variation)")
+    return row
+
+
+def _one_family(_row: Mapping[str, Any]) -> str:
+    return "exploratory"
+
+
+def _verdict(row: Mapping[str, Any], higher_is_better: bool, alpha: float) -> str:
+    p, p_eq = row["p_holm"], row["p_tost_holm"]
+    if row["family"] == DEGENERATE:
+        return "equivalent" if row["median"] == row["median_baseline"] else "inconclusive"
+    if p is None or not math.isfinite(p):
+        return ""
+    if p < alpha:
+        if row["metric"] == SUCCESS:
+            higher = row["median"] > row["median_baseline"]
+        else:
+            higher = row["a12"] > 0.5
+        return "better" if higher == higher_is_better else "worse"
+    if p_eq is not None and math.isfinite(p_eq) and p_eq < alpha:
+        return "equivalent"
+    return "inconclusive"
+
+
 def compare(df: pd.DataFrame, *, metrics: Sequence[str], group_keys: Sequence[str],
             baseline: str, algorithm_col: str = "algorithm",
-            higher_is_better: Mapping[str, bool] | None = None) -> pd.DataFrame:
+            higher_is_better: Mapping[str, bool] | None = None,
+            all_runs: Sequence[str] = (), family_of: FamilyOf | None = None,
+            margin: float = MARGIN, alpha: float = ALPHA) -> pd.DataFrame:
     """Every algorithm against ``baseline``, per group and metric (see the module docstring).
 
     ``df``: one row per run with ``algorithm_col``, the ``group_keys`` and the metric columns.
     When it has a ``success`` column, runs with success 0 are left out of every other metric
-    (as in Table III) and n counts what was compared. Groups and algorithms keep the order in
-    which they first appear in ``df``; ``p_holm`` adjusts every p of the result together.
-    ``higher_is_better`` (default: only ``success``) is kept in ``result.attrs`` for
-    ``verdict``. Raises InputError if no run has the baseline algorithm.
+    (as in Table III) except those named in ``all_runs`` (which hold every run, a failed one
+    as +inf), and n counts what was compared. ``family_of(row)`` names the family of a
+    comparison (default: one family, "exploratory"); Holm adjusts within each family. Groups and
+    algorithms keep the order in which they first appear in ``df``. ``higher_is_better``
+    (default: only ``success``) is kept in ``result.attrs``. Raises InputError if no run
+    has the baseline algorithm.
     """
     group_keys = list(group_keys)
     better = {m: m == SUCCESS for m in metrics}
     better.update(higher_is_better or {})
+    family_of = family_of or _one_family
     algorithms = _order(df[algorithm_col])
     if baseline not in algorithms:
         raise InputError("report.baseline", Typed(str(baseline)),
                          "must be one of the algorithms compared: "
                          + (", ".join(map(str, algorithms)) or "none"))
-    rows: list[list[Any]] = []
+    rows: list[dict[str, Any]] = []
     groups = (df.groupby(group_keys, sort=False, dropna=False) if group_keys
               else [((), df)])
     for key, g in groups:
@@ -134,32 +189,46 @@ def compare(df: pd.DataFrame, *, metrics: Sequence[str], group_keys: Sequence[st
                 continue
             mine = by_alg[alg]
             for metric in metrics:
+                row: dict[str, Any] = {"metric": metric, "algorithm": alg,
+                                       "baseline": baseline,
+                                       **dict(zip(group_keys, key, strict=True))}
                 if metric == SUCCESS:
                     sx, sy = mine[SUCCESS].dropna(), base[SUCCESS].dropna()
                     n, nb = len(sx), len(sy)
-                    p = fisher(int(sx.sum()), n, int(sy.sum()), nb)
-                    rows.append([metric, alg, baseline, n, nb,
-                                 float(sx.mean()) if n else math.nan,
-                                 float(sy.mean()) if nb else math.nan,
-                                 math.nan, p, math.nan, math.nan, "", *key])
-                    continue
-                xs, ys = mine, base
-                if SUCCESS in df.columns and metric != SUCCESS:
-                    xs, ys = xs[xs[SUCCESS] == 1], ys[ys[SUCCESS] == 1]
-                x = xs[metric].dropna().to_numpy(dtype=float)
-                y = ys[metric].dropna().to_numpy(dtype=float)
-                u, p = mann_whitney(x, y)
-                a = a12(x, y)
-                rows.append([metric, alg, baseline, len(x), len(y),
-                             float(np.median(x)) if len(x) else math.nan,
-                             float(np.median(y)) if len(y) else math.nan,
-                             u, p, math.nan, a, magnitude(a), *key])
+                    row.update(n=n, n_baseline=nb,
+                               median=float(sx.mean()) if n else math.nan,
+                               median_baseline=float(sy.mean()) if nb else math.nan,
+                               test=FISHER if n and nb else "",
+                               p=fisher(int(sx.sum()), n, int(sy.sum()), nb))
+                    if n and nb and np.unique(np.concatenate([sx, sy])).size == 1:
+                        row["family"] = DEGENERATE
+                else:
+                    xs, ys = mine, base
+                    if SUCCESS in df.columns and metric not in all_runs:
+                        xs, ys = xs[xs[SUCCESS] == 1], ys[ys[SUCCESS] == 1]
+                    x = xs[metric].dropna().to_numpy(dtype=float)
+                    y = ys[metric].dropna().to_numpy(dtype=float)
+                    row.update(_continuous(x, y, margin))
+                if "family" not in row and math.isfinite(row.get("p", math.nan)):
+                    row["family"] = family_of(row)
+                rows.append(row)
     out = pd.DataFrame(rows, columns=[*COLUMNS, *group_keys])
-    out["n"] = out["n"].astype(int)
-    out["n_baseline"] = out["n_baseline"].astype(int)
-    for c in ("median", "median_baseline", "U", "p", "p_holm", "a12"):
+    out["n"] = out["n"].fillna(0).astype(int)
+    out["n_baseline"] = out["n_baseline"].fillna(0).astype(int)
+    for c in ("test", "family", "magnitude", "verdict"):
+        out[c] = ["" if not isinstance(v, str) else v for v in out[c]]
+    for c in ("median", "median_baseline", "U", "p", "p_holm", "a12", "a12_low", "a12_high",
+              "shift", "shift_low", "shift_high", "shift_pct", "shift_low_pct",
+              "shift_high_pct", "margin", "p_tost", "p_tost_holm"):
         out[c] = out[c].astype(float)
-    out["p_holm"] = holm(out["p"].to_numpy())
+    for fam in _order(out["family"]):
+        if fam in ("", DEGENERATE):
+            continue
+        idx = out.index[out["family"] == fam]
+        out.loc[idx, "p_holm"] = holm(out.loc[idx, "p"].to_numpy())
+        out.loc[idx, "p_tost_holm"] = holm(out.loc[idx, "p_tost"].to_numpy())
+    out["verdict"] = [_verdict(r, better.get(r["metric"], False), alpha)
+                      for r in out.to_dict("records")]
     out.attrs["higher_is_better"] = better
     return out
 
@@ -168,23 +237,28 @@ def _p_text(p: float) -> str:
     return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
+def _signed(v: float) -> str:
+    return f"{v:+.1f}" if math.isfinite(v) else ("+inf" if v > 0 else "-inf")
+
+
 def verdict(row: Mapping[str, Any], higher_is_better: bool = False,
             alpha: float = ALPHA) -> str:
-    """A short verdict of one compare() row: "worse, large, p_holm 0.003"."""
+    """A short verdict of one compare() row: "worse, +2.1 % [+0.8, +3.5], p_holm 0.003 (C)".
+
+    The shift is the Hodges-Lehmann estimate in % of the baseline's median with its 95 %
+    interval; (C) marks the confirmatory family, (E) an exploratory one.
+    """
+    if row["family"] == DEGENERATE:
+        return f"{row['verdict']} (every value the same)"
     p = row["p_holm"]
     if p is None or not math.isfinite(p):
         return "n/a (no reached runs to compare)"
-    if row["metric"] == SUCCESS:
-        label = ""
-        higher = row["median"] > row["median_baseline"]
-    else:
-        label = row["magnitude"]
-        higher = row["a12"] > 0.5
-    parts = [("better" if higher == higher_is_better else "worse") if p < alpha
-             else "no sig. difference"]
-    if label:
-        parts.append(label)
-    parts.append(f"p_holm {_p_text(p)}")
+    parts = [row["verdict"] or "inconclusive"]
+    if math.isfinite(row.get("shift_pct", math.nan)):
+        parts.append(f"{_signed(row['shift_pct'])} % [{_signed(row['shift_low_pct'])}, "
+                     f"{_signed(row['shift_high_pct'])}]")
+    tag = " (C)" if row["family"] == CONFIRMATORY else " (E)"
+    parts.append(f"p_holm {_p_text(p)}{tag}")
     return ", ".join(parts)
 
 

@@ -13,16 +13,13 @@ import pandas as pd
 from boxpush.atomic import atomic_write_text
 from boxpush.errors import InputError, Typed
 from experiments.config.schema import DEFAULT_BASELINE
-from experiments.rundir.layout import SUMMARY_METRICS
 from experiments.rundir.runfiles import unwritable
 
-from . import figures, markdown, tables
-from .naming import MethodNames, method_key, natural, safe_name
+from . import analysis, figures, latex, markdown, profiles, statspage, tables
+from .naming import MethodNames, natural, safe_name
 from .runs import read_sweep, runs_frame
-from .stats import COLUMNS, SUCCESS, Ranks, compare, rank_comparison
+from .stats import COLUMNS, Ranks
 from .sweep import ReportError, Sweep
-
-STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
 
 
 @dataclass
@@ -80,32 +77,12 @@ def resolve_baseline(sweep: Sweep, baseline: str | None) -> tuple[str, str]:
     return baseline, ""
 
 
-def statistics(sweep: Sweep, frame: pd.DataFrame, baseline: str,
-               note: str) -> tuple[pd.DataFrame | None, list[Ranks], str]:
-    """compare() against the baseline and, with three or more algorithms, the ranks."""
-    if note:
-        return None, [], note
-    if baseline not in set(frame["algorithm"]):
-        return None, [], (f"No statistics: no finished run of the baseline `{baseline}`.")
-    frame = frame.sort_values(["algorithm"], key=lambda s: s.map(
-        lambda a: method_key(a, baseline)), kind="stable")
-    stats = compare(frame, metrics=list(STATS_METRICS), group_keys=sweep.group_keys,
-                    baseline=baseline, higher_is_better={SUCCESS: True})
-    ranks = []
-    reached = frame[frame[SUCCESS] == 1]
-    for m in SUMMARY_METRICS:
-        r = rank_comparison(reached, metric=m, block_keys=[*sweep.group_keys, "seed"])
-        if r is not None:
-            ranks.append(r)
-    return stats, ranks, ""
-
-
 def _ranks_table(ranks: list[Ranks]) -> pd.DataFrame:
     rows = []
     for r in ranks:
         for a in r.mean_ranks.index:
             row = {"metric": r.metric, "algorithm": a, "mean_rank": float(r.mean_ranks[a]),
-                   "blocks": r.blocks, "friedman_chi2": r.statistic, "friedman_p": r.p,
+                   "problems": r.blocks, "friedman_chi2": r.statistic, "friedman_p": r.p,
                    "cd": r.cd}
             row.update({f"p_vs_{b}": float(r.pairwise.loc[a, b]) for b in r.mean_ranks.index})
             rows.append(row)
@@ -164,20 +141,29 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
     result = ReportResult(warnings=sweep.warnings)
     keys = sweep.group_keys
     frame = runs_frame(sweep)
-    stats, ranks, note = statistics(sweep, frame, baseline, note)
+    st = analysis.compute(sweep, frame, baseline, note)
+    stats, ranks, note = st.stats, st.ranks, st.note
     t3 = tables.table3(sweep, baseline, stats, names=names)
-    st = tables.steps_table(sweep, baseline, names=names)
+    st_steps = tables.steps_table(sweep, baseline, names=names)
     combos = tables.combos(sweep, baseline)
     t3_md = markdown.table3_markdown(t3, keys, baseline, names=names)
-    steps_md = markdown.steps_markdown(st, combos, keys, names=names)
+    steps_md = markdown.steps_markdown(st_steps, combos, keys, names=names)
     stats_csv = stats if stats is not None else pd.DataFrame(columns=[*COLUMNS, *keys])
     outputs: list[tuple[str, pd.DataFrame | str]] = [
-        ("table3.csv", t3), ("table3.md", t3_md), ("stats.csv", stats_csv),
-        ("stats.md", markdown.stats_markdown(stats, keys, baseline, ranks, note,
-                                              names=names))]
+        ("table3.csv", t3), ("table3.md", t3_md),
+        ("table3.tex", latex.table3_tex(t3, keys, baseline, names=names)),
+        ("stats.csv", stats_csv),
+        ("stats.md", statspage.stats_markdown(st, keys, baseline, names=names))]
+    if stats is not None:
+        outputs += [("stats.tex", latex.stats_tex(stats, keys, baseline, names=names)),
+                    ("families.csv", st.families)]
+    if st.across is not None and len(st.across):
+        outputs.append(("across.csv", st.across))
+    if st.profiles is not None and len(st.profiles):
+        outputs.append(("profiles.csv", st.profiles))
     if ranks:
         outputs.append(("ranks.csv", _ranks_table(ranks)))
-    outputs += [("steps.csv", st), ("steps.md", steps_md),
+    outputs += [("steps.csv", st_steps), ("steps.md", steps_md),
                 ("runs.csv", tables.runs_table(sweep, names=names))]
     for name, content in outputs:
         path = root / name
@@ -203,6 +189,10 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
                 result.files.append(path)
     path = root / "fig_cd.png"
     if figures.plot_cd(ranks, path, baseline, names=names):
+        drawn.setdefault("", []).append(path.name)
+        result.files.append(path)
+    path = root / "fig_profiles.png"
+    if stats is not None and profiles.plot_profiles(frame, keys, path, baseline, names=names):
         drawn.setdefault("", []).append(path.name)
         result.files.append(path)
     report = root / "report.md"
