@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from experiments.rundir.layout import ALL_RUNS_METRICS, SUMMARY_METRICS
+from experiments.rundir.layout import ALL_RUNS_METRICS, STATS_METRICS, SUMMARY_METRICS
 
 from . import across, families, profiles
 from .effects import POWER, detectable_a12
@@ -17,7 +17,8 @@ from .naming import method_key
 from .stats import ALPHA, CONFIRMATORY, DEGENERATE, SUCCESS, Ranks, compare, rank_comparison
 from .sweep import Sweep
 
-STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
+# every run's metrics (success: 0/1); the all-runs totals are added when a run failed
+RUN_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, SUCCESS)
 # the paper's totals over every run, a run that did not reach the goal counted as +inf
 ALL_RUNS: dict[str, str] = ALL_RUNS_METRICS
 ACROSS_METRICS: tuple[str, ...] = ("total_energy_J", "total_time_s", "physical_energy_J",
@@ -82,11 +83,11 @@ def compute(sweep: Sweep, frame: pd.DataFrame, baseline: str, note: str) -> Stat
     frame = frame.sort_values(["algorithm"], key=lambda s: s.map(
         lambda a: method_key(a, baseline)), kind="stable")
     keys = sweep.group_keys
-    spec, margin = families.declared(sweep, [*STATS_METRICS, *ALL_RUNS])
+    spec, margin = families.declared(sweep, STATS_METRICS)
     frame, all_runs = with_all_runs(frame)
     where_keys = [k for k, _ in spec.where if k not in keys] if spec is not None else []
     family_of = families.family_function(spec, keys, families.common_values(sweep, where_keys))
-    stats = compare(frame, metrics=[*STATS_METRICS, *all_runs], group_keys=keys,
+    stats = compare(frame, metrics=[*RUN_METRICS, *all_runs], group_keys=keys,
                     baseline=baseline, higher_is_better={SUCCESS: True}, all_runs=all_runs,
                     family_of=family_of, margin=margin)
     problems = across.across_problems(frame, metrics=[*ACROSS_METRICS, *all_runs],
@@ -105,4 +106,4 @@ def compute(sweep: Sweep, frame: pd.DataFrame, baseline: str, note: str) -> Stat
                       margin=margin, all_runs=all_runs)
 
 
-__all__ = ["ACROSS_METRICS", "ALL_RUNS", "POWER", "STATS_METRICS", "Statistics", "compute"]
+__all__ = ["ACROSS_METRICS", "ALL_RUNS", "POWER", "RUN_METRICS", "Statistics", "compute"]

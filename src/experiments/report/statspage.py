@@ -63,10 +63,17 @@ def _p(v: float) -> str:
     return f"{v:.2e}" if v < 1e-3 else f"{v:.4f}"
 
 
-def _interval(v: float, lo: float, hi: float, nd: int = 3, unit: str = "") -> str:
+def _signed(v: float, fmt: str) -> str:
+    if math.isinf(v):
+        return "+inf" if v > 0 else "-inf"
+    return format(v, "+" + fmt)
+
+
+def _interval(v: float, lo: float, hi: float, fmt: str = ".3g") -> str:
+    """"+165 [-55.5, +643]": the estimate and its interval, signed, in one format."""
     if v is None or not math.isfinite(v):
         return ""
-    return f"{v:+.{nd}g}{unit} [{_num(lo, nd)}, {_num(hi, nd)}]"
+    return f"{_signed(v, fmt)} [{_signed(lo, fmt)}, {_signed(hi, fmt)}]"
 
 
 def md(df: pd.DataFrame) -> str:
@@ -86,7 +93,7 @@ def comparison_view(sub: pd.DataFrame, keys: list[str], base: str, names: Names,
         f"Median {base}": [_num(v) for v in sub["median_baseline"]],
         "HL shift [95 % CI]": [_interval(v, lo, hi) for v, lo, hi in zip(
             sub["shift"], sub["shift_low"], sub["shift_high"], strict=True)],
-        "Shift % [95 % CI]": [_interval(v, lo, hi, 3, "") for v, lo, hi in zip(
+        "Shift % [95 % CI]": [_interval(v, lo, hi, ".2f") for v, lo, hi in zip(
             sub["shift_pct"], sub["shift_low_pct"], sub["shift_high_pct"], strict=True)],
         "A12 [95 % CI]": ["" if not math.isfinite(a) else f"{a:.3f} [{lo:.3f}, {hi:.3f}]"
                           for a, lo, hi in zip(sub["a12"], sub["a12_low"], sub["a12_high"],
