@@ -279,7 +279,8 @@ def running_mean(mean: np.ndarray, samples: np.ndarray, new: np.ndarray) -> np.n
 
 def mutation_probability(it: float, max_it: float, exponent: float) -> float:
     """Coello's decaying rate (1 - it / max_it) ** exponent, clipped to [0, 1]. Scalars."""
-    return pm.pow1(float(np.clip(1.0 - it / max_it, 0.0, 1.0)), float(exponent))
+    # min/max as np.clip on a float (NaN passes; a zero's sign does not change pow1's result)
+    return pm.pow1(min(max(1.0 - it / max_it, 0.0), 1.0), float(exponent))
 
 
 def coello_mutation(

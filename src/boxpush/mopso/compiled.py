@@ -1,0 +1,395 @@
+"""MOPSO's repository update, leader roulette and pbest rule compiled with numba.
+
+The same results as the numpy kernels of boxpush.mopso.kernels, bit for bit, for the same
+random draws: every draw stays in Python (the caller's ``rng``, the same calls with the same
+shapes in the same order) and only the arithmetic between them is compiled. The decisions
+are comparisons of the same floats; the only floating-point arithmetic (the grid's
+``floor((F - lower) * (n_div / width))``, the roulette's ``x / count`` and its running sum,
+``u * total``, ``u * count``) is done in the same order on the same operands. numpy's
+kernels stay as the readable reference (tests/test_mopso_compiled.py holds the two equal).
+
+Why: at a swarm of 100 these kernels are some 40 small numpy calls per generation, each
+costing more in call overhead than in arithmetic (docs/performance.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..sweep_kernels import _Compiled, _mn, _mx
+
+# numba passes an array argument with reference counting: a helper called once per pair
+# of points costs more than the comparison, so the pair loops below are written out inline
+
+
+@njit
+def _beaten(Fd, CVd, cand, Ft, CVt, i, eq_before, with_cv):
+    """Whether a row j = cand[b] of (Fd, CVd) dominates row i of (Ft, CVt) by Deb's rules,
+    or equals it with b < eq_before (an earlier copy).
+
+    Equal is numpy's ``le & ge`` on F, and then the same CV when ``with_cv``, else both
+    feasible (the two-objective sort's rule; where numpy's matrix drops the CV test every
+    point compared is feasible, so the two agree).
+    """
+    m = Ft.shape[1]
+    cvi = CVt[i]
+    fi = cvi <= 0.0
+    for b in range(len(cand)):
+        j = cand[b]
+        cvj = CVd[j]
+        fj = cvj <= 0.0
+        if fj != fi:
+            if fj:
+                return True  # feasible beats infeasible; never equal
+            continue
+        if not fi and cvj < cvi:
+            return True
+        if fi or b < eq_before:
+            le, lt = True, False
+            for q in range(m):
+                x, y = Fd[j, q], Ft[i, q]
+                if not x <= y:
+                    le = False
+                    break
+                if x < y:
+                    lt = True
+            if fi and le and lt:
+                return True
+            if b < eq_before and le and not lt and (cvj == cvi if with_cv else fi):
+                return True
+    return False
+
+
+@njit
+def _all_feasible(CV, rows):
+    for i in rows:
+        if not CV[i] <= 0.0:
+            return False
+    return True
+
+
+@njit
+def _merge(F_rep, CV_rep, F_new, CV_new):
+    """kernels.merge_nondominated: (keep_rep (k,), keep_new (n,)) bool."""
+    k, n = F_rep.shape[0], F_new.shape[0]
+    keep_rep = np.ones(k, dtype=np.bool_)
+    keep_new = np.zeros(n, dtype=np.bool_)
+    rows_new, rows_rep = np.arange(n), np.arange(k)
+    if F_new.shape[1] == 2:
+        if _any_feasible(CV_rep) or _any_feasible(CV_new):
+            return _merge_2d(F_rep, CV_rep, F_new, CV_new)
+        # nothing feasible: numpy's matrix on the union [rep; new], which the merge below
+        # reproduces (by transitivity); copies are the same F and CV
+        with_cv = True
+    else:
+        with_cv = not _all_feasible(CV_new, rows_new)
+    # the new points among themselves (numpy's nondominated_mask(F_new, CV_new))
+    for a in range(n):
+        keep_new[a] = not _beaten(F_new, CV_new, rows_new, F_new, CV_new, a, a, with_cv)
+    s = np.flatnonzero(keep_new)
+    if k == 0 or len(s) == 0:
+        return keep_rep, keep_new
+    if F_new.shape[1] != 2:  # numpy compares rep with the survivors: CV counts unless all feasible
+        with_cv = not (_all_feasible(CV_rep, rows_rep) and _all_feasible(CV_new, s))
+    # a survivor dominated by, or equal to, a member is not new (the member is earlier)
+    for i in s:
+        keep_new[i] = not _beaten(F_rep, CV_rep, rows_rep, F_new, CV_new, i, k, with_cv)
+    s = np.flatnonzero(keep_new)
+    # members dominated by a survivor leave
+    for r in range(k):
+        keep_rep[r] = not _beaten(F_new, CV_new, s, F_rep, CV_rep, r, 0, with_cv)
+    return keep_rep, keep_new
+
+
+@njit
+def _merge_2d(F_rep, CV_rep, F_new, CV_new):
+    """kernels._nondominated_2d on the feasible rows of [rep; new]: sorted by (f1, f2),
+    stable, a row stays when its f2 is below every earlier row's; infeasible rows leave."""
+    k, n = F_rep.shape[0], F_new.shape[0]
+    F = np.concatenate((F_rep, F_new))
+    CV = np.concatenate((CV_rep, CV_new))
+    idx = np.flatnonzero(CV <= 0.0)
+    f1, f2 = F[idx, 0], F[idx, 1]
+    by2 = np.argsort(f2, kind="mergesort")  # mergesort is stable: np.lexsort's order
+    order = by2[np.argsort(f1[by2], kind="mergesort")]
+    keep = np.zeros(k + n, dtype=np.bool_)
+    best = np.inf
+    for o in order:
+        if f2[o] < best:  # below the running minimum of the earlier rows' f2
+            keep[idx[o]] = True
+            best = f2[o]
+    return keep[:k].copy(), keep[k:].copy()
+
+
+@njit
+def _any_feasible(CV):
+    for v in CV:
+        if v <= 0.0:
+            return True
+    return False
+
+
+@njit
+def _grid(F, n_div):
+    """kernels.grid_cells' flat cell ids (n,) int64 over the rows' own min and max."""
+    n, m = F.shape
+    lower = np.empty(m)
+    scale = np.empty(m)
+    for j in range(m):
+        lo, hi = np.inf, -np.inf
+        for i in range(n):
+            v = F[i, j]
+            if v < lo:
+                lo = v
+            if v > hi:
+                hi = v
+        lower[j] = lo
+        width = hi - lo
+        scale[j] = n_div / width if width > 0 else 0.0
+    cell = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        c = 0
+        for j in range(m):
+            q = math.floor((F[i, j] - lower[j]) * scale[j])
+            d = 0 if q < 0 else (n_div - 1 if q > n_div - 1 else int(q))
+            c = c * n_div + d
+        cell[i] = c
+    return cell
+
+
+@njit
+def _group(cell):
+    """kernels._group: (inverse (n,), counts (u,), order (n,) by cell then row, start (u,))."""
+    uniq = np.unique(cell)
+    u, n = len(uniq), len(cell)
+    inverse = np.searchsorted(uniq, cell)
+    counts = np.zeros(u, dtype=np.int64)
+    for i in range(n):
+        counts[inverse[i]] += 1
+    start = np.zeros(u, dtype=np.int64)
+    for c in range(1, u):
+        start[c] = start[c - 1] + counts[c - 1]
+    fill = start.copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):  # a counting sort: stable, rows in their order inside a cell
+        order[fill[inverse[i]]] = i
+        fill[inverse[i]] += 1
+    return inverse, counts, order, start
+
+
+def _merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div):
+    """The merge, its grid and, over capacity k, the truncation's plan up to its draws:
+    (keep (j,) rows of [rep; new], F (j, m), cell (j,), over, plan of _truncation_plan)."""
+    keep_rep, keep_new = _merge(F_rep, CV_rep, F_new, CV_new)
+    keep = np.flatnonzero(np.concatenate((keep_rep, keep_new)))
+    F = np.concatenate((F_rep, F_new))[keep]
+    cell = _grid(F, n_div)
+    over = len(keep) > k
+    plan = _truncation_plan(cell, k if over else len(keep))
+    return keep, F, cell, over, plan
+
+
+@njit
+def _truncation_plan(cell, k):
+    """kernels.truncate_crowded up to its draws: (inverse, target, order, start, at_level,
+    extra)."""
+    n = len(cell)
+    r = n - k
+    inverse, counts, order, start = _group(cell)
+    top = counts.max()
+    level = 0
+    for L in range(top + 2):  # the last level at which levelling removes >= r members
+        excess = 0
+        for c in counts:
+            excess += max(c - L, 0)
+        if excess >= r:
+            level = L
+    excess_next = 0
+    for c in counts:
+        excess_next += max(c - (level + 1), 0)
+    target = np.minimum(counts, level + 1)
+    at_level = np.flatnonzero(counts >= level + 1)
+    return inverse, target, order, start, at_level, r - excess_next
+
+
+@njit
+def _truncate_and_grid(keep, F, inverse, target, order, start, at_level, picked, u, n_div):
+    """The rest of truncate_crowded (its plan: _truncation_plan's first five): `picked` the
+    first `extra` of the permutation over at_level, u (j,) the random ranks; then the grid
+    over the rows kept -> (keep, cell). (Separate arrays: numba types a tuple argument
+    slowly on every call.)"""
+    target = target.copy()
+    for p in picked:
+        target[at_level[p]] -= 1
+    n = len(inverse)
+    stay = np.zeros(n, dtype=np.bool_)
+    for c in range(len(target)):
+        a = start[c]
+        b = start[c + 1] if c + 1 < len(start) else n
+        for x in range(a, b):
+            i = order[x]
+            rank = 0  # members of the cell before i in np.lexsort((u, inverse)) order
+            for y in range(a, b):
+                j = order[y]
+                if u[j] < u[i] or (u[j] == u[i] and j < i):
+                    rank += 1
+            stay[i] = rank < target[c]
+    sub = np.flatnonzero(stay)
+    F = F[sub]
+    return keep[sub], _grid(F, n_div)
+
+
+@njit
+def _leaders(cell, u1, u2, x):
+    """kernels.select_leaders for the draws u1, u2 (n,) -> (n,) repository rows."""
+    _, counts, order, start = _group(cell)
+    u = len(counts)
+    cum = np.empty(u)
+    total = 0.0
+    for c in range(u):  # np.cumsum(x / counts): a running sum in order
+        total = total + x / counts[c]
+        cum[c] = total
+    last = cum[u - 1]
+    out = np.empty(len(u1), dtype=np.int64)
+    for i in range(len(u1)):
+        t = u1[i] * last
+        lo, hi = 0, u  # searchsorted(cum, t, side="right")
+        while lo < hi:
+            mid = (lo + hi) // 2
+            if cum[mid] <= t:
+                lo = mid + 1
+            else:
+                hi = mid
+        c = min(lo, u - 1)
+        off = min(np.int64(u2[i] * counts[c]), counts[c] - 1)
+        out[i] = order[start[c] + off]
+    return out
+
+
+@njit
+def _pbest_replace(F_new, CV_new, F_pb, CV_pb, coin):
+    """kernels.pbest_replace_mask for the coin flips (n,) bool: the new position replaces
+    its pbest when it dominates it (Deb), keeps it when the pbest dominates, else the coin."""
+    n, m = F_new.shape
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        a, b = CV_new[i], CV_pb[i]
+        fa, fb = a <= 0.0, b <= 0.0
+        if fa and fb:
+            a_le = b_le = True
+            a_lt = b_lt = False
+            for q in range(m):
+                x, y = F_new[i, q], F_pb[i, q]
+                a_le = a_le and x <= y
+                b_le = b_le and y <= x
+                a_lt = a_lt or x < y
+                b_lt = b_lt or y < x
+            new_wins, pb_wins = a_le and a_lt, b_le and b_lt
+        elif fa or fb:
+            new_wins, pb_wins = fa, fb
+        else:
+            new_wins, pb_wins = a < b, b < a
+        out[i] = new_wins or ((not pb_wins) and coin[i])
+    return out
+
+
+@njit
+def _coello_mutate(X, xl, xu, p, flip, dim, u):
+    """kernels.coello_mutation for the draws flip (n,) bool, dim (n,) int, u (n,)."""
+    out = X.copy()
+    for i in range(X.shape[0]):
+        if flip[i]:
+            c = dim[i]
+            x = X[i, c]
+            r = (xu[c] - xl[c]) * p
+            lo = _mx(x - r, xl[c])  # np.maximum, np.minimum: the same operand on ties
+            hi = _mn(x + r, xu[c])
+            out[i, c] = lo + u[i] * (hi - lo)
+    return out
+
+
+@njit
+def _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor):
+    """Coello's flight with the "bound" repair: kernels.coello_velocity (then the |V| limit
+    when ``limit``), X + V, kernels.repair_bounds(boundary="bound") -> (X, V) (n, d).
+
+    Each element in numpy's order of operations; np.clip as np.minimum(np.maximum(x, lo),
+    hi), which keep the bound on ties (signed zeros as numpy).
+    """
+    n, d = X.shape
+    Xn = np.empty((n, d))
+    Vn = np.empty((n, d))
+    for i in range(n):
+        li = lead[i]
+        for j in range(d):
+            x = X[i, j]
+            v = w * V[i, j] + r1[i, j] * (pbest_X[i, j] - x) + r2[i, j] * (rep_X[li, j] - x)
+            if limit:
+                v = _mn(_mx(v, -vmax[j]), vmax[j])
+            y = x + v
+            if y < xl[j] or y > xu[j]:
+                v = factor * v
+            Xn[i, j] = _mn(_mx(y, xl[j]), xu[j])
+            Vn[i, j] = v
+    return Xn, Vn
+
+
+@njit
+def _pbest_update(F, CV, X, pbest_F, pbest_CV, pbest_X, replace):
+    """pbest_*[replace] = new[replace], in place."""
+    for i in range(len(replace)):
+        if replace[i]:
+            pbest_F[i, :] = F[i, :]
+            pbest_CV[i] = CV[i]
+            pbest_X[i, :] = X[i, :]
+
+
+merge_and_plan = _Compiled(_merge_and_plan)
+truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
+leaders = _Compiled(_leaders.py_func)
+pbest_replace = _Compiled(_pbest_replace.py_func)
+coello_mutate = _Compiled(_coello_mutate.py_func)
+fly_bound = _Compiled(_fly_bound.py_func)
+pbest_update = _Compiled(_pbest_update.py_func)
+
+
+def cells_fit(m: int, n_div: int) -> bool:
+    """Whether the mixed-radix cell id of m objectives at n_div divisions fits in int64 (the
+    compiled grid's case; kernels.grid_cells numbers the occupied cells otherwise)."""
+    return m * math.log2(max(n_div, 2)) < 62
+
+
+def update_repository(F_rep, CV_rep, F_new, CV_new, k, n_div, rng):
+    """kernels.update_repository, compiled between the draws: (keep, cell)."""
+    keep, F, cell, over, plan = merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div)
+    if not over:
+        return keep, cell
+    at_level, extra = plan[4], plan[5]
+    picked = rng.permutation(len(at_level))[:extra]
+    u = rng.random(len(keep))
+    return truncate_and_grid(keep, F, *plan[:5], picked, u, n_div)
+
+
+def select_leaders(cell, n, rng, x=10.0):
+    """kernels.select_leaders, compiled between the draws."""
+    u1 = rng.random(n)
+    u2 = rng.random(n)
+    return leaders(cell, u1, u2, float(x))
+
+
+def pbest_replace_mask(F_new, CV_new, F_pb, CV_pb, rng):
+    """kernels.pbest_replace_mask, compiled after the draw."""
+    coin = rng.random(len(F_new)) < 0.5
+    return pbest_replace(F_new, CV_new, F_pb, CV_pb, coin)
+
+
+def coello_mutation(X, xl, xu, p, rng):
+    """kernels.coello_mutation, compiled after the draws."""
+    n, d = X.shape
+    flip = rng.random(n) < p
+    dim = rng.integers(0, d, size=n)
+    u = rng.random(n)
+    return coello_mutate(X, xl, xu, float(p), flip, dim, u)
