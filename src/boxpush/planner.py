@@ -36,8 +36,10 @@ PROGRESS_EVERY_S = 10.0  # a step that runs longer than this logs its evaluation
 class _FrontHistory(Callback):
     """Keeps (evaluations so far, current feasible front F) after every iteration.
 
-    Reads every algorithm the same way, through pymoo's public interface: ``algorithm.opt``
-    (the Population of the current optimum) and each member's ``F`` and ``feas``.
+    Reads every algorithm through pymoo's public interface, ``algorithm.opt`` (the
+    Population of the current optimum) and each member's ``F`` and ``feas``, except one that
+    offers ``feasible_front()``: the F (k, m) of the feasible members of its ``opt``, in
+    ``opt``'s order, as an array (boxpush.mopso.MOPSO, whose ``opt`` is built when read).
     """
 
     def __init__(self) -> None:
@@ -49,6 +51,12 @@ class _FrontHistory(Callback):
         self._seen: dict[Any, tuple[np.ndarray, bool]] = {}
 
     def notify(self, algorithm: Algorithm) -> None:
+        front = getattr(algorithm, "feasible_front", None)
+        if front is not None:  # MOPSO: its repository's arrays, the same rows as opt's
+            F = front()
+            self.fronts.append((int(algorithm.evaluator.n_eval),
+                                F if len(F) else np.zeros((0, 2))))
+            return
         opt = algorithm.opt
         seen = self._seen
         rows = []

@@ -22,16 +22,14 @@ from pymoo.core.problem import Problem
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from ..errors import ArgumentError, Typed
+from . import compiled
 from . import pymoo_private as private
 from .budget import max_iter_from_termination
 from .kernels import (
-    coello_mutation,
     coello_velocity,
     mutation_probability,
-    pbest_replace_mask,
     polynomial_mutation,
     repair_bounds,
-    select_leaders,
     smpso_velocity,
     update_repository,
 )
@@ -176,8 +174,14 @@ class MOPSO(Algorithm):
         self.pbest_X: np.ndarray | None = None  # (n, d)
         self.pbest_F: np.ndarray | None = None  # (n, m)
         self.pbest_CV: np.ndarray | None = None  # (n,)
-        # the leader repository (not `self.archive`, which pymoo's base class owns)
-        self.repository: Population | None = None
+        # the leader repository (not `self.archive`, which pymoo's base class owns): the
+        # arrays below; its pymoo Individuals (``repository``, ``opt``) built when read
+        self._rep_inds: np.ndarray | None = None  # (k,) object: an Individual, or None
+        self._rep_src: np.ndarray | None = None  # (k,) int: its batch in _sources, -1: built
+        self._rep_row: np.ndarray | None = None  # (k,) int: its row in that batch
+        self._sources: dict[int, Any] = {}
+        self._rep_pop: Population | None = None
+        self.repository = None
         self.rep_X: np.ndarray | None = None  # (k, d)
         self.rep_F: np.ndarray | None = None  # (k, m)
         self.rep_CV: np.ndarray | None = None  # (k,)
@@ -185,9 +189,130 @@ class MOPSO(Algorithm):
         self.n_max_iter: int = self.max_iter
         self._proposed: Population | None = None
         self._proposed_X: np.ndarray | None = None
+        # pymoo's pop and off, on the array loop held as batches until someone reads them
+        self._lazy: dict[str, private.EvaluatedBatch] = {}
         # ArrayEvaluator: the fast path (private Individual layout, pinned pymoo range);
         # any other evaluator: pymoo's public Population interface only
         self._fast = isinstance(self.evaluator, private.ArrayEvaluator)
+
+    # ------------------------------------------------------------------ the array loop
+
+    # pymoo's Algorithm keeps the evaluated batches as ``pop`` (the first) and ``off`` (the
+    # latest); the array loop stores the batches and builds their Populations when read
+    def _lazy_population(self, name: str) -> Population | None:
+        batch = self.__dict__.get("_lazy", {}).pop(name, None)
+        if batch is not None:
+            self.__dict__["_" + name] = batch.population()
+        return self.__dict__.get("_" + name)
+
+    def _set_population(self, name: str, value: Any) -> None:
+        lazy = self.__dict__.setdefault("_lazy", {})
+        if isinstance(value, private.EvaluatedBatch):
+            lazy[name] = value
+            self.__dict__["_" + name] = None
+        else:
+            lazy.pop(name, None)
+            self.__dict__["_" + name] = value
+
+    # ``repository`` (and ``opt``, which is the repository) as a pymoo Population: its
+    # members' Individuals are built when it is read, each once, from its batch's arrays
+    @property
+    def repository(self) -> Population | None:
+        if self._rep_pop is None and self._rep_inds is not None:
+            missing = np.flatnonzero(self._rep_src >= 0)
+            if len(missing):
+                src = self._rep_src[missing]
+                for b in np.unique(src).tolist():
+                    at = missing[src == b]
+                    self._rep_inds[at] = self._sources[b].individuals(self._rep_row[at])
+                self._rep_src[missing] = -1
+            self._rep_pop = self._rep_inds.view(Population)
+        return self._rep_pop
+
+    @repository.setter
+    def repository(self, value: Population | None) -> None:
+        self._rep_pop = value
+        if value is None:
+            self._rep_inds = self._rep_src = self._rep_row = None
+        else:
+            self._rep_inds = np.asarray(value, dtype=object).copy()
+            self._rep_src = np.full(len(value), -1, dtype=np.int64)
+            self._rep_row = np.zeros(len(value), dtype=np.int64)
+
+    def _subset_repository(self, rows: np.ndarray) -> None:
+        """Keep the repository's members rows (int (j,)), in that order (its Individuals'
+        bookkeeping; the rep_* arrays are the caller's)."""
+        self._rep_inds = self._rep_inds[rows]
+        self._rep_src = self._rep_src[rows]
+        self._rep_row = self._rep_row[rows]
+        self._rep_pop = None
+
+    def _member(self, i: int) -> Any:
+        """The pymoo Individual of repository member i (built now if not yet)."""
+        b = int(self._rep_src[i])
+        if b >= 0:
+            self._rep_inds[i] = self._sources[b].individuals(self._rep_row[i:i + 1])[0]
+            self._rep_src[i] = -1
+        return self._rep_inds[i]
+
+    @property
+    def opt(self) -> Population | None:
+        value = self.__dict__.get("_opt")
+        return self.repository if value is _REPOSITORY else value
+
+    @opt.setter
+    def opt(self, value: Any) -> None:
+        self.__dict__["_opt"] = value
+
+    def feasible_front(self) -> np.ndarray:
+        """F (j, m) of the feasible members of ``opt`` (CV <= 0, pymoo's ``feas``), in
+        ``opt``'s order, without building Individuals: what the planner's front history
+        reads every generation. A fresh array."""
+        if self.rep_F is None:
+            return np.zeros((0, self.problem.n_obj if self.problem is not None else 2))
+        return self.rep_F[self.rep_CV <= 0.0]
+
+    pop = property(lambda self: self._lazy_population("pop"),
+                   lambda self, value: self._set_population("pop", value))
+    off = property(lambda self: self._lazy_population("off"),
+                   lambda self, value: self._set_population("off", value))
+
+    def next(self) -> None:
+        """One generation: pymoo's ``Algorithm.next`` (infill, evaluate, advance) on arrays.
+
+        With the ArrayEvaluator (the default) the swarm is proposed, evaluated (one
+        ``problem.evaluate`` on the stacked positions, counted in ``n_eval``) and told as
+        arrays, and pymoo Individuals are built only for the particles that enter the
+        repository (``opt``) or when ``pop`` / ``off`` are read. The steps, the random
+        draws and the hooks (optimum, termination, display, history, callback, finalize,
+        archive) are pymoo's, in pymoo's order; any other evaluator runs pymoo's own loop.
+        """
+        if not self._fast:
+            return super().next()
+        first = not self.is_initialized
+        if first:
+            self._initialize()
+            X = self._first_positions()
+        else:
+            X = self._next_positions()
+        batch = self.evaluator.evaluate_batch(self.problem, X, self.n_iter, self._constrained,
+                                              algorithm=self)
+        self.off = batch
+        if first:
+            self.n_iter = 1
+            self.pop = batch
+            self._tell_first(batch.X, batch.F, batch.CV, batch.G, batch.H, batch)
+            self.is_initialized = True
+            self._post_advance()
+        else:
+            val = self._tell(batch.X, batch.F, batch.CV, batch.G, batch.H, batch)
+            if val is None or val:
+                self._post_advance()
+        if self.termination.has_terminated():
+            self.finalize()
+        if self.archive is not None:
+            self.archive = self.archive.add(batch.population())
+        return None
 
     # ------------------------------------------------------------------ pymoo hooks
 
@@ -212,17 +337,28 @@ class MOPSO(Algorithm):
         schedule's max_it."""
         return max_iter_from_termination(self.termination, self.pop_size)
 
-    def _initialize_infill(self) -> Population:
+    def _first_positions(self) -> np.ndarray:
+        """The first swarm (n, d), uniform in the bounds; zero velocities."""
         rng = self.random_state
         n, d = self.pop_size, self.problem.n_var
         X = self.xl + rng.random((n, d)) * (self.xu - self.xl)
         self.V = np.zeros((n, d))
-        return self._propose(X)
+        return X
+
+    def _initialize_infill(self) -> Population:
+        return self._propose(self._first_positions())
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        self._tell_first(X, F, CV, G, H, _PopulationRows(infills))
+
+    def _tell_first(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+                    H: np.ndarray, source: Any) -> None:
+        """The first evaluated swarm X (n, d), F (n, m), CV (n,), G (n, p), H (n, q);
+        ``source.individuals(rows)`` gives the pymoo Individuals of rows."""
         self._start(X, F, CV)
-        self._update_repository(infills, X, F, CV)
+        self._update_repository(source, X, F, CV)
 
     def _start(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
         """The first swarm (n, d), (n, m), (n,) is its own personal best; no repository yet."""
@@ -233,14 +369,28 @@ class MOPSO(Algorithm):
         self.rep_F = np.empty((0, F.shape[1]))
         self.rep_CV = np.empty(0)
 
+    def _next_positions(self) -> np.ndarray:
+        """The next batch to evaluate (n, d): the moved swarm."""
+        return self._move()
+
     def _infill(self) -> Population:
-        return self._propose(self._move())
+        return self._propose(self._next_positions())
 
     def _move(self) -> np.ndarray:
         """The swarm's next positions (n, d); updates the velocities."""
         rng = self.random_state
         n = len(self.X)
-        leader = self.rep_X[select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)]
+        lead = compiled.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
+        if self.velocity == "coello" and self.boundary == "bound":  # the compiled flight
+            d = self.X.shape[1]
+            r1, r2 = rng.random((n, d)), rng.random((n, d))  # coello_velocity's draws
+            limit = self._vmax is not None
+            X, V = compiled.fly_bound(self.X, self.V, self.pbest_X, self.rep_X, lead, self.w,
+                                      r1, r2, self._vmax if limit else self.xl, limit,
+                                      self.xl, self.xu, self.boundary_velocity)
+            self.V = V
+            return self._mutate(X, rng)
+        leader = self.rep_X[lead]
         velocity = coello_velocity if self.velocity == "coello" else smpso_velocity
         V = velocity(self.V, self.X, self.pbest_X, leader, self.w, rng)
         if self._vmax is not None:
@@ -253,19 +403,24 @@ class MOPSO(Algorithm):
 
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        return self._tell(X, F, CV, G, H, _PopulationRows(infills))
+
+    def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+              H: np.ndarray, source: Any) -> None:
+        """An evaluated batch (as in ``_tell_first``) after the first."""
         self.X = X
-        self._update_repository(infills, X, F, CV)
+        self._update_repository(source, X, F, CV)
         self._update_pbest(X, F, CV)
 
     def _update_pbest(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
-        replace = pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV, self.random_state)
-        self.pbest_X[replace] = X[replace]
-        self.pbest_F[replace] = F[replace]
-        self.pbest_CV[replace] = CV[replace]
+        replace = compiled.pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV,
+                                              self.random_state)
+        compiled.pbest_update(F, CV, X, self.pbest_F, self.pbest_CV, self.pbest_X, replace)
 
     def _set_optimum(self) -> None:
         # the repository is the result; it is already non-dominated under Deb's rules
-        self.opt = self.repository
+        self.opt = _REPOSITORY
 
     # ------------------------------------------------------------------ helpers
 
@@ -313,33 +468,69 @@ class MOPSO(Algorithm):
         self._proposed, self._proposed_X = pop, X
         return self._proposed
 
-    def _update_repository(self, infills: Population, X: np.ndarray, F: np.ndarray,
+    def _update_repository(self, source: Any, X: np.ndarray, F: np.ndarray,
                            CV: np.ndarray) -> np.ndarray:
-        """Merge the evaluated infills (n, d), (n, m), (n,) into the repository; returns the
-        rows of [repository; infills] kept (the kernel update_repository's ``keep``)."""
-        keep, cell = update_repository(
+        """Merge the evaluated batch (n, d), (n, m), (n,) into the repository; returns the
+        rows of [repository; batch] kept (the kernel update_repository's ``keep``).
+        ``source.individuals(rows)`` gives the batch's pymoo Individuals: only the rows
+        that enter are asked for."""
+        update = (compiled.update_repository if compiled.cells_fit(F.shape[1], self.n_div)
+                  else update_repository)  # numpy numbers the occupied cells otherwise
+        keep, cell = update(
             self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
         )
+        k = len(self.rep_F)
         cand_F = np.concatenate([self.rep_F, F])
         cand_CV = np.concatenate([self.rep_CV, CV])
-        inds = np.concatenate([np.asarray(self.repository, dtype=object), np.asarray(infills)])
-        self.repository = inds[keep].view(Population)
+        stay, enter = keep[keep < k], keep[keep >= k] - k  # keep is sorted
+        if isinstance(source, _PopulationRows):  # its Individuals exist already
+            new_inds, new_src = source.individuals(enter), np.full(len(enter), -1)
+        else:  # a batch: its Individuals are built when the repository is read
+            b = self._source_id(source)
+            new_inds, new_src = np.empty(len(enter), dtype=object), np.full(len(enter), b)
+        self._rep_inds = np.concatenate([self._rep_inds[stay], new_inds])
+        self._rep_src = np.concatenate([self._rep_src[stay], new_src])
+        self._rep_row = np.concatenate([self._rep_row[stay], enter])
+        self._rep_pop = None
         self.rep_X = np.concatenate([self.rep_X, X])[keep]
         self.rep_F = cand_F[keep]
         self.rep_CV = cand_CV[keep]
         self.rep_cell = cell
         return keep
 
+    def _source_id(self, source: Any) -> int:
+        """The key of a batch in ``_sources``; batches no member comes from are dropped."""
+        b = self.__dict__.get("_next_source", 0)
+        self._next_source = b + 1
+        if len(self._sources) >= 64:
+            used = set(np.unique(self._rep_src).tolist())
+            self._sources = {k: v for k, v in self._sources.items() if k in used}
+        self._sources[b] = source
+        return b
+
     def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.mutation == "coello":
             p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
-            return coello_mutation(X, self.xl, self.xu, p, rng)
+            return compiled.coello_mutation(X, self.xl, self.xu, p, rng)
         if self.mutation == "polynomial":
             prob = 1.0 / X.shape[1] if self.pm_prob is None else self.pm_prob
             return polynomial_mutation(
                 X, self.xl, self.xu, prob, self.pm_eta, rng, fraction=self.pm_fraction
             )
         return X
+
+
+_REPOSITORY = object()  # MOPSO.opt's value when it is the repository (built when read)
+
+
+class _PopulationRows:
+    """A Population's Individuals by row, as the array loop's batches give them."""
+
+    def __init__(self, pop: Population) -> None:
+        self._inds = np.asarray(pop, dtype=object)
+
+    def individuals(self, rows: np.ndarray) -> np.ndarray:
+        return self._inds[rows]
 
 
 # inspect.signature(MOPSO) (what experiments.config.algorithms reads to check a config's keys)

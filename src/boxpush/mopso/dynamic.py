@@ -18,7 +18,6 @@ from typing import Any
 
 import numpy as np
 from pymoo.core.individual import Individual
-from pymoo.core.population import Population
 
 from ..errors import ArgumentError
 from . import pymoo_private as private
@@ -53,15 +52,14 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
             derived = moves if derived is None else min(derived, moves)
         return derived
 
-    def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
-        X, F, CV = self._arrays(infills)
-        G, H = self._constraint_arrays(infills)
+    def _tell_first(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+                    H: np.ndarray, source: Any) -> None:
         self._start(X, F, CV)
         self.rep_G, self.rep_H = G[:0], H[:0]
         self.rep_samples = np.zeros(0, dtype=np.int64)
-        self._admit(infills, X, F, CV, G, H)
+        self._admit(source, X, F, CV, G, H)
 
-    def _infill(self) -> Population:
+    def _next_positions(self) -> np.ndarray:
         """One batch: the moved swarm (if a whole swarm fits the budget) + re-evaluations."""
         n = self.pop_size
         left = None if self._budget is None else self._budget - self.evaluator.n_eval
@@ -73,24 +71,23 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
             move = True
         X = self._move() if move else np.empty((0, self.problem.n_var))
         self._batch = (len(X), idx)
-        return self._propose(np.concatenate([X, self.rep_X[idx]]))
+        return np.concatenate([X, self.rep_X[idx]])
 
-    def _advance(self, infills: Population | None = None, **kwargs) -> None:
-        X, F, CV = self._arrays(infills)
-        G, H = self._constraint_arrays(infills)
+    def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+              H: np.ndarray, source: Any) -> None:
         s, idx = self._batch
         if len(idx):
             self._average(idx, F[s:], G[s:], H[s:])
-        if s:
+        if s:  # the swarm's rows come first: row i of [:s] is row i of the batch
             self.X = X[:s]
-            self._admit(infills[:s], X[:s], F[:s], CV[:s], G[:s], H[:s])
+            self._admit(source, X[:s], F[:s], CV[:s], G[:s], H[:s])
             self._update_pbest(X[:s], F[:s], CV[:s])
 
-    def _admit(self, infills: Population, X: np.ndarray, F: np.ndarray, CV: np.ndarray,
+    def _admit(self, source: Any, X: np.ndarray, F: np.ndarray, CV: np.ndarray,
                G: np.ndarray, H: np.ndarray) -> None:
         """The repository update, with G (n, p), H (n, q): a newcomer's mean is its one
         sample."""
-        keep = self._update_repository(infills, X, F, CV)
+        keep = self._update_repository(source, X, F, CV)
         self.rep_G = np.concatenate([self.rep_G, G])[keep]
         self.rep_H = np.concatenate([self.rep_H, H])[keep]
         self.rep_samples = np.concatenate(
@@ -104,17 +101,17 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         self.rep_H[idx] = running_mean(self.rep_H[idx], count, H)
         self.rep_samples[idx] = count + 1
         self.rep_CV[idx] = self._violation(self.rep_G[idx], self.rep_H[idx])
-        rep = np.asarray(self.repository, dtype=object)
-        for i in idx:  # fresh Individuals: an evaluated one never changes (readers cache them)
-            old = rep[i]
+        self._rep_inds = self._rep_inds.copy()  # a Population read earlier stays as it was
+        for i in idx.tolist():  # fresh Individuals: an evaluated one never changes
+            old = self._member(i)
             ind = Individual(X=self.rep_X[i].copy(), F=self.rep_F[i].copy(),
                              G=self.rep_G[i].copy(), H=self.rep_H[i].copy())
             ind.CV = np.array([self.rep_CV[i]])
             ind.evaluated = set(old.evaluated) | {"CV"}
             ind.data = {**old.data, "samples": int(self.rep_samples[i])}
-            rep[i] = ind
+            self._rep_inds[i] = ind
         keep = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV))
-        self.repository = rep[keep].view(Population)
+        self._subset_repository(keep)
         for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
             setattr(self, name, getattr(self, name)[keep])
         _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)

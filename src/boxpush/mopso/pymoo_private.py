@@ -75,12 +75,20 @@ def _plain_cv_eps() -> tuple[float, float] | None:
 
 
 PLAIN_CV_EPS = _plain_cv_eps()
+# properties whose setter only stores the value in "_" + name (EvaluatedBatch sets those
+# attributes directly; layout_problems compares the result with pymoo's public path)
+_PLAIN_ATTRS = frozenset(k for k in ("X", "F", "G", "H", "CV")
+                         if "_" + k in vars(_TEMPLATE) and isinstance(getattr(Individual, k,
+                                                                              None), property))
 # containers that must be fresh per Individual; the constraint config is shared read-only
 _FRESH = tuple(
     (k, type(v))
     for k, v in vars(_TEMPLATE).items()
     if isinstance(v, dict | set | list) and k != "config"
 )
+
+
+_FRESH_OTHER = tuple((k, kind) for k, kind in _FRESH if k not in ("evaluated", "data"))
 
 
 def default_evaluator() -> Evaluator:
@@ -151,6 +159,101 @@ class ArrayEvaluator(Evaluator):
                 setattr(ind, key, v)
         for ind in pop:
             ind.evaluated.update(keys)
+
+
+    def evaluate_batch(self, problem: Problem, X: np.ndarray, n_gen: int, constrained: bool,
+                       **kwargs) -> EvaluatedBatch:
+        """Evaluate the stacked positions X (n, d) without building Individuals first.
+
+        The same problem call as ``eval`` on ``new_population(X)`` (one ``problem.evaluate``
+        on the stacked X with ``evaluate_values_of``), counts n_eval, and runs the callback
+        on the batch's Population (built only then). Returns the batch as arrays; its
+        Individuals are built on demand (``EvaluatedBatch.individuals``), laid out as
+        ``eval`` and pymoo's ``infill`` would have left them (generation ``n_gen``).
+        """
+        X = np.array(X, dtype=float)  # own copy: the Individuals' X rows are views into it
+        out = problem.evaluate(X, return_values_of=self.evaluate_values_of,
+                               return_as_dictionary=True, **kwargs)
+        batch = EvaluatedBatch(X, out, n_gen, constrained)
+        self.n_eval += len(X)
+        if self.callback:
+            self.callback(batch.population())
+        return batch
+
+
+class EvaluatedBatch:
+    """One evaluated batch held as arrays; its pymoo Individuals are built once, on demand.
+
+    ``X`` (n, d), ``F`` (n, m), ``G`` (n, p), ``H`` (n, q) and the total violation ``CV``
+    (n,) (zeros when unconstrained; pymoo's default violation on the stacked G, H, or the
+    problem's own CV). An Individual built by ``individuals`` has the attributes an
+    Individual of ``new_population(X)`` has after ``ArrayEvaluator.eval`` and pymoo's
+    ``infill`` (``data`` n_gen and n_iter) and, when constrained, its CV set: what MOPSO's
+    population path leaves on its infills.
+    """
+
+    def __init__(self, X: np.ndarray, out: dict, n_gen: int, constrained: bool) -> None:
+        n = len(X)
+        self.X, self.n_gen, self.constrained = X, int(n_gen), constrained
+        self._keys = set(out)
+        # the values ArrayEvaluator.eval would assign, as owned arrays
+        self._values = {k: np.array(v) for k, v in out.items() if v is not None}
+        self.F = np.asarray(self._values["F"], dtype=float)
+        if not constrained:
+            self.G = self.H = np.zeros((n, 0))
+            self.CV = np.zeros(n)
+            self._cv_rows = None  # pymoo computes an unconstrained CV lazily, as before
+        else:
+            self.G = np.asarray(self._values.get("G", np.zeros((n, 0))), dtype=float).reshape(n, -1)
+            self.H = np.asarray(self._values.get("H", np.zeros((n, 0))), dtype=float).reshape(n, -1)
+            if "CV" in self._values:  # the problem gave its own violation: pymoo reads it
+                self._cv_rows = self._values["CV"].reshape(n, -1)
+                self.CV = np.asarray(self._cv_rows[:, 0], dtype=float)
+            else:
+                self.CV = pymoo_violation(self.G, self.H)
+                self._cv_rows = self.CV[:, None]
+        self._inds = np.empty(n, dtype=object)
+
+    def __len__(self) -> int:
+        return len(self.X)
+
+    def individuals(self, rows: np.ndarray) -> np.ndarray:
+        """The Individuals of the given rows (int array), built on first request -> object
+        array (len(rows),)."""
+        inds = self._inds
+        todo = [i for i in rows.tolist() if inds[i] is None]
+        if todo:
+            base = _TEMPLATE.__dict__
+            new = Individual.__new__
+            keys = self._keys
+            values = [("_" + k if k in _PLAIN_ATTRS else k, v) for k, v in self._values.items()
+                      if not (v.ndim == 2 and v.shape[1] == 0 and k in _EMPTY_BY_DEFAULT)]
+            cv = self._cv_rows
+            data = {"n_gen": self.n_gen, "n_iter": self.n_gen}
+            X = self.X
+            for i in todo:
+                ind = new(Individual)
+                d = base.copy()  # the template's attributes; its containers are fresh below
+                for k, kind in _FRESH_OTHER:
+                    d[k] = kind()
+                d["evaluated"] = set(keys)
+                d["data"] = dict(data)
+                d["_X"] = X[i]
+                ind.__dict__ = d
+                for key, val in values:
+                    if key[0] == "_":  # a plain property (X, F, G, H, CV): its attribute
+                        d[key] = val[i]
+                    else:
+                        setattr(ind, key, val[i])
+                if cv is not None:
+                    d["_CV"] = cv[i]
+                inds[i] = ind
+        return inds[rows]
+
+    def population(self, rows: np.ndarray | None = None) -> Population:
+        """The batch (or its given rows) as a pymoo Population of its Individuals."""
+        rows = np.arange(len(self)) if rows is None else rows
+        return self.individuals(rows).view(Population)
 
 
 def new_population(X: np.ndarray) -> Population:
