@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import inspect
 import numbers
+import time
 from typing import Any, ClassVar
 
 import numpy as np
@@ -19,6 +20,7 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.evaluator import Evaluator
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.result import Result
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from ..errors import ArgumentError, Typed
@@ -176,10 +178,9 @@ class MOPSO(Algorithm):
         self.pbest_CV: np.ndarray | None = None  # (n,)
         # the leader repository (not `self.archive`, which pymoo's base class owns): the
         # arrays below; its pymoo Individuals (``repository``, ``opt``) built when read
-        self._rep_inds: np.ndarray | None = None  # (k,) object: an Individual, or None
-        self._rep_src: np.ndarray | None = None  # (k,) int: its batch in _sources, -1: built
-        self._rep_row: np.ndarray | None = None  # (k,) int: its row in that batch
-        self._sources: dict[int, Any] = {}
+        self._rep_src: np.ndarray | None = None  # (k,) int: each member's source (its batch)
+        self._rep_row: np.ndarray | None = None  # (k,) int: its row in that source
+        self._sources: dict[int, Any] = {}  # key -> a batch (.individuals(rows))
         self._rep_pop: Population | None = None
         self.repository = None
         self.rep_X: np.ndarray | None = None  # (k, d)
@@ -218,42 +219,53 @@ class MOPSO(Algorithm):
     # members' Individuals are built when it is read, each once, from its batch's arrays
     @property
     def repository(self) -> Population | None:
-        if self._rep_pop is None and self._rep_inds is not None:
-            missing = np.flatnonzero(self._rep_src >= 0)
-            if len(missing):
-                src = self._rep_src[missing]
-                for b in np.unique(src).tolist():
-                    at = missing[src == b]
-                    self._rep_inds[at] = self._sources[b].individuals(self._rep_row[at])
-                self._rep_src[missing] = -1
-            self._rep_pop = self._rep_inds.view(Population)
+        if self._rep_pop is None and self._rep_src is not None:
+            inds = np.empty(len(self._rep_src), dtype=object)
+            for b in np.unique(self._rep_src).tolist():
+                at = np.flatnonzero(self._rep_src == b)
+                inds[at] = self._sources[b].individuals(self._rep_row[at])
+            self._rep_pop = inds.view(Population)
         return self._rep_pop
 
     @repository.setter
     def repository(self, value: Population | None) -> None:
-        self._rep_pop = value
         if value is None:
-            self._rep_inds = self._rep_src = self._rep_row = None
+            self._rep_src = self._rep_row = None
         else:
-            self._rep_inds = np.asarray(value, dtype=object).copy()
-            self._rep_src = np.full(len(value), -1, dtype=np.int64)
-            self._rep_row = np.zeros(len(value), dtype=np.int64)
+            b = self._register(_Rows(value))
+            self._rep_src = np.full(len(value), b, dtype=np.int64)
+            self._rep_row = np.arange(len(value), dtype=np.int64)
+        self._rep_pop = value
 
     def _subset_repository(self, rows: np.ndarray) -> None:
         """Keep the repository's members rows (int (j,)), in that order (its Individuals'
         bookkeeping; the rep_* arrays are the caller's)."""
-        self._rep_inds = self._rep_inds[rows]
         self._rep_src = self._rep_src[rows]
         self._rep_row = self._rep_row[rows]
         self._rep_pop = None
 
     def _member(self, i: int) -> Any:
         """The pymoo Individual of repository member i (built now if not yet)."""
-        b = int(self._rep_src[i])
-        if b >= 0:
-            self._rep_inds[i] = self._sources[b].individuals(self._rep_row[i:i + 1])[0]
-            self._rep_src[i] = -1
-        return self._rep_inds[i]
+        return self._sources[int(self._rep_src[i])].individuals(self._rep_row[i:i + 1])[0]
+
+    def _replace_members(self, idx: np.ndarray, individuals: list[Any]) -> None:
+        """Members idx (r,) are the given new Individuals from now on."""
+        b = self._register(_Rows(individuals))
+        self._rep_src, self._rep_row = self._rep_src.copy(), self._rep_row.copy()
+        self._rep_src[idx] = b
+        self._rep_row[idx] = np.arange(len(idx))
+        self._rep_pop = None
+
+    def _register(self, source: Any) -> int:
+        """The key of a new source of Individuals in ``_sources``; sources no member comes
+        from any more are dropped."""
+        b = self.__dict__.get("_next_source", 0)
+        self._next_source = b + 1
+        if len(self._sources) >= 64:
+            used = set() if self._rep_src is None else set(np.unique(self._rep_src).tolist())
+            self._sources = {k: v for k, v in self._sources.items() if k in used}
+        self._sources[b] = source
+        return b
 
     @property
     def opt(self) -> Population | None:
@@ -263,6 +275,41 @@ class MOPSO(Algorithm):
     @opt.setter
     def opt(self, value: Any) -> None:
         self.__dict__["_opt"] = value
+
+    def result(self) -> Result:
+        """pymoo's ``Algorithm.result``, with opt's X, F, CV, G and H read from the
+        repository's arrays instead of each Individual (the same arrays; pymoo's own when
+        opt is not the repository, or holds no feasible member)."""
+        if (not self._fast or self.__dict__.get("_opt") is not _REPOSITORY
+                or self.rep_F is None or not len(self.rep_F) or self.problem.n_obj == 1
+                or not np.any(self.rep_CV <= private.CV_EPS)):
+            return super().result()
+        res = Result()
+        res.start_time = self.start_time
+        res.end_time = time.time()
+        res.exec_time = res.end_time - res.start_time
+        res.pop = self.pop
+        res.archive = self.archive
+        res.data = self.data
+        res.opt = self.opt
+        res.X, res.F = self.rep_X.copy(), self.rep_F.copy()
+        res.CV = self.rep_CV[:, None].copy()
+        res.G, res.H = self._stack_repository("G"), self._stack_repository("H")
+        res.problem = self.problem
+        res.history = self.history
+        return res
+
+    def _stack_repository(self, key: str) -> np.ndarray:
+        """np.array([ind.<key> for ind in repository]) for key G or H, from its sources."""
+        parts = []
+        for b in np.unique(self._rep_src).tolist():
+            at = np.flatnonzero(self._rep_src == b)
+            parts.append((at, self._sources[b].stack(key, self._rep_row[at])))
+        shape, dtype = parts[0][1].shape[1:], parts[0][1].dtype
+        out = np.empty((len(self._rep_src), *shape), dtype=dtype)
+        for at, values in parts:
+            out[at] = values
+        return out
 
     def feasible_front(self) -> np.ndarray:
         """F (j, m) of the feasible members of ``opt`` (CV <= 0, pymoo's ``feas``), in
@@ -351,7 +398,7 @@ class MOPSO(Algorithm):
     def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
         G, H = self._constraint_arrays(infills)
-        self._tell_first(X, F, CV, G, H, _PopulationRows(infills))
+        self._tell_first(X, F, CV, G, H, _Rows(infills))
 
     def _tell_first(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
                     H: np.ndarray, source: Any) -> None:
@@ -380,16 +427,9 @@ class MOPSO(Algorithm):
         """The swarm's next positions (n, d); updates the velocities."""
         rng = self.random_state
         n = len(self.X)
+        if self.velocity == "coello" and self.boundary == "bound":
+            return self._move_compiled(rng)
         lead = compiled.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
-        if self.velocity == "coello" and self.boundary == "bound":  # the compiled flight
-            d = self.X.shape[1]
-            r1, r2 = rng.random((n, d)), rng.random((n, d))  # coello_velocity's draws
-            limit = self._vmax is not None
-            X, V = compiled.fly_bound(self.X, self.V, self.pbest_X, self.rep_X, lead, self.w,
-                                      r1, r2, self._vmax if limit else self.xl, limit,
-                                      self.xl, self.xu, self.boundary_velocity)
-            self.V = V
-            return self._mutate(X, rng)
         leader = self.rep_X[lead]
         velocity = coello_velocity if self.velocity == "coello" else smpso_velocity
         V = velocity(self.V, self.X, self.pbest_X, leader, self.w, rng)
@@ -401,22 +441,50 @@ class MOPSO(Algorithm):
         self.V = V
         return X
 
+    def _move_compiled(self, rng: np.random.Generator) -> np.ndarray:
+        """_move for Coello's velocity and the "bound" repair in one compiled call: the same
+        draws in the same order (select_leaders', coello_velocity's, then the mutation's)."""
+        n, d = self.X.shape
+        u1, u2 = rng.random(n), rng.random(n)
+        r1, r2 = rng.random((n, d)), rng.random((n, d))
+        limit = self._vmax is not None
+        vmax = self._vmax if limit else self.xl
+        if self.mutation == "coello":
+            p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
+            flip = rng.random(n) < p
+            dim = rng.integers(0, d, size=n)
+            u = rng.random(n)
+        else:  # mutated below
+            p, flip, dim, u = 0.0, np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), u1
+        X, self.V = compiled.move(self.rep_cell, u1, u2, self.grid_fitness_x, self.X, self.V,
+                                  self.pbest_X, self.rep_X, self.w, r1, r2, vmax, limit,
+                                  self.xl, self.xu, self.boundary_velocity, p, flip, dim, u)
+        return X if self.mutation == "coello" else self._mutate(X, rng)
+
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
         G, H = self._constraint_arrays(infills)
-        return self._tell(X, F, CV, G, H, _PopulationRows(infills))
+        return self._tell(X, F, CV, G, H, _Rows(infills))
 
     def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
               H: np.ndarray, source: Any) -> None:
         """An evaluated batch (as in ``_tell_first``) after the first."""
         self.X = X
-        self._update_repository(source, X, F, CV)
-        self._update_pbest(X, F, CV)
+        if not compiled.cells_fit(F.shape[1], self.n_div):
+            self._update_repository(source, X, F, CV)
+            self._update_pbest(X, F, CV)
+            return
+        # _update_repository, then _update_pbest, compiled in one go (the same draws)
+        b = self._register(source)
+        (self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row, self.rep_cell,
+         _) = compiled.tell(self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row,
+                            b, X, F, CV, self.pbest_X, self.pbest_F, self.pbest_CV,
+                            self.archive_size, self.n_div, self.random_state)
+        self._rep_pop = None
 
     def _update_pbest(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
-        replace = compiled.pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV,
-                                              self.random_state)
-        compiled.pbest_update(F, CV, X, self.pbest_F, self.pbest_CV, self.pbest_X, replace)
+        compiled.update_pbest(X, F, CV, self.pbest_X, self.pbest_F, self.pbest_CV,
+                              self.random_state)
 
     def _set_optimum(self) -> None:
         # the repository is the result; it is already non-dominated under Deb's rules
@@ -479,34 +547,12 @@ class MOPSO(Algorithm):
         keep, cell = update(
             self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
         )
-        k = len(self.rep_F)
-        cand_F = np.concatenate([self.rep_F, F])
-        cand_CV = np.concatenate([self.rep_CV, CV])
-        stay, enter = keep[keep < k], keep[keep >= k] - k  # keep is sorted
-        if isinstance(source, _PopulationRows):  # its Individuals exist already
-            new_inds, new_src = source.individuals(enter), np.full(len(enter), -1)
-        else:  # a batch: its Individuals are built when the repository is read
-            b = self._source_id(source)
-            new_inds, new_src = np.empty(len(enter), dtype=object), np.full(len(enter), b)
-        self._rep_inds = np.concatenate([self._rep_inds[stay], new_inds])
-        self._rep_src = np.concatenate([self._rep_src[stay], new_src])
-        self._rep_row = np.concatenate([self._rep_row[stay], enter])
+        b = self._register(source)
+        self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row = compiled.gather(
+            keep, self.rep_X, X, self.rep_F, F, self.rep_CV, CV, self._rep_src, self._rep_row, b)
         self._rep_pop = None
-        self.rep_X = np.concatenate([self.rep_X, X])[keep]
-        self.rep_F = cand_F[keep]
-        self.rep_CV = cand_CV[keep]
         self.rep_cell = cell
         return keep
-
-    def _source_id(self, source: Any) -> int:
-        """The key of a batch in ``_sources``; batches no member comes from are dropped."""
-        b = self.__dict__.get("_next_source", 0)
-        self._next_source = b + 1
-        if len(self._sources) >= 64:
-            used = set(np.unique(self._rep_src).tolist())
-            self._sources = {k: v for k, v in self._sources.items() if k in used}
-        self._sources[b] = source
-        return b
 
     def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.mutation == "coello":
@@ -523,14 +569,22 @@ class MOPSO(Algorithm):
 _REPOSITORY = object()  # MOPSO.opt's value when it is the repository (built when read)
 
 
-class _PopulationRows:
-    """A Population's Individuals by row, as the array loop's batches give them."""
+class _Rows:
+    """Individuals by row (a Population, or a list of them): a source like the batches."""
 
-    def __init__(self, pop: Population) -> None:
-        self._inds = np.asarray(pop, dtype=object)
+    def __init__(self, individuals: Any) -> None:
+        if isinstance(individuals, np.ndarray):  # a Population
+            self._inds = np.asarray(individuals, dtype=object).view(np.ndarray)
+        else:
+            self._inds = np.empty(len(individuals), dtype=object)
+            for i, ind in enumerate(individuals):
+                self._inds[i] = ind
 
     def individuals(self, rows: np.ndarray) -> np.ndarray:
         return self._inds[rows]
+
+    def stack(self, key: str, rows: np.ndarray) -> np.ndarray:
+        return np.array([getattr(ind, key) for ind in self._inds[rows]])
 
 
 # inspect.signature(MOPSO) (what experiments.config.algorithms reads to check a config's keys)

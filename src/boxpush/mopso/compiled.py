@@ -105,22 +105,52 @@ def _merge(F_rep, CV_rep, F_new, CV_new):
 
 
 @njit
+def _lexsort_2d(f1, f2):
+    """np.lexsort((f2, f1)): rows by f1, then f2, then row (NaN last, as numpy's)."""
+    order = np.argsort(f1)  # quicksort: rows with equal f1 are put in order below
+    n = len(order)
+    i = 0
+    while i < n:
+        x = f1[order[i]]
+        j = i + 1
+        while j < n and (f1[order[j]] == x or (x != x and f1[order[j]] != f1[order[j]])):
+            j += 1
+        for a in range(i + 1, j):  # insertion sort of the tie by (f2, row)
+            v = order[a]
+            y = f2[v]
+            b = a - 1
+            while b >= i:
+                z = f2[order[b]]
+                if z > y or ((z == y or (z != z and y != y)) and order[b] > v) \
+                        or (z != z and y == y):
+                    order[b + 1] = order[b]
+                    b -= 1
+                else:
+                    break
+            order[b + 1] = v
+        i = j
+    return order
+
+
+@njit
 def _merge_2d(F_rep, CV_rep, F_new, CV_new):
     """kernels._nondominated_2d on the feasible rows of [rep; new]: sorted by (f1, f2),
-    stable, a row stays when its f2 is below every earlier row's; infeasible rows leave."""
+    stable, a row stays when its f2 is below every earlier row's (a NaN ends it, as in
+    np.minimum.accumulate); infeasible rows leave."""
     k, n = F_rep.shape[0], F_new.shape[0]
     F = np.concatenate((F_rep, F_new))
     CV = np.concatenate((CV_rep, CV_new))
     idx = np.flatnonzero(CV <= 0.0)
     f1, f2 = F[idx, 0], F[idx, 1]
-    by2 = np.argsort(f2, kind="mergesort")  # mergesort is stable: np.lexsort's order
-    order = by2[np.argsort(f1[by2], kind="mergesort")]
     keep = np.zeros(k + n, dtype=np.bool_)
     best = np.inf
-    for o in order:
-        if f2[o] < best:  # below the running minimum of the earlier rows' f2
+    for o in _lexsort_2d(f1, f2):
+        y = f2[o]
+        if y < best:  # below the running minimum of the earlier rows' f2
             keep[idx[o]] = True
-            best = f2[o]
+            best = y
+        elif y != y:
+            best = y
     return keep[:k].copy(), keep[k:].copy()
 
 
@@ -162,13 +192,39 @@ def _grid(F, n_div):
 
 @njit
 def _group(cell):
-    """kernels._group: (inverse (n,), counts (u,), order (n,) by cell then row, start (u,))."""
-    uniq = np.unique(cell)
-    u, n = len(uniq), len(cell)
-    inverse = np.searchsorted(uniq, cell)
-    counts = np.zeros(u, dtype=np.int64)
-    for i in range(n):
-        counts[inverse[i]] += 1
+    """kernels._group: (inverse (n,), counts (u,), order (n,) by cell then row, start (u,)).
+
+    The occupied cells in increasing id (np.unique's order); counted in a dense table when
+    the ids span at most 65,536 values (two objectives at 30 divisions: 900), else sorted.
+    """
+    n = len(cell)
+    lo = cell.min() if n else 0
+    hi = cell.max() if n else -1
+    if hi - lo < 65536:
+        slot = np.zeros(hi - lo + 1, dtype=np.int64)
+        for i in range(n):
+            slot[cell[i] - lo] += 1
+        u = 0
+        for v in range(len(slot)):  # slot: count -> then the cell's rank among the occupied
+            if slot[v] > 0:
+                u += 1
+        counts = np.empty(u, dtype=np.int64)
+        c = 0
+        for v in range(len(slot)):
+            if slot[v] > 0:
+                counts[c] = slot[v]
+                slot[v] = c
+                c += 1
+        inverse = np.empty(n, dtype=np.int64)
+        for i in range(n):
+            inverse[i] = slot[cell[i] - lo]
+    else:
+        uniq = np.unique(cell)
+        u = len(uniq)
+        inverse = np.searchsorted(uniq, cell)
+        counts = np.zeros(u, dtype=np.int64)
+        for i in range(n):
+            counts[inverse[i]] += 1
     start = np.zeros(u, dtype=np.int64)
     for c in range(1, u):
         start[c] = start[c - 1] + counts[c - 1]
@@ -188,7 +244,11 @@ def _merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div):
     F = np.concatenate((F_rep, F_new))[keep]
     cell = _grid(F, n_div)
     over = len(keep) > k
-    plan = _truncation_plan(cell, k if over else len(keep))
+    if over:
+        plan = _truncation_plan(cell, k)
+    else:  # no truncation: an empty plan of the same types
+        none = np.zeros(0, dtype=np.int64)
+        plan = (none, none, none, none, none, 0)
     return keep, F, cell, over, plan
 
 
@@ -347,6 +407,87 @@ def _pbest_update(F, CV, X, pbest_F, pbest_CV, pbest_X, replace):
             pbest_X[i, :] = X[i, :]
 
 
+@njit
+def _gather(keep, rep_X, X, rep_F, F, rep_CV, CV, rep_src, rep_row, b):
+    """The kept rows (sorted, of [rep; new]) of X, F, CV and of the members' sources and
+    rows (a new row i comes from source b, row i) -> (X, F, CV, src, row)."""
+    k, j = len(rep_CV), len(keep)
+    oX = np.empty((j, X.shape[1]))
+    oF = np.empty((j, F.shape[1]))
+    oCV = np.empty(j)
+    osrc = np.empty(j, dtype=np.int64)
+    orow = np.empty(j, dtype=np.int64)
+    for t in range(j):
+        i = keep[t]
+        if i < k:
+            oX[t, :] = rep_X[i, :]
+            oF[t, :] = rep_F[i, :]
+            oCV[t] = rep_CV[i]
+            osrc[t] = rep_src[i]
+            orow[t] = rep_row[i]
+        else:
+            oX[t, :] = X[i - k, :]
+            oF[t, :] = F[i - k, :]
+            oCV[t] = CV[i - k]
+            osrc[t] = b
+            orow[t] = i - k
+    return oX, oF, oCV, osrc, orow
+
+
+@njit
+def _move(cell, u1, u2, x, X, V, pbest_X, rep_X, w, r1, r2, vmax, limit, xl, xu, factor,
+          p, flip, dim, u):
+    """One flight in one call: the leaders (_leaders for u1, u2), Coello's velocity and the
+    "bound" repair (_fly_bound for r1, r2), then Coello's mutation (_coello_mutate for
+    flip, dim, u; flip all False: none) -> (X, V) (n, d)."""
+    lead = _leaders(cell, u1, u2, x)
+    Xn, Vn = _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor)
+    return _coello_mutate(Xn, xl, xu, p, flip, dim, u), Vn
+
+
+@njit
+def _total_violation(G, H, eps_ieq, eps_eq):
+    """kernels.total_violation for at most two columns each in G (n, p) and H (n, q): each
+    term max(., 0) as np.maximum (0.0 on ties, so never -0.0), so a two-term sum is the
+    same in any order, as numpy's row sums are -> CV (n,)."""
+    n = G.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        g = 0.0
+        for j in range(G.shape[1]):
+            t = _mx(G[i, j] - eps_ieq, 0.0)
+            g = t if j == 0 else g + t
+        h = 0.0
+        for j in range(H.shape[1]):
+            t = _mx(abs(H[i, j]) - eps_eq, 0.0)
+            h = t if j == 0 else h + t
+        out[i] = g + h
+    return out
+
+
+@njit
+def _pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin):
+    """_pbest_replace for the coin flips, then _pbest_update in place."""
+    _pbest_update(F, CV, X, pbest_F, pbest_CV, pbest_X, _pbest_replace(F, CV, pbest_F, pbest_CV,
+                                                                        coin))
+
+
+@njit
+def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, picked, u,
+                 n_div, rep_X, X, rep_F, F, rep_CV, CV, rep_src, rep_row, b, pbest_X,
+                 pbest_F, pbest_CV, coin):
+    """After merge_and_plan and the draws: the truncation (when over), the kept rows
+    (_gather) and the pbest rule for the coin flips (in place) -> (X, F, CV, src, row, cell,
+    keep) of the new repository."""
+    if over:
+        keep, cell = _truncate_and_grid(keep, Fk, inverse, target, order, start, at_level,
+                                        picked, u, n_div)
+    oX, oF, oCV, osrc, orow = _gather(keep, rep_X, X, rep_F, F, rep_CV, CV, rep_src,
+                                      rep_row, b)
+    _pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin)
+    return oX, oF, oCV, osrc, orow, cell, keep
+
+
 merge_and_plan = _Compiled(_merge_and_plan)
 truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
 leaders = _Compiled(_leaders.py_func)
@@ -354,6 +495,11 @@ pbest_replace = _Compiled(_pbest_replace.py_func)
 coello_mutate = _Compiled(_coello_mutate.py_func)
 fly_bound = _Compiled(_fly_bound.py_func)
 pbest_update = _Compiled(_pbest_update.py_func)
+gather = _Compiled(_gather.py_func)
+pbest_step = _Compiled(_pbest_step.py_func)
+move = _Compiled(_move.py_func)
+finish_tell = _Compiled(_finish_tell.py_func)
+total_violation = _Compiled(_total_violation.py_func)
 
 
 def cells_fit(m: int, n_div: int) -> bool:
@@ -373,6 +519,22 @@ def update_repository(F_rep, CV_rep, F_new, CV_new, k, n_div, rng):
     return truncate_and_grid(keep, F, *plan[:5], picked, u, n_div)
 
 
+def tell(rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X, pbest_F, pbest_CV,
+         k, n_div, rng):
+    """update_repository, then update_pbest, in two compiled calls around the same draws
+    (the truncation's, then the pbest coins) -> the new repository's (X, F, CV, src, row,
+    cell) and ``keep``, the rows of [rep; new] kept; pbest_* updated in place."""
+    keep, Fk, cell, over, plan = merge_and_plan(rep_F, rep_CV, F, CV, k, n_div)
+    if over:
+        picked = rng.permutation(len(plan[4]))[:plan[5]]
+        u = rng.random(len(keep))
+    else:
+        picked, u = plan[0], np.zeros(0)
+    coin = rng.random(len(F)) < 0.5
+    return finish_tell(keep, Fk, cell, over, *plan[:5], picked, u, n_div, rep_X, X, rep_F, F,
+                       rep_CV, CV, rep_src, rep_row, b, pbest_X, pbest_F, pbest_CV, coin)
+
+
 def select_leaders(cell, n, rng, x=10.0):
     """kernels.select_leaders, compiled between the draws."""
     u1 = rng.random(n)
@@ -384,6 +546,12 @@ def pbest_replace_mask(F_new, CV_new, F_pb, CV_pb, rng):
     """kernels.pbest_replace_mask, compiled after the draw."""
     coin = rng.random(len(F_new)) < 0.5
     return pbest_replace(F_new, CV_new, F_pb, CV_pb, coin)
+
+
+def update_pbest(X, F, CV, pbest_X, pbest_F, pbest_CV, rng):
+    """pbest_replace_mask, then the replaced personal bests set in place, in one call."""
+    coin = rng.random(len(F)) < 0.5
+    pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin)
 
 
 def coello_mutation(X, xl, xu, p, rng):

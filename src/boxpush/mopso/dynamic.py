@@ -101,7 +101,7 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         self.rep_H[idx] = running_mean(self.rep_H[idx], count, H)
         self.rep_samples[idx] = count + 1
         self.rep_CV[idx] = self._violation(self.rep_G[idx], self.rep_H[idx])
-        self._rep_inds = self._rep_inds.copy()  # a Population read earlier stays as it was
+        fresh = []
         for i in idx.tolist():  # fresh Individuals: an evaluated one never changes
             old = self._member(i)
             ind = Individual(X=self.rep_X[i].copy(), F=self.rep_F[i].copy(),
@@ -109,7 +109,8 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
             ind.CV = np.array([self.rep_CV[i]])
             ind.evaluated = set(old.evaluated) | {"CV"}
             ind.data = {**old.data, "samples": int(self.rep_samples[i])}
-            self._rep_inds[i] = ind
+            fresh.append(ind)
+        self._replace_members(idx, fresh)
         keep = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV))
         self._subset_repository(keep)
         for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):

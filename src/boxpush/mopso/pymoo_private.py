@@ -23,6 +23,7 @@ from pymoo.core.individual import Individual, calc_cv
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 
+from .compiled import total_violation as compiled_violation
 from .kernels import total_violation
 
 TESTED_FROM = (0, 6, 2)  # pyproject.toml: pymoo>=0.6.2,<0.7
@@ -75,6 +76,9 @@ def _plain_cv_eps() -> tuple[float, float] | None:
 
 
 PLAIN_CV_EPS = _plain_cv_eps()
+# an Individual is feasible when CV <= this (Individual.FEAS)
+CV_EPS = float(_TEMPLATE.config.get("cv_eps", 0.0)) if isinstance(
+    getattr(_TEMPLATE, "config", None), dict) else 0.0
 # properties whose setter only stores the value in "_" + name (EvaluatedBatch sets those
 # attributes directly; layout_problems compares the result with pymoo's public path)
 _PLAIN_ATTRS = frozenset(k for k in ("X", "F", "G", "H", "CV")
@@ -100,6 +104,9 @@ def pymoo_violation(G: np.ndarray, H: np.ndarray) -> np.ndarray:
     """pymoo's total constraint violation under its default config. G: (n, p), H: (n, q) ->
     CV (n,): vectorised when that config is the plain sum form, else pymoo's per row."""
     if PLAIN_CV_EPS is not None:
+        if G.shape[1] <= 2 and H.shape[1] <= 2:  # the compiled loop, the same sums
+            return compiled_violation(np.ascontiguousarray(G, dtype=float),
+                                      np.ascontiguousarray(H, dtype=float), *PLAIN_CV_EPS)
         return total_violation(G, H, *PLAIN_CV_EPS)
     return np.array([calc_cv(G=g, H=h, config=_TEMPLATE.config)
                      for g, h in zip(G, H, strict=True)])
@@ -197,7 +204,8 @@ class EvaluatedBatch:
         self.X, self.n_gen, self.constrained = X, int(n_gen), constrained
         self._keys = set(out)
         # the values ArrayEvaluator.eval would assign, as owned arrays
-        self._values = {k: np.array(v) for k, v in out.items() if v is not None}
+        # problem.evaluate returns fresh arrays (astype): the batch owns them
+        self._values = {k: np.asarray(v) for k, v in out.items() if v is not None}
         self.F = np.asarray(self._values["F"], dtype=float)
         if not constrained:
             self.G = self.H = np.zeros((n, 0))
@@ -249,6 +257,14 @@ class EvaluatedBatch:
                     d["_CV"] = cv[i]
                 inds[i] = ind
         return inds[rows]
+
+    def stack(self, key: str, rows: np.ndarray) -> np.ndarray:
+        """np.array([ind.<key> for the Individuals of rows]) for key G or H, read from the
+        arrays (what Population.get gives on them), without building the Individuals."""
+        val = self._values.get(key)
+        if val is None or (val.ndim == 2 and val.shape[1] == 0 and key in _EMPTY_BY_DEFAULT):
+            return np.array([getattr(_TEMPLATE, key)] * len(rows))
+        return np.array(val[rows])
 
     def population(self, rows: np.ndarray | None = None) -> Population:
         """The batch (or its given rows) as a pymoo Population of its Individuals."""
