@@ -4,11 +4,14 @@ Every run uses the experiment's defaults (budget.evaluations = 10,000 per step, 
 100, seed 0) and its algorithm's conf/algorithm/<name>.yaml, in this one process, so the
 printed ratios X / NSGA-II are measured under the same machine load. Each step's CPU time is
 split into the evaluations (the CPU time spent inside StepProblem._evaluate, the box model
-on whole populations) and the optimiser's own overhead (the rest of the step). Also times
-writing the report of an existing sweep when given one.
+on whole populations) and the optimiser's own overhead (the rest of the step). Before its
+measured run each algorithm plans one unmeasured step of 1,000 evaluations (``--warmup``,
+0 to skip), so that one-off costs per process (numba loading its compiled kernels from the
+disk cache, first-call imports) are not counted as per-step time. Also times writing the
+report of an existing sweep when given one.
 Usage:
     python benchmarks/runs.py [--arena map1] [--seed 0] [--algorithms mopso,nsga2,smsemoa]
-                              [--report-dir results/reference]
+                              [--warmup 1000] [--report-dir results/reference]
 """
 
 from __future__ import annotations
@@ -50,6 +53,8 @@ def main() -> None:
     parser.add_argument("--evaluations", type=int, default=10_000)
     parser.add_argument("--algorithms", default="mopso,nsga2,smsemoa",
                         help="comma-separated conf/algorithm names (nsga2 is the baseline)")
+    parser.add_argument("--warmup", type=int, default=1000,
+                        help="evaluations of the unmeasured warm-up step (0: none)")
     parser.add_argument("--report-dir", default=None,
                         help="a sweep directory whose report to time (rewritten in place)")
     args = parser.parse_args()
@@ -59,11 +64,15 @@ def main() -> None:
         node = algorithm_config(name)
         configs[algorithm_label(node)] = node
     per_step = {}
+    warm = f"after a {args.warmup}-evaluation warm-up step" if args.warmup else "no warm-up"
     print(f"| algorithm | status | steps | CPU s | CPU s per step | evaluation s per step | "
           f"overhead s per step | overhead / evaluation |  ({args.arena}, seed {args.seed}, "
-          f"{args.evaluations} evaluations per step)")
+          f"{args.evaluations} evaluations per step, {warm})")
     print("|---|---|---|---|---|---|---|---|")
     for label, cfg in configs.items():
+        if args.warmup:
+            plan(arena, algorithm_factory(cfg), args.seed,
+                 PlanSettings(evaluations=args.warmup, max_steps=1))
         with evaluation_clock() as spent:
             t0 = time.process_time()
             traj = plan(arena, algorithm_factory(cfg), args.seed,
