@@ -1,4 +1,5 @@
-"""Benchmark boxpush MOPSO against pymoo's NSGA2, MOPSO_CD and CMOPSO on ZDT1-3 and DTLZ2.
+"""Benchmark boxpush MOPSO against pymoo's NSGA2, MOPSO_CD and CMOPSO on ZDT1-3, ZDT6, DTLZ2
+and DTLZ7 (three objectives).
 
 Usage::
 
@@ -8,7 +9,16 @@ Usage::
 
 Prints a markdown table of median CPU seconds (``time.process_time`` inside the worker that
 runs the optimisation), IGD and hypervolume per problem, budget and algorithm, then the
-CPU-time ratios MOPSO / NSGA2 and MOPSO / fastest of pymoo's swarms, all from the same run.
+CPU-time ratios MOPSO / NSGA2 and MOPSO / fastest of pymoo's swarms and the IGD ratios
+MOPSO-tuned / NSGA2, all from the same run.
+
+Three objectives: "MOPSO-tuned" is the tuned variant with the crowding-distance archive
+(``density="crowding"``, docs/mopso.md), "MOPSO-tuned-div7" the tuned variant with the grid
+at 7 divisions (the three-objective setting before the crowding archive), "MOPSO-div7" the
+faithful algorithm with 7 divisions and "MOPSO-crowding" the faithful algorithm with the
+crowding-distance archive; these run on three-objective problems only. DTLZ7's reference
+front is computed here (pymoo downloads its own): the non-dominated points of its optimal
+surface f3 = 6 - sum(f_i (1 + sin(3 pi f_i))) on a 201 x 201 grid of (f1, f2).
 """
 
 from __future__ import annotations
@@ -27,14 +37,18 @@ from pymoo.indicators.hv import HV
 from pymoo.indicators.igd import IGD
 from pymoo.optimize import minimize
 from pymoo.problems import get_problem
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 
 from boxpush.mopso import MOPSO
 
-# Keywords of the opt-in tuned variant (see docs/mopso.md); n_div=7 on 3 objectives.
-# "MOPSO-div7" is the faithful algorithm with 7 grid divisions, run on 3 objectives only.
+# Keywords of the opt-in tuned variant (see docs/mopso.md); on three and more objectives
+# with the crowding-distance archive (density="crowding") instead of the grid.
 TUNED = dict(velocity="smpso", w=0.1, mutation="polynomial", boundary_velocity=0.0)
 SWARMS = ("MOPSO_CD", "CMOPSO")
-REF_POINT = {"zdt1": 1.1, "zdt2": 1.1, "zdt3": 1.1, "dtlz2": 1.1}
+THREE_OBJECTIVES_ONLY = ("MOPSO-div7", "MOPSO-tuned-div7", "MOPSO-crowding")
+# hypervolume reference point per objective (DTLZ7's f3 lies in [2.6, 6])
+REF_POINT = {"zdt1": 1.1, "zdt2": 1.1, "zdt3": 1.1, "zdt6": 1.1, "dtlz2": 1.1,
+             "dtlz7": (1.1, 1.1, 6.6)}
 
 
 def make_algorithm(name: str, n_obj: int):
@@ -42,9 +56,15 @@ def make_algorithm(name: str, n_obj: int):
     if name == "MOPSO":
         return MOPSO(pop_size=100)
     if name == "MOPSO-tuned":
-        return MOPSO(pop_size=100, **TUNED, n_div=30 if n_obj == 2 else 7)
+        if n_obj == 2:
+            return MOPSO(pop_size=100, **TUNED)
+        return MOPSO(pop_size=100, **TUNED, density="crowding")
+    if name == "MOPSO-tuned-div7":  # only run on 3 objectives
+        return MOPSO(pop_size=100, **TUNED, n_div=7)
     if name == "MOPSO-div7":  # faithful except for the grid; only run on 3 objectives
         return MOPSO(pop_size=100, n_div=7)
+    if name == "MOPSO-crowding":  # faithful except for the archive; only on 3 objectives
+        return MOPSO(pop_size=100, density="crowding")
     if name == "NSGA2":
         return NSGA2(pop_size=100)
     if name == "MOPSO_CD":
@@ -52,6 +72,16 @@ def make_algorithm(name: str, n_obj: int):
     if name == "CMOPSO":
         return CMOPSO(pop_size=100)
     raise ValueError(name)
+
+
+def pareto_front(problem_name: str, problem) -> np.ndarray:
+    """The problem's reference front: pymoo's, DTLZ7's (3 objectives) computed here."""
+    if problem_name == "dtlz7" and problem.n_obj == 3:
+        f1, f2 = (a.ravel() for a in np.meshgrid(np.linspace(0, 1, 201), np.linspace(0, 1, 201)))
+        F12 = np.column_stack([f1, f2])
+        F = np.column_stack([F12, 6.0 - np.sum(F12 * (1 + np.sin(3 * np.pi * F12)), axis=1)])
+        return F[NonDominatedSorting().do(F, only_non_dominated_front=True)]
+    return problem.pareto_front()
 
 
 def run_one(args: tuple[str, str, int, int]) -> dict:
@@ -65,8 +95,8 @@ def run_one(args: tuple[str, str, int, int]) -> dict:
         res = minimize(problem, algorithm, ("n_eval", budget), seed=seed)
         cpu = time.process_time() - t0
     F = res.F
-    pf = problem.pareto_front()
-    ref = np.full(problem.n_obj, REF_POINT[problem_name])
+    pf = pareto_front(problem_name, problem)
+    ref = np.broadcast_to(np.asarray(REF_POINT[problem_name], dtype=float), (problem.n_obj,))
     return dict(
         problem=problem_name,
         budget=budget,
@@ -80,13 +110,15 @@ def run_one(args: tuple[str, str, int, int]) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", nargs="+", default=["zdt1", "zdt2", "zdt3", "dtlz2"])
+    parser.add_argument("--problems", nargs="+",
+                        default=["zdt1", "zdt2", "zdt3", "zdt6", "dtlz2", "dtlz7"])
     parser.add_argument("--budgets", nargs="+", type=int, default=[10_000, 25_000])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument(
         "--algorithms",
         nargs="+",
-        default=["MOPSO", "MOPSO-tuned", "MOPSO-div7", "NSGA2", "MOPSO_CD", "CMOPSO"],
+        default=["MOPSO", "MOPSO-tuned", "MOPSO-tuned-div7", "MOPSO-div7", "MOPSO-crowding",
+                 "NSGA2", "MOPSO_CD", "CMOPSO"],
     )
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument(
@@ -101,7 +133,7 @@ def main() -> None:
         for b in args.budgets
         for a in args.algorithms
         for s in range(args.seeds)
-        if not (a == "MOPSO-div7" and n_obj[p] < 3)  # identical to MOPSO's 30 divisions
+        if not (a in THREE_OBJECTIVES_ONLY and n_obj[p] < 3)
     ]
     if args.jobs > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
@@ -116,7 +148,8 @@ def main() -> None:
         .rename(columns={"cpu": "CPU s (median)", "igd": "IGD (median)", "hv": "HV (median)"})
         .reset_index()
     )
-    print(f"\n{args.seeds} seeds per cell, medians; HV reference point 1.1 per objective.\n")
+    print(f"\n{args.seeds} seeds per cell, medians; HV reference point 1.1 per objective "
+          "(DTLZ7: 1.1, 1.1, 6.6).\n")
     print(table.to_markdown(index=False, floatfmt=".4g"))
 
     cpu = df.groupby(["problem", "budget", "algorithm"])["cpu"].median()
@@ -140,13 +173,25 @@ def main() -> None:
         print("\nCPU-time ratios (medians, same run):\n")
         print(pd.DataFrame(ratio_rows).to_markdown(index=False, floatfmt=".3g"))
 
+    igd = df.groupby(["problem", "budget", "algorithm"])["igd"].median()
+    igd_rows = []
+    for (p, b), sub in igd.groupby(level=[0, 1], sort=False):
+        sub = sub.droplevel([0, 1])
+        if "NSGA2" in sub and "MOPSO-tuned" in sub:
+            igd_rows.append({"problem": p, "budget": b, "MOPSO-tuned IGD": sub["MOPSO-tuned"],
+                             "NSGA2 IGD": sub["NSGA2"],
+                             "MOPSO-tuned / NSGA2": sub["MOPSO-tuned"] / sub["NSGA2"]})
+    if igd_rows:
+        print(f"\nIGD, medians over {args.seeds} seeds (same run):\n")
+        print(pd.DataFrame(igd_rows).to_markdown(index=False, floatfmt=".4g"))
+
     if args.repro:
         # same seed twice in one process: does res.F come back bit-identical?
         p, b = args.problems[0], min(args.budgets)
         n_obj = get_problem(p).n_obj
         repro = []
         for a in args.algorithms:
-            if a == "MOPSO-div7" and n_obj < 3:
+            if a in THREE_OBJECTIVES_ONLY and n_obj < 3:
                 continue
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")

@@ -81,6 +81,15 @@ class MOPSO(Algorithm):
         evaluator: pymoo's Evaluator; by default the ArrayEvaluator, the fast path on
             pymoo's private Individual layout (boxpush.mopso.pymoo_private). Any other
             evaluator uses only pymoo's public interface and gives identical results.
+        density: keyword only, opt-in, not the paper's. "grid" (default): Coello's adaptive
+            hypercube grid for the leader roulette and the repository's truncation.
+            "crowding": the crowding-distance archive of SMPSO (Nebro et al. 2009, after
+            Raquel & Naval 2005 and NSGA-II): an overfull repository loses its most crowded
+            member (smallest crowding distance, recomputed after each removal, ties at
+            random) until it fits, and each particle's leader is the less crowded of two
+            members drawn at random (binary tournament); for three and more objectives,
+            where a grid of n_div ** m cells holds one member per cell. Not a config key:
+            every run config and its hash stay the paper's.
 
     A bad argument raises ``boxpush.errors.ArgumentError`` naming the parameter (``name``).
     """
@@ -125,6 +134,8 @@ class MOPSO(Algorithm):
         reevaluate: int = 0,
         output=None,
         evaluator: Evaluator | None = None,
+        *,
+        density: str = "grid",
         **kwargs,
     ) -> None:
         super().__init__(
@@ -136,6 +147,7 @@ class MOPSO(Algorithm):
             ("boundary", boundary, ("bound", "random")),
             ("velocity", velocity, ("coello", "smpso")),
             ("mutation", mutation, ("coello", "polynomial", "none")),
+            ("density", density, ("grid", "crowding")),
         ):
             if value not in allowed:
                 shown = Typed(value) if isinstance(value, str) else value  # echo as typed
@@ -170,6 +182,8 @@ class MOPSO(Algorithm):
         self.pm_prob = pm_prob
         self.pm_fraction = float(pm_fraction)
         self.reevaluate = int(reevaluate)
+        self.density = density
+        self.rep_crowding: np.ndarray | None = None  # (k,) density="crowding": distances
         # swarm state, all plain arrays (n = pop_size, d = n_var, m = n_obj)
         self.X: np.ndarray | None = None  # (n, d) positions
         self.V: np.ndarray | None = None  # (n, d) velocities
@@ -427,9 +441,9 @@ class MOPSO(Algorithm):
         """The swarm's next positions (n, d); updates the velocities."""
         rng = self.random_state
         n = len(self.X)
-        if self.velocity == "coello" and self.boundary == "bound":
+        if self.velocity == "coello" and self.boundary == "bound" and self.density == "grid":
             return self._move_compiled(rng)
-        lead = compiled.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
+        lead = self._leaders(n, rng)
         leader = self.rep_X[lead]
         velocity = coello_velocity if self.velocity == "coello" else smpso_velocity
         V = velocity(self.V, self.X, self.pbest_X, leader, self.w, rng)
@@ -440,6 +454,13 @@ class MOPSO(Algorithm):
         X = self._mutate(X, rng)
         self.V = V
         return X
+
+    def _leaders(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Each particle's leader (n,) repository rows: the grid's roulette, or the
+        crowding-distance tournament."""
+        if self.density == "crowding":
+            return compiled.crowding_tournament(self.rep_crowding, n, rng)
+        return compiled.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
 
     def _move_compiled(self, rng: np.random.Generator) -> np.ndarray:
         """_move for Coello's velocity and the "bound" repair in one compiled call: the same
@@ -470,7 +491,7 @@ class MOPSO(Algorithm):
               H: np.ndarray, source: Any) -> None:
         """An evaluated batch (as in ``_tell_first``) after the first."""
         self.X = X
-        if not compiled.cells_fit(F.shape[1], self.n_div):
+        if self.density != "grid" or not compiled.cells_fit(F.shape[1], self.n_div):
             self._update_repository(source, X, F, CV)
             self._update_pbest(X, F, CV)
             return
@@ -542,16 +563,23 @@ class MOPSO(Algorithm):
         rows of [repository; batch] kept (the kernel update_repository's ``keep``).
         ``source.individuals(rows)`` gives the batch's pymoo Individuals: only the rows
         that enter are asked for."""
-        update = (compiled.update_repository if compiled.cells_fit(F.shape[1], self.n_div)
-                  else update_repository)  # numpy numbers the occupied cells otherwise
-        keep, cell = update(
-            self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
-        )
+        if self.density == "crowding":
+            keep, crowding = compiled.update_crowding_archive(
+                self.rep_F, self.rep_CV, F, CV, self.archive_size, self.random_state)
+            cell = np.zeros(len(keep), dtype=np.int64)  # no grid
+        else:
+            update = (compiled.update_repository if compiled.cells_fit(F.shape[1], self.n_div)
+                      else update_repository)  # numpy numbers the occupied cells otherwise
+            keep, cell = update(
+                self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div,
+                self.random_state)
+            crowding = None
         b = self._register(source)
         self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row = compiled.gather(
             keep, self.rep_X, X, self.rep_F, F, self.rep_CV, CV, self._rep_src, self._rep_row, b)
         self._rep_pop = None
         self.rep_cell = cell
+        self.rep_crowding = crowding
         return keep
 
     def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:

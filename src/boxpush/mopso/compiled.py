@@ -488,6 +488,62 @@ def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, 
     return oX, oF, oCV, osrc, orow, cell, keep
 
 
+@njit
+def _crowding(F):
+    """NSGA-II's crowding distance of the rows of F (k, m) -> (k,): per objective, the
+    rows sorted by it (stable), the two ends inf, the others the gap between their
+    neighbours over the objective's range (no term when the range is 0), summed."""
+    k, m = F.shape
+    cd = np.zeros(k)
+    if k <= 2:
+        cd[:] = np.inf
+        return cd
+    for j in range(m):
+        order = np.argsort(F[:, j], kind="mergesort")
+        lo, hi = F[order[0], j], F[order[k - 1], j]
+        cd[order[0]] = np.inf
+        cd[order[k - 1]] = np.inf
+        width = hi - lo
+        if width > 0:
+            for t in range(1, k - 1):
+                cd[order[t]] += (F[order[t + 1], j] - F[order[t - 1], j]) / width
+    return cd
+
+
+@njit
+def _crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie):
+    """The merge, then while over k the most crowded member leaves (smallest crowding
+    distance among those left, recomputed each time; ties: smallest `tie`, (rows,) of
+    [rep; new]) -> (keep (<= k,) sorted rows of [rep; new], crowding distance of each)."""
+    keep_rep, keep_new = _merge(F_rep, CV_rep, F_new, CV_new)
+    keep = np.flatnonzero(np.concatenate((keep_rep, keep_new)))
+    F = np.concatenate((F_rep, F_new))[keep]
+    alive = np.ones(len(keep), dtype=np.bool_)
+    left = len(keep)
+    while left > k:
+        idx = np.flatnonzero(alive)
+        cd = _crowding(F[idx])
+        worst = 0
+        for t in range(1, len(idx)):
+            a, b = cd[t], cd[worst]
+            if a < b or (a == b and tie[keep[idx[t]]] < tie[keep[idx[worst]]]):
+                worst = t
+        alive[idx[worst]] = False
+        left -= 1
+    sub = np.flatnonzero(alive)
+    return keep[sub], _crowding(F[sub])
+
+
+@njit
+def _tournament(cd, a, b):
+    """SMPSO's binary tournament: of members a[i] and b[i], the less crowded (larger
+    crowding distance; a tie: a[i])."""
+    out = np.empty(len(a), dtype=np.int64)
+    for i in range(len(a)):
+        out[i] = a[i] if cd[a[i]] >= cd[b[i]] else b[i]
+    return out
+
+
 merge_and_plan = _Compiled(_merge_and_plan)
 truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
 leaders = _Compiled(_leaders.py_func)
@@ -499,6 +555,9 @@ gather = _Compiled(_gather.py_func)
 pbest_step = _Compiled(_pbest_step.py_func)
 move = _Compiled(_move.py_func)
 finish_tell = _Compiled(_finish_tell.py_func)
+crowding_archive = _Compiled(_crowding_archive.py_func)
+tournament = _Compiled(_tournament.py_func)
+crowding = _Compiled(_crowding.py_func)
 total_violation = _Compiled(_total_violation.py_func)
 
 
@@ -561,3 +620,19 @@ def coello_mutation(X, xl, xu, p, rng):
     dim = rng.integers(0, d, size=n)
     u = rng.random(n)
     return coello_mutate(X, xl, xu, float(p), flip, dim, u)
+
+
+def update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng):
+    """The repository update of MOPSO(density="crowding"): (keep, crowding distances).
+
+    Draws the tie-breakers first, one per row of [rep; new] (used only when the merge
+    leaves more than k); tests/test_mopso_compiled.py holds a numpy reference."""
+    n = len(F_rep) + len(F_new)
+    tie = rng.random(n)
+    return crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie)
+
+
+def crowding_tournament(cd, n, rng):
+    """n leaders by binary tournament on the crowding distances cd (k,) -> (n,) rows."""
+    ab = rng.integers(0, len(cd), size=(2, n))
+    return tournament(cd, ab[0], ab[1])

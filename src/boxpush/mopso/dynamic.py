@@ -20,6 +20,7 @@ import numpy as np
 from pymoo.core.individual import Individual
 
 from ..errors import ArgumentError
+from . import compiled
 from . import pymoo_private as private
 from .algorithm import MOPSO
 from .budget import max_evals_from_termination, swarm_generations
@@ -115,7 +116,10 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         self._subset_repository(keep)
         for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
             setattr(self, name, getattr(self, name)[keep])
-        _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
+        if self.density == "crowding":
+            self.rep_crowding = compiled.crowding(self.rep_F)
+        else:
+            _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
 
     def _violation(self, G: np.ndarray, H: np.ndarray) -> np.ndarray:
         """Total violation (k,) of mean constraint values G (k, p), H (k, q), as pymoo's."""
