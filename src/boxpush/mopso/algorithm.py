@@ -298,11 +298,11 @@ class MOPSO(Algorithm):
                 or self.rep_F is None or not len(self.rep_F) or self.problem.n_obj == 1
                 or not np.any(self.rep_CV <= private.CV_EPS)):
             return super().result()
-        res = Result()
+        res = _Result()
         res.start_time = self.start_time
         res.end_time = time.time()
         res.exec_time = res.end_time - res.start_time
-        res.pop = self.pop
+        res.pop_of(self)  # read when read: the first swarm's Individuals
         res.archive = self.archive
         res.data = self.data
         res.opt = self.opt
@@ -595,6 +595,26 @@ class MOPSO(Algorithm):
 
 
 _REPOSITORY = object()  # MOPSO.opt's value when it is the repository (built when read)
+
+
+class _Result(Result):
+    """pymoo's Result whose ``pop`` (the algorithm's, pymoo's first swarm) is read when read."""
+
+    @property
+    def pop(self) -> Population | None:
+        algorithm = self.__dict__.pop("_pop_of", None)
+        if algorithm is not None:
+            self.__dict__["_pop"] = algorithm.pop
+        return self.__dict__.get("_pop")
+
+    @pop.setter
+    def pop(self, value: Population | None) -> None:
+        self.__dict__.pop("_pop_of", None)
+        self.__dict__["_pop"] = value
+
+    def pop_of(self, algorithm: Algorithm) -> None:
+        self.__dict__.pop("_pop", None)
+        self.__dict__["_pop_of"] = algorithm
 
 
 class _Rows:
