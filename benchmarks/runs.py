@@ -7,8 +7,9 @@ split into the evaluations (the CPU time spent inside StepProblem._evaluate, the
 on whole populations) and the optimiser's own overhead (the rest of the step). Before its
 measured run each algorithm plans one unmeasured step of 1,000 evaluations (``--warmup``,
 0 to skip), so that one-off costs per process (numba loading its compiled kernels from the
-disk cache, first-call imports) are not counted as per-step time. Also times writing the
-report of an existing sweep when given one.
+disk cache, first-call imports) are not counted as per-step time, and collects the garbage
+(gc.collect()) before each measured run. Also times writing the report of an existing
+sweep when given one.
 Usage:
     python benchmarks/runs.py [--arena map1] [--seed 0] [--algorithms mopso,nsga2,smsemoa]
                               [--warmup 1000] [--report-dir results/reference]
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import time
 from collections.abc import Iterator
 
@@ -73,6 +75,7 @@ def main() -> None:
         if args.warmup:
             plan(arena, algorithm_factory(cfg), args.seed,
                  PlanSettings(evaluations=args.warmup, max_steps=1))
+        gc.collect()  # the garbage of imports and the warm-up is not the measured run's
         with evaluation_clock() as spent:
             t0 = time.process_time()
             traj = plan(arena, algorithm_factory(cfg), args.seed,

@@ -275,9 +275,10 @@ class MOPSO(Algorithm):
         from any more are dropped."""
         b = self.__dict__.get("_next_source", 0)
         self._next_source = b + 1
-        if len(self._sources) >= 64:
+        if len(self._sources) >= self.__dict__.get("_prune_at", 64):
             used = set() if self._rep_src is None else set(np.unique(self._rep_src).tolist())
             self._sources = {k: v for k, v in self._sources.items() if k in used}
+            self._prune_at = max(64, 2 * len(self._sources))  # pruned again when it doubles
         self._sources[b] = source
         return b
 
@@ -392,6 +393,9 @@ class MOPSO(Algorithm):
         if limit is None and self.velocity == "smpso":
             limit = 0.5
         self._vmax = None if limit is None else limit * (self.xu - self.xl)
+        # the grid's repository update and pbest rule in one compiled go (_tell)
+        self._compiled_tell = (self.density == "grid"
+                               and compiled.cells_fit(problem.n_obj, self.n_div))
 
     def _generations(self) -> int | None:
         """Generations the termination allows (None: it names no limit): the mutation
@@ -491,7 +495,7 @@ class MOPSO(Algorithm):
               H: np.ndarray, source: Any) -> None:
         """An evaluated batch (as in ``_tell_first``) after the first."""
         self.X = X
-        if self.density != "grid" or not compiled.cells_fit(F.shape[1], self.n_div):
+        if not self._compiled_tell:
             self._update_repository(source, X, F, CV)
             self._update_pbest(X, F, CV)
             return

@@ -80,7 +80,7 @@ def _merge(F_rep, CV_rep, F_new, CV_new):
     rows_new, rows_rep = np.arange(n), np.arange(k)
     if F_new.shape[1] == 2:
         if _any_feasible(CV_rep) or _any_feasible(CV_new):
-            return _merge_2d(F_rep, CV_rep, F_new, CV_new)
+            return _merge_2d_union(F_rep, CV_rep, F_new, CV_new)
         # nothing feasible: numpy's matrix on the union [rep; new], which the merge below
         # reproduces (by transitivity); copies are the same F and CV
         with_cv = True
@@ -133,58 +133,10 @@ def _lexsort_2d(f1, f2):
 
 
 @njit
-def _merge_2d(F_rep, CV_rep, F_new, CV_new):
-    """kernels.merge_nondominated for two objectives when some row is feasible: numpy sorts
-    the feasible rows of [rep; new] by (f1, f2) (stable) and keeps a row whose f2 is below
-    every earlier row's; infeasible rows leave. The same rows, sorting only the new ones:
-
-    the feasible new rows are filtered so among themselves; a survivor leaves when a
-    feasible member is <= it in both objectives (dominates it, or is an earlier copy); a
-    member leaves when infeasible or dominated by a survivor that stays. By transitivity
-    this is the filter of the union, as the repository is mutually non-dominated. With a
-    NaN among the feasible objectives the union is filtered as numpy does (_merge_2d_union).
-    """
-    k, n = F_rep.shape[0], F_new.shape[0]
-    keep_rep = np.zeros(k, dtype=np.bool_)
-    keep_new = np.zeros(n, dtype=np.bool_)
-    idx = np.flatnonzero(CV_new <= 0.0)
-    f1, f2 = F_new[idx, 0], F_new[idx, 1]
-    if np.isnan(f1).any() or np.isnan(f2).any():  # NaN: numpy's filter of the union as is
-        return _merge_2d_union(F_rep, CV_rep, F_new, CV_new)
-    for r in range(k):
-        if CV_rep[r] <= 0.0 and (F_rep[r, 0] != F_rep[r, 0] or F_rep[r, 1] != F_rep[r, 1]):
-            return _merge_2d_union(F_rep, CV_rep, F_new, CV_new)
-    best = np.inf
-    for o in _lexsort_2d(f1, f2):
-        y = f2[o]
-        if y < best:  # below the running minimum of the earlier rows' f2
-            keep_new[idx[o]] = True
-            best = y
-    s = np.flatnonzero(keep_new)
-    for r in range(k):  # members at or below a survivor: it is not new
-        if CV_rep[r] <= 0.0:
-            a, b = F_rep[r, 0], F_rep[r, 1]
-            for i in s:
-                if keep_new[i] and a <= F_new[i, 0] and b <= F_new[i, 1]:
-                    keep_new[i] = False
-    for r in range(k):  # a member stays when feasible and no surviving new row dominates it
-        if CV_rep[r] <= 0.0:
-            a, b = F_rep[r, 0], F_rep[r, 1]
-            stay = True
-            for i in s:
-                if keep_new[i]:
-                    x, y = F_new[i, 0], F_new[i, 1]
-                    if x <= a and y <= b and (x < a or y < b):
-                        stay = False
-                        break
-            keep_rep[r] = stay
-    return keep_rep, keep_new
-
-
-@njit
 def _merge_2d_union(F_rep, CV_rep, F_new, CV_new):
-    """kernels._nondominated_2d on the feasible rows of [rep; new] as numpy runs it (a NaN
-    in f2 ends the running minimum, as in np.minimum.accumulate)."""
+    """kernels._nondominated_2d on the feasible rows of [rep; new], as numpy runs it: sorted
+    by (f1, f2), stable, a row stays when its f2 is below every earlier row's (a NaN ends
+    the running minimum, as in np.minimum.accumulate); infeasible rows leave."""
     k, n = F_rep.shape[0], F_new.shape[0]
     F = np.concatenate((F_rep, F_new))
     CV = np.concatenate((CV_rep, CV_new))

@@ -203,24 +203,25 @@ class EvaluatedBatch:
         n = len(X)
         self.X, self.n_gen, self.constrained = X, int(n_gen), constrained
         self._keys = set(out)
-        # the values ArrayEvaluator.eval would assign, as owned arrays
-        # problem.evaluate returns fresh arrays (astype): the batch owns them
-        self._values = {k: np.asarray(v) for k, v in out.items() if v is not None}
-        self.F = np.asarray(self._values["F"], dtype=float)
+        # the values ArrayEvaluator.eval would assign; problem.evaluate returns fresh
+        # arrays (astype), which the batch owns
+        self._values = values = {k: v for k, v in out.items() if v is not None}
+        self.F = np.asarray(values["F"], dtype=float)
+        self._inds = None  # the Individuals, an object array once one is asked for
         if not constrained:
             self.G = self.H = np.zeros((n, 0))
             self.CV = np.zeros(n)
             self._cv_rows = None  # pymoo computes an unconstrained CV lazily, as before
+            return
+        G, H = values.get("G"), values.get("H")
+        self.G = np.zeros((n, 0)) if G is None else np.asarray(G, dtype=float).reshape(n, -1)
+        self.H = np.zeros((n, 0)) if H is None else np.asarray(H, dtype=float).reshape(n, -1)
+        if "CV" in values:  # the problem gave its own violation: pymoo reads it
+            self._cv_rows = np.asarray(values["CV"]).reshape(n, -1)
+            self.CV = np.asarray(self._cv_rows[:, 0], dtype=float)
         else:
-            self.G = np.asarray(self._values.get("G", np.zeros((n, 0))), dtype=float).reshape(n, -1)
-            self.H = np.asarray(self._values.get("H", np.zeros((n, 0))), dtype=float).reshape(n, -1)
-            if "CV" in self._values:  # the problem gave its own violation: pymoo reads it
-                self._cv_rows = self._values["CV"].reshape(n, -1)
-                self.CV = np.asarray(self._cv_rows[:, 0], dtype=float)
-            else:
-                self.CV = pymoo_violation(self.G, self.H)
-                self._cv_rows = self.CV[:, None]
-        self._inds = np.empty(n, dtype=object)
+            self.CV = pymoo_violation(self.G, self.H)
+            self._cv_rows = self.CV[:, None]
 
     def __len__(self) -> int:
         return len(self.X)
@@ -228,13 +229,16 @@ class EvaluatedBatch:
     def individuals(self, rows: np.ndarray) -> np.ndarray:
         """The Individuals of the given rows (int array), built on first request -> object
         array (len(rows),)."""
+        if self._inds is None:
+            self._inds = np.empty(len(self.X), dtype=object)
         inds = self._inds
         todo = [i for i in rows.tolist() if inds[i] is None]
         if todo:
             base = _TEMPLATE.__dict__
             new = Individual.__new__
             keys = self._keys
-            values = [("_" + k if k in _PLAIN_ATTRS else k, v) for k, v in self._values.items()
+            values = [("_" + k if k in _PLAIN_ATTRS else k, v)
+                      for k, v in ((k, np.asarray(v)) for k, v in self._values.items())
                       if not (v.ndim == 2 and v.shape[1] == 0 and k in _EMPTY_BY_DEFAULT)]
             cv = self._cv_rows
             data = {"n_gen": self.n_gen, "n_iter": self.n_gen}
@@ -262,6 +266,8 @@ class EvaluatedBatch:
         """np.array([ind.<key> for the Individuals of rows]) for key G or H, read from the
         arrays (what Population.get gives on them), without building the Individuals."""
         val = self._values.get(key)
+        if val is not None:
+            val = np.asarray(val)
         if val is None or (val.ndim == 2 and val.shape[1] == 0 and key in _EMPTY_BY_DEFAULT):
             return np.array([getattr(_TEMPLATE, key)] * len(rows))
         return np.array(val[rows])
