@@ -20,7 +20,7 @@ from pymoo.problems import get_problem
 from boxpush import StepProblem, load_arena
 from boxpush import mopso as M
 from boxpush.errors import ArgumentError
-from boxpush.mopso import MOPSO, compiled, kernels
+from boxpush.mopso import MOPSO, compiled, compiled_swarm, kernels
 from boxpush.noise import NoiseParams, NoisyStepProblem
 
 TUNED = dict(velocity="smpso", w=0.1, mutation="polynomial", boundary_velocity=0.0)
@@ -129,7 +129,7 @@ def test_group_matches_numpy(spread):
 def test_leaders_pbest_mutation_match_numpy_with_the_same_draws():
     r = rng(3)
     cell = r.integers(0, 20, size=50)
-    np.testing.assert_array_equal(compiled.select_leaders(cell, 100, rng(4), 10.0),
+    np.testing.assert_array_equal(compiled_swarm.select_leaders(cell, 100, rng(4), 10.0),
                                   kernels.select_leaders(cell, 100, rng(4), 10.0))
     F_new, F_pb = r.integers(0, 3, (100, 2)).astype(float), r.integers(0, 3, (100, 2)) * 1.0
     CV_new, CV_pb = r.choice([0.0, 0.0, 1.0, 2.0], 100), r.choice([0.0, 0.0, 1.0, 2.0], 100)
@@ -139,7 +139,7 @@ def test_leaders_pbest_mutation_match_numpy_with_the_same_draws():
     X, xl, xu = r.random((100, 5)), np.zeros(5), np.ones(5)
     X[:10] = 0.0  # on the bound: lo = max(x - r, xl) ties
     for p in (0.0, 0.3, 1.0):
-        a = compiled.coello_mutation(X, xl, xu, p, rng(6))
+        a = compiled_swarm.coello_mutation(X, xl, xu, p, rng(6))
         b = kernels.coello_mutation(X, xl, xu, p, rng(6))
         assert a.tobytes() == b.tobytes()
 
@@ -155,7 +155,7 @@ def test_flight_matches_numpy_bits(limit):
     lead = r.integers(0, len(rep_X), n)
     r1, r2 = r.random((n, d)), r.random((n, d))
     vmax = 0.5 * (xu - xl) + 0.1
-    Xc, Vc = compiled.fly_bound(X, V, pb, rep_X, lead, 0.4, r1, r2, vmax, limit, xl, xu, -1.0)
+    Xc, Vc = compiled_swarm.fly_bound(X, V, pb, rep_X, lead, 0.4, r1, r2, vmax, limit, xl, xu, -1.0)
 
     class Draws:  # hands kernels.coello_velocity the same r1, r2
         def __init__(self):
@@ -229,16 +229,16 @@ def brute_crowding(F) -> np.ndarray:
 
 def test_crowding_distance_by_hand_and_brute_force():
     F = np.array([[0.0, 4.0], [1.0, 3.0], [3.0, 1.0], [4.0, 0.0]])
-    np.testing.assert_array_equal(compiled.crowding(F), [np.inf, 1.5, 1.5, np.inf])
+    np.testing.assert_array_equal(compiled_swarm.crowding(F), [np.inf, 1.5, 1.5, np.inf])
     F = rng(9).integers(0, 5, (40, 3)).astype(float)
-    np.testing.assert_array_equal(compiled.crowding(F), brute_crowding(F))
+    np.testing.assert_array_equal(compiled_swarm.crowding(F), brute_crowding(F))
 
 
 @settings(max_examples=60, deadline=None)
 @given(merges(), st.integers(1, 10), st.integers(0, 2**16))
 def test_crowding_archive_matches_brute_force(data, k, seed):
     F_rep, CV_rep, F_new, CV_new = data
-    keep, cd = compiled.update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng(seed))
+    keep, cd = compiled_swarm.update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng(seed))
     F_all = np.concatenate([F_rep, F_new])
     tie = rng(seed).random(len(F_all))
     alive = list(np.flatnonzero(brute_nondominated(F_all, np.concatenate([CV_rep, CV_new]))))
@@ -252,7 +252,7 @@ def test_crowding_archive_matches_brute_force(data, k, seed):
 def test_tournament_prefers_the_less_crowded():
     cd = np.array([np.inf, 0.5, 2.0, 0.5])
     a, b = np.array([0, 1, 1, 3, 2]), np.array([1, 2, 3, 1, 0])
-    np.testing.assert_array_equal(compiled.tournament(cd, a, b), [0, 2, 1, 3, 0])
+    np.testing.assert_array_equal(compiled_swarm.tournament(cd, a, b), [0, 2, 1, 3, 0])
 
 
 def test_crowding_density_is_opt_in_and_keyword_only():
@@ -267,7 +267,7 @@ def test_crowding_density_is_opt_in_and_keyword_only():
                    seed=1)
     assert len(res.F) == 30 and M.nondominated_mask(res.F, np.zeros(30)).all()
     alg = res.algorithm
-    np.testing.assert_array_equal(alg.rep_crowding, compiled.crowding(alg.rep_F))
+    np.testing.assert_array_equal(alg.rep_crowding, compiled_swarm.crowding(alg.rep_F))
     again = minimize(p, MOPSO(pop_size=40, archive_size=30, density="crowding"),
                      ("n_eval", 2000), seed=1)
     np.testing.assert_array_equal(res.F, again.F)

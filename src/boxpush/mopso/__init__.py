@@ -7,6 +7,10 @@
 - ``dynamic``: DynamicMOPSO, the re-evaluating variant that ``MOPSO(reevaluate > 0)`` builds;
 - ``kernels``: the pure, seeded array kernels (dominance, grid, leaders, truncation, moves,
   mutations, running means);
+- ``compiled``, ``compiled_swarm``: the same arithmetic compiled with numba between the same
+  random draws (repository update, pbest; leaders, flight, mutation, crowding archive);
+- ``lazy``: the Populations pymoo reads (``opt``, ``pop``, ``off``, the result) built from
+  the arrays when read;
 - ``budget``: pymoo terminations read as generation and evaluation limits;
 - ``pymoo_private``: the fast path on pymoo's private Individual layout (ArrayEvaluator),
   fenced in one module with the version check.

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import inspect
 import numbers
-import time
 from typing import Any, ClassVar
 
 import numpy as np
@@ -20,11 +19,10 @@ from pymoo.core.algorithm import Algorithm
 from pymoo.core.evaluator import Evaluator
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
-from pymoo.core.result import Result
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from ..errors import ArgumentError, Typed
-from . import compiled
+from . import compiled, compiled_swarm
 from . import pymoo_private as private
 from .budget import max_iter_from_termination
 from .kernels import (
@@ -35,9 +33,10 @@ from .kernels import (
     smpso_velocity,
     update_repository,
 )
+from .lazy import REPOSITORY, LazyPymooState, Rows
 
 
-class MOPSO(Algorithm):
+class MOPSO(LazyPymooState, Algorithm):
     """Multi-objective PSO of Coello, Pulido & Lechuga (2004) with an adaptive hypercube grid.
 
     Faithful defaults follow the paper: ``w=0.4``, ``R1, R2 ~ U[0, 1]`` per dimension, leaders
@@ -212,133 +211,6 @@ class MOPSO(Algorithm):
 
     # ------------------------------------------------------------------ the array loop
 
-    # pymoo's Algorithm keeps the evaluated batches as ``pop`` (the first) and ``off`` (the
-    # latest); the array loop stores the batches and builds their Populations when read
-    def _lazy_population(self, name: str) -> Population | None:
-        batch = self.__dict__.get("_lazy", {}).pop(name, None)
-        if batch is not None:
-            self.__dict__["_" + name] = batch.population()
-        return self.__dict__.get("_" + name)
-
-    def _set_population(self, name: str, value: Any) -> None:
-        lazy = self.__dict__.setdefault("_lazy", {})
-        if isinstance(value, private.EvaluatedBatch):
-            lazy[name] = value
-            self.__dict__["_" + name] = None
-        else:
-            lazy.pop(name, None)
-            self.__dict__["_" + name] = value
-
-    # ``repository`` (and ``opt``, which is the repository) as a pymoo Population: its
-    # members' Individuals are built when it is read, each once, from its batch's arrays
-    @property
-    def repository(self) -> Population | None:
-        if self._rep_pop is None and self._rep_src is not None:
-            inds = np.empty(len(self._rep_src), dtype=object)
-            for b in np.unique(self._rep_src).tolist():
-                at = np.flatnonzero(self._rep_src == b)
-                inds[at] = self._sources[b].individuals(self._rep_row[at])
-            self._rep_pop = inds.view(Population)
-        return self._rep_pop
-
-    @repository.setter
-    def repository(self, value: Population | None) -> None:
-        if value is None:
-            self._rep_src = self._rep_row = None
-        else:
-            b = self._register(_Rows(value))
-            self._rep_src = np.full(len(value), b, dtype=np.int64)
-            self._rep_row = np.arange(len(value), dtype=np.int64)
-        self._rep_pop = value
-
-    def _subset_repository(self, rows: np.ndarray) -> None:
-        """Keep the repository's members rows (int (j,)), in that order (its Individuals'
-        bookkeeping; the rep_* arrays are the caller's)."""
-        self._rep_src = self._rep_src[rows]
-        self._rep_row = self._rep_row[rows]
-        self._rep_pop = None
-
-    def _member(self, i: int) -> Any:
-        """The pymoo Individual of repository member i (built now if not yet)."""
-        return self._sources[int(self._rep_src[i])].individuals(self._rep_row[i:i + 1])[0]
-
-    def _replace_members(self, idx: np.ndarray, individuals: list[Any]) -> None:
-        """Members idx (r,) are the given new Individuals from now on."""
-        b = self._register(_Rows(individuals))
-        self._rep_src, self._rep_row = self._rep_src.copy(), self._rep_row.copy()
-        self._rep_src[idx] = b
-        self._rep_row[idx] = np.arange(len(idx))
-        self._rep_pop = None
-
-    def _register(self, source: Any) -> int:
-        """The key of a new source of Individuals in ``_sources``; sources no member comes
-        from any more are dropped."""
-        b = self.__dict__.get("_next_source", 0)
-        self._next_source = b + 1
-        if len(self._sources) >= self.__dict__.get("_prune_at", 64):
-            used = set() if self._rep_src is None else set(np.unique(self._rep_src).tolist())
-            self._sources = {k: v for k, v in self._sources.items() if k in used}
-            self._prune_at = max(64, 2 * len(self._sources))  # pruned again when it doubles
-        self._sources[b] = source
-        return b
-
-    @property
-    def opt(self) -> Population | None:
-        value = self.__dict__.get("_opt")
-        return self.repository if value is _REPOSITORY else value
-
-    @opt.setter
-    def opt(self, value: Any) -> None:
-        self.__dict__["_opt"] = value
-
-    def result(self) -> Result:
-        """pymoo's ``Algorithm.result``, with opt's X, F, CV, G and H read from the
-        repository's arrays instead of each Individual (the same arrays; pymoo's own when
-        opt is not the repository, or holds no feasible member)."""
-        if (not self._fast or self.__dict__.get("_opt") is not _REPOSITORY
-                or self.rep_F is None or not len(self.rep_F) or self.problem.n_obj == 1
-                or not np.any(self.rep_CV <= private.CV_EPS)):
-            return super().result()
-        res = _Result()
-        res.start_time = self.start_time
-        res.end_time = time.time()
-        res.exec_time = res.end_time - res.start_time
-        res.pop_of(self)  # read when read: the first swarm's Individuals
-        res.archive = self.archive
-        res.data = self.data
-        res.opt = self.opt
-        res.X, res.F = self.rep_X.copy(), self.rep_F.copy()
-        res.CV = self.rep_CV[:, None].copy()
-        res.G, res.H = self._stack_repository("G"), self._stack_repository("H")
-        res.problem = self.problem
-        res.history = self.history
-        return res
-
-    def _stack_repository(self, key: str) -> np.ndarray:
-        """np.array([ind.<key> for ind in repository]) for key G or H, from its sources."""
-        parts = []
-        for b in np.unique(self._rep_src).tolist():
-            at = np.flatnonzero(self._rep_src == b)
-            parts.append((at, self._sources[b].stack(key, self._rep_row[at])))
-        shape, dtype = parts[0][1].shape[1:], parts[0][1].dtype
-        out = np.empty((len(self._rep_src), *shape), dtype=dtype)
-        for at, values in parts:
-            out[at] = values
-        return out
-
-    def feasible_front(self) -> np.ndarray:
-        """F (j, m) of the feasible members of ``opt`` (CV <= 0, pymoo's ``feas``), in
-        ``opt``'s order, without building Individuals: what the planner's front history
-        reads every generation. A fresh array."""
-        if self.rep_F is None:
-            return np.zeros((0, self.problem.n_obj if self.problem is not None else 2))
-        return self.rep_F[self.rep_CV <= 0.0]
-
-    pop = property(lambda self: self._lazy_population("pop"),
-                   lambda self, value: self._set_population("pop", value))
-    off = property(lambda self: self._lazy_population("off"),
-                   lambda self, value: self._set_population("off", value))
-
     def next(self) -> None:
         """One generation: pymoo's ``Algorithm.next`` (infill, evaluate, advance) on arrays.
 
@@ -416,7 +288,7 @@ class MOPSO(Algorithm):
     def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
         G, H = self._constraint_arrays(infills)
-        self._tell_first(X, F, CV, G, H, _Rows(infills))
+        self._tell_first(X, F, CV, G, H, Rows(infills))
 
     def _tell_first(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
                     H: np.ndarray, source: Any) -> None:
@@ -463,8 +335,8 @@ class MOPSO(Algorithm):
         """Each particle's leader (n,) repository rows: the grid's roulette, or the
         crowding-distance tournament."""
         if self.density == "crowding":
-            return compiled.crowding_tournament(self.rep_crowding, n, rng)
-        return compiled.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
+            return compiled_swarm.crowding_tournament(self.rep_crowding, n, rng)
+        return compiled_swarm.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
 
     def _move_compiled(self, rng: np.random.Generator) -> np.ndarray:
         """_move for Coello's velocity and the "bound" repair in one compiled call: the same
@@ -481,7 +353,7 @@ class MOPSO(Algorithm):
             u = rng.random(n)
         else:  # mutated below
             p, flip, dim, u = 0.0, np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), u1
-        X, self.V = compiled.move(self.rep_cell, u1, u2, self.grid_fitness_x, self.X, self.V,
+        X, self.V = compiled_swarm.move(self.rep_cell, u1, u2, self.grid_fitness_x, self.X, self.V,
                                   self.pbest_X, self.rep_X, self.w, r1, r2, vmax, limit,
                                   self.xl, self.xu, self.boundary_velocity, p, flip, dim, u)
         return X if self.mutation == "coello" else self._mutate(X, rng)
@@ -489,7 +361,7 @@ class MOPSO(Algorithm):
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
         G, H = self._constraint_arrays(infills)
-        return self._tell(X, F, CV, G, H, _Rows(infills))
+        return self._tell(X, F, CV, G, H, Rows(infills))
 
     def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
               H: np.ndarray, source: Any) -> None:
@@ -513,7 +385,7 @@ class MOPSO(Algorithm):
 
     def _set_optimum(self) -> None:
         # the repository is the result; it is already non-dominated under Deb's rules
-        self.opt = _REPOSITORY
+        self.opt = REPOSITORY
 
     # ------------------------------------------------------------------ helpers
 
@@ -568,7 +440,7 @@ class MOPSO(Algorithm):
         ``source.individuals(rows)`` gives the batch's pymoo Individuals: only the rows
         that enter are asked for."""
         if self.density == "crowding":
-            keep, crowding = compiled.update_crowding_archive(
+            keep, crowding = compiled_swarm.update_crowding_archive(
                 self.rep_F, self.rep_CV, F, CV, self.archive_size, self.random_state)
             cell = np.zeros(len(keep), dtype=np.int64)  # no grid
         else:
@@ -589,54 +461,13 @@ class MOPSO(Algorithm):
     def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.mutation == "coello":
             p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
-            return compiled.coello_mutation(X, self.xl, self.xu, p, rng)
+            return compiled_swarm.coello_mutation(X, self.xl, self.xu, p, rng)
         if self.mutation == "polynomial":
             prob = 1.0 / X.shape[1] if self.pm_prob is None else self.pm_prob
             return polynomial_mutation(
                 X, self.xl, self.xu, prob, self.pm_eta, rng, fraction=self.pm_fraction
             )
         return X
-
-
-_REPOSITORY = object()  # MOPSO.opt's value when it is the repository (built when read)
-
-
-class _Result(Result):
-    """pymoo's Result whose ``pop`` (the algorithm's, pymoo's first swarm) is read when read."""
-
-    @property
-    def pop(self) -> Population | None:
-        algorithm = self.__dict__.pop("_pop_of", None)
-        if algorithm is not None:
-            self.__dict__["_pop"] = algorithm.pop
-        return self.__dict__.get("_pop")
-
-    @pop.setter
-    def pop(self, value: Population | None) -> None:
-        self.__dict__.pop("_pop_of", None)
-        self.__dict__["_pop"] = value
-
-    def pop_of(self, algorithm: Algorithm) -> None:
-        self.__dict__.pop("_pop", None)
-        self.__dict__["_pop_of"] = algorithm
-
-
-class _Rows:
-    """Individuals by row (a Population, or a list of them): a source like the batches."""
-
-    def __init__(self, individuals: Any) -> None:
-        if isinstance(individuals, np.ndarray):  # a Population
-            self._inds = np.asarray(individuals, dtype=object).view(np.ndarray)
-        else:
-            self._inds = np.empty(len(individuals), dtype=object)
-            for i, ind in enumerate(individuals):
-                self._inds[i] = ind
-
-    def individuals(self, rows: np.ndarray) -> np.ndarray:
-        return self._inds[rows]
-
-    def stack(self, key: str, rows: np.ndarray) -> np.ndarray:
-        return np.array([getattr(ind, key) for ind in self._inds[rows]])
 
 
 # inspect.signature(MOPSO) (what experiments.config.algorithms reads to check a config's keys)

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ..sweep_kernels import _Compiled, _mn, _mx
+from ..sweep_kernels import _Compiled, _mx
 
 # numba passes an array argument with reference counting: a helper called once per pair
 # of points costs more than the comparison, so the pair loops below are written out inline
@@ -303,33 +303,6 @@ def _truncate_and_grid(keep, F, inverse, target, order, start, at_level, picked,
 
 
 @njit
-def _leaders(cell, u1, u2, x):
-    """kernels.select_leaders for the draws u1, u2 (n,) -> (n,) repository rows."""
-    _, counts, order, start = _group(cell)
-    u = len(counts)
-    cum = np.empty(u)
-    total = 0.0
-    for c in range(u):  # np.cumsum(x / counts): a running sum in order
-        total = total + x / counts[c]
-        cum[c] = total
-    last = cum[u - 1]
-    out = np.empty(len(u1), dtype=np.int64)
-    for i in range(len(u1)):
-        t = u1[i] * last
-        lo, hi = 0, u  # searchsorted(cum, t, side="right")
-        while lo < hi:
-            mid = (lo + hi) // 2
-            if cum[mid] <= t:
-                lo = mid + 1
-            else:
-                hi = mid
-        c = min(lo, u - 1)
-        off = min(np.int64(u2[i] * counts[c]), counts[c] - 1)
-        out[i] = order[start[c] + off]
-    return out
-
-
-@njit
 def _pbest_replace(F_new, CV_new, F_pb, CV_pb, coin):
     """kernels.pbest_replace_mask for the coin flips (n,) bool: the new position replaces
     its pbest when it dominates it (Deb), keeps it when the pbest dominates, else the coin."""
@@ -354,47 +327,6 @@ def _pbest_replace(F_new, CV_new, F_pb, CV_pb, coin):
             new_wins, pb_wins = a < b, b < a
         out[i] = new_wins or ((not pb_wins) and coin[i])
     return out
-
-
-@njit
-def _coello_mutate(X, xl, xu, p, flip, dim, u):
-    """kernels.coello_mutation for the draws flip (n,) bool, dim (n,) int, u (n,)."""
-    out = X.copy()
-    for i in range(X.shape[0]):
-        if flip[i]:
-            c = dim[i]
-            x = X[i, c]
-            r = (xu[c] - xl[c]) * p
-            lo = _mx(x - r, xl[c])  # np.maximum, np.minimum: the same operand on ties
-            hi = _mn(x + r, xu[c])
-            out[i, c] = lo + u[i] * (hi - lo)
-    return out
-
-
-@njit
-def _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor):
-    """Coello's flight with the "bound" repair: kernels.coello_velocity (then the |V| limit
-    when ``limit``), X + V, kernels.repair_bounds(boundary="bound") -> (X, V) (n, d).
-
-    Each element in numpy's order of operations; np.clip as np.minimum(np.maximum(x, lo),
-    hi), which keep the bound on ties (signed zeros as numpy).
-    """
-    n, d = X.shape
-    Xn = np.empty((n, d))
-    Vn = np.empty((n, d))
-    for i in range(n):
-        li = lead[i]
-        for j in range(d):
-            x = X[i, j]
-            v = w * V[i, j] + r1[i, j] * (pbest_X[i, j] - x) + r2[i, j] * (rep_X[li, j] - x)
-            if limit:
-                v = _mn(_mx(v, -vmax[j]), vmax[j])
-            y = x + v
-            if y < xl[j] or y > xu[j]:
-                v = factor * v
-            Xn[i, j] = _mn(_mx(y, xl[j]), xu[j])
-            Vn[i, j] = v
-    return Xn, Vn
 
 
 @njit
@@ -432,17 +364,6 @@ def _gather(keep, rep_X, X, rep_F, F, rep_CV, CV, rep_src, rep_row, b):
             osrc[t] = b
             orow[t] = i - k
     return oX, oF, oCV, osrc, orow
-
-
-@njit
-def _move(cell, u1, u2, x, X, V, pbest_X, rep_X, w, r1, r2, vmax, limit, xl, xu, factor,
-          p, flip, dim, u):
-    """One flight in one call: the leaders (_leaders for u1, u2), Coello's velocity and the
-    "bound" repair (_fly_bound for r1, r2), then Coello's mutation (_coello_mutate for
-    flip, dim, u; flip all False: none) -> (X, V) (n, d)."""
-    lead = _leaders(cell, u1, u2, x)
-    Xn, Vn = _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor)
-    return _coello_mutate(Xn, xl, xu, p, flip, dim, u), Vn
 
 
 @njit
@@ -488,76 +409,13 @@ def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, 
     return oX, oF, oCV, osrc, orow, cell, keep
 
 
-@njit
-def _crowding(F):
-    """NSGA-II's crowding distance of the rows of F (k, m) -> (k,): per objective, the
-    rows sorted by it (stable), the two ends inf, the others the gap between their
-    neighbours over the objective's range (no term when the range is 0), summed."""
-    k, m = F.shape
-    cd = np.zeros(k)
-    if k <= 2:
-        cd[:] = np.inf
-        return cd
-    for j in range(m):
-        order = np.argsort(F[:, j], kind="mergesort")
-        lo, hi = F[order[0], j], F[order[k - 1], j]
-        cd[order[0]] = np.inf
-        cd[order[k - 1]] = np.inf
-        width = hi - lo
-        if width > 0:
-            for t in range(1, k - 1):
-                cd[order[t]] += (F[order[t + 1], j] - F[order[t - 1], j]) / width
-    return cd
-
-
-@njit
-def _crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie):
-    """The merge, then while over k the most crowded member leaves (smallest crowding
-    distance among those left, recomputed each time; ties: smallest `tie`, (rows,) of
-    [rep; new]) -> (keep (<= k,) sorted rows of [rep; new], crowding distance of each)."""
-    keep_rep, keep_new = _merge(F_rep, CV_rep, F_new, CV_new)
-    keep = np.flatnonzero(np.concatenate((keep_rep, keep_new)))
-    F = np.concatenate((F_rep, F_new))[keep]
-    alive = np.ones(len(keep), dtype=np.bool_)
-    left = len(keep)
-    while left > k:
-        idx = np.flatnonzero(alive)
-        cd = _crowding(F[idx])
-        worst = 0
-        for t in range(1, len(idx)):
-            a, b = cd[t], cd[worst]
-            if a < b or (a == b and tie[keep[idx[t]]] < tie[keep[idx[worst]]]):
-                worst = t
-        alive[idx[worst]] = False
-        left -= 1
-    sub = np.flatnonzero(alive)
-    return keep[sub], _crowding(F[sub])
-
-
-@njit
-def _tournament(cd, a, b):
-    """SMPSO's binary tournament: of members a[i] and b[i], the less crowded (larger
-    crowding distance; a tie: a[i])."""
-    out = np.empty(len(a), dtype=np.int64)
-    for i in range(len(a)):
-        out[i] = a[i] if cd[a[i]] >= cd[b[i]] else b[i]
-    return out
-
-
 merge_and_plan = _Compiled(_merge_and_plan)
 truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
-leaders = _Compiled(_leaders.py_func)
 pbest_replace = _Compiled(_pbest_replace.py_func)
-coello_mutate = _Compiled(_coello_mutate.py_func)
-fly_bound = _Compiled(_fly_bound.py_func)
 pbest_update = _Compiled(_pbest_update.py_func)
 gather = _Compiled(_gather.py_func)
 pbest_step = _Compiled(_pbest_step.py_func)
-move = _Compiled(_move.py_func)
 finish_tell = _Compiled(_finish_tell.py_func)
-crowding_archive = _Compiled(_crowding_archive.py_func)
-tournament = _Compiled(_tournament.py_func)
-crowding = _Compiled(_crowding.py_func)
 total_violation = _Compiled(_total_violation.py_func)
 
 
@@ -594,13 +452,6 @@ def tell(rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X, pbest_F, 
                        rep_CV, CV, rep_src, rep_row, b, pbest_X, pbest_F, pbest_CV, coin)
 
 
-def select_leaders(cell, n, rng, x=10.0):
-    """kernels.select_leaders, compiled between the draws."""
-    u1 = rng.random(n)
-    u2 = rng.random(n)
-    return leaders(cell, u1, u2, float(x))
-
-
 def pbest_replace_mask(F_new, CV_new, F_pb, CV_pb, rng):
     """kernels.pbest_replace_mask, compiled after the draw."""
     coin = rng.random(len(F_new)) < 0.5
@@ -611,28 +462,3 @@ def update_pbest(X, F, CV, pbest_X, pbest_F, pbest_CV, rng):
     """pbest_replace_mask, then the replaced personal bests set in place, in one call."""
     coin = rng.random(len(F)) < 0.5
     pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin)
-
-
-def coello_mutation(X, xl, xu, p, rng):
-    """kernels.coello_mutation, compiled after the draws."""
-    n, d = X.shape
-    flip = rng.random(n) < p
-    dim = rng.integers(0, d, size=n)
-    u = rng.random(n)
-    return coello_mutate(X, xl, xu, float(p), flip, dim, u)
-
-
-def update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng):
-    """The repository update of MOPSO(density="crowding"): (keep, crowding distances).
-
-    Draws the tie-breakers first, one per row of [rep; new] (used only when the merge
-    leaves more than k); tests/test_mopso_compiled.py holds a numpy reference."""
-    n = len(F_rep) + len(F_new)
-    tie = rng.random(n)
-    return crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie)
-
-
-def crowding_tournament(cd, n, rng):
-    """n leaders by binary tournament on the crowding distances cd (k,) -> (n,) rows."""
-    ab = rng.integers(0, len(cd), size=(2, n))
-    return tournament(cd, ab[0], ab[1])

@@ -20,7 +20,7 @@ import numpy as np
 from pymoo.core.individual import Individual
 
 from ..errors import ArgumentError
-from . import compiled
+from . import compiled_swarm
 from . import pymoo_private as private
 from .algorithm import MOPSO
 from .budget import max_evals_from_termination, swarm_generations
@@ -117,7 +117,7 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
             setattr(self, name, getattr(self, name)[keep])
         if self.density == "crowding":
-            self.rep_crowding = compiled.crowding(self.rep_F)
+            self.rep_crowding = compiled_swarm.crowding(self.rep_F)
         else:
             _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
 
