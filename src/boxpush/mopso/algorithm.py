@@ -22,22 +22,21 @@ from pymoo.core.problem import Problem
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from ..errors import ArgumentError, Typed
+from . import compiled, compiled_swarm
 from . import pymoo_private as private
 from .budget import max_iter_from_termination
 from .kernels import (
-    coello_mutation,
     coello_velocity,
     mutation_probability,
-    pbest_replace_mask,
     polynomial_mutation,
     repair_bounds,
-    select_leaders,
     smpso_velocity,
     update_repository,
 )
+from .lazy import REPOSITORY, LazyPymooState, Rows
 
 
-class MOPSO(Algorithm):
+class MOPSO(LazyPymooState, Algorithm):
     """Multi-objective PSO of Coello, Pulido & Lechuga (2004) with an adaptive hypercube grid.
 
     Faithful defaults follow the paper: ``w=0.4``, ``R1, R2 ~ U[0, 1]`` per dimension, leaders
@@ -81,6 +80,15 @@ class MOPSO(Algorithm):
         evaluator: pymoo's Evaluator; by default the ArrayEvaluator, the fast path on
             pymoo's private Individual layout (boxpush.mopso.pymoo_private). Any other
             evaluator uses only pymoo's public interface and gives identical results.
+        density: keyword only, opt-in, not the paper's. "grid" (default): Coello's adaptive
+            hypercube grid for the leader roulette and the repository's truncation.
+            "crowding": the crowding-distance archive of SMPSO (Nebro et al. 2009, after
+            Raquel & Naval 2005 and NSGA-II): an overfull repository loses its most crowded
+            member (smallest crowding distance, recomputed after each removal, ties at
+            random) until it fits, and each particle's leader is the less crowded of two
+            members drawn at random (binary tournament); for three and more objectives,
+            where a grid of n_div ** m cells holds one member per cell. Not a config key:
+            every run config and its hash stay the paper's.
 
     A bad argument raises ``boxpush.errors.ArgumentError`` naming the parameter (``name``).
     """
@@ -125,6 +133,8 @@ class MOPSO(Algorithm):
         reevaluate: int = 0,
         output=None,
         evaluator: Evaluator | None = None,
+        *,
+        density: str = "grid",
         **kwargs,
     ) -> None:
         super().__init__(
@@ -136,6 +146,7 @@ class MOPSO(Algorithm):
             ("boundary", boundary, ("bound", "random")),
             ("velocity", velocity, ("coello", "smpso")),
             ("mutation", mutation, ("coello", "polynomial", "none")),
+            ("density", density, ("grid", "crowding")),
         ):
             if value not in allowed:
                 shown = Typed(value) if isinstance(value, str) else value  # echo as typed
@@ -170,14 +181,21 @@ class MOPSO(Algorithm):
         self.pm_prob = pm_prob
         self.pm_fraction = float(pm_fraction)
         self.reevaluate = int(reevaluate)
+        self.density = density
+        self.rep_crowding: np.ndarray | None = None  # (k,) density="crowding": distances
         # swarm state, all plain arrays (n = pop_size, d = n_var, m = n_obj)
         self.X: np.ndarray | None = None  # (n, d) positions
         self.V: np.ndarray | None = None  # (n, d) velocities
         self.pbest_X: np.ndarray | None = None  # (n, d)
         self.pbest_F: np.ndarray | None = None  # (n, m)
         self.pbest_CV: np.ndarray | None = None  # (n,)
-        # the leader repository (not `self.archive`, which pymoo's base class owns)
-        self.repository: Population | None = None
+        # the leader repository (not `self.archive`, which pymoo's base class owns): the
+        # arrays below; its pymoo Individuals (``repository``, ``opt``) built when read
+        self._rep_src: np.ndarray | None = None  # (k,) int: each member's source (its batch)
+        self._rep_row: np.ndarray | None = None  # (k,) int: its row in that source
+        self._sources: dict[int, Any] = {}  # key -> a batch (.individuals(rows))
+        self._rep_pop: Population | None = None
+        self.repository = None
         self.rep_X: np.ndarray | None = None  # (k, d)
         self.rep_F: np.ndarray | None = None  # (k, m)
         self.rep_CV: np.ndarray | None = None  # (k,)
@@ -185,9 +203,50 @@ class MOPSO(Algorithm):
         self.n_max_iter: int = self.max_iter
         self._proposed: Population | None = None
         self._proposed_X: np.ndarray | None = None
+        # pymoo's pop and off, on the array loop held as batches until someone reads them
+        self._lazy: dict[str, private.EvaluatedBatch] = {}
         # ArrayEvaluator: the fast path (private Individual layout, pinned pymoo range);
         # any other evaluator: pymoo's public Population interface only
         self._fast = isinstance(self.evaluator, private.ArrayEvaluator)
+
+    # ------------------------------------------------------------------ the array loop
+
+    def next(self) -> None:
+        """One generation: pymoo's ``Algorithm.next`` (infill, evaluate, advance) on arrays.
+
+        With the ArrayEvaluator (the default) the swarm is proposed, evaluated (one
+        ``problem.evaluate`` on the stacked positions, counted in ``n_eval``) and told as
+        arrays, and pymoo Individuals are built only for the particles that enter the
+        repository (``opt``) or when ``pop`` / ``off`` are read. The steps, the random
+        draws and the hooks (optimum, termination, display, history, callback, finalize,
+        archive) are pymoo's, in pymoo's order; any other evaluator runs pymoo's own loop.
+        """
+        if not self._fast:
+            return super().next()
+        first = not self.is_initialized
+        if first:
+            self._initialize()
+            X = self._first_positions()
+        else:
+            X = self._next_positions()
+        batch = self.evaluator.evaluate_batch(self.problem, X, self.n_iter, self._constrained,
+                                              algorithm=self)
+        self.off = batch
+        if first:
+            self.n_iter = 1
+            self.pop = batch
+            self._tell_first(batch.X, batch.F, batch.CV, batch.G, batch.H, batch)
+            self.is_initialized = True
+            self._post_advance()
+        else:
+            val = self._tell(batch.X, batch.F, batch.CV, batch.G, batch.H, batch)
+            if val is None or val:
+                self._post_advance()
+        if self.termination.has_terminated():
+            self.finalize()
+        if self.archive is not None:
+            self.archive = self.archive.add(batch.population())
+        return None
 
     # ------------------------------------------------------------------ pymoo hooks
 
@@ -206,23 +265,37 @@ class MOPSO(Algorithm):
         if limit is None and self.velocity == "smpso":
             limit = 0.5
         self._vmax = None if limit is None else limit * (self.xu - self.xl)
+        # the grid's repository update and pbest rule in one compiled go (_tell)
+        self._compiled_tell = (self.density == "grid"
+                               and compiled.cells_fit(problem.n_obj, self.n_div))
 
     def _generations(self) -> int | None:
         """Generations the termination allows (None: it names no limit): the mutation
         schedule's max_it."""
         return max_iter_from_termination(self.termination, self.pop_size)
 
-    def _initialize_infill(self) -> Population:
+    def _first_positions(self) -> np.ndarray:
+        """The first swarm (n, d), uniform in the bounds; zero velocities."""
         rng = self.random_state
         n, d = self.pop_size, self.problem.n_var
         X = self.xl + rng.random((n, d)) * (self.xu - self.xl)
         self.V = np.zeros((n, d))
-        return self._propose(X)
+        return X
+
+    def _initialize_infill(self) -> Population:
+        return self._propose(self._first_positions())
 
     def _initialize_advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        self._tell_first(X, F, CV, G, H, Rows(infills))
+
+    def _tell_first(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+                    H: np.ndarray, source: Any) -> None:
+        """The first evaluated swarm X (n, d), F (n, m), CV (n,), G (n, p), H (n, q);
+        ``source.individuals(rows)`` gives the pymoo Individuals of rows."""
         self._start(X, F, CV)
-        self._update_repository(infills, X, F, CV)
+        self._update_repository(source, X, F, CV)
 
     def _start(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
         """The first swarm (n, d), (n, m), (n,) is its own personal best; no repository yet."""
@@ -233,14 +306,21 @@ class MOPSO(Algorithm):
         self.rep_F = np.empty((0, F.shape[1]))
         self.rep_CV = np.empty(0)
 
+    def _next_positions(self) -> np.ndarray:
+        """The next batch to evaluate (n, d): the moved swarm."""
+        return self._move()
+
     def _infill(self) -> Population:
-        return self._propose(self._move())
+        return self._propose(self._next_positions())
 
     def _move(self) -> np.ndarray:
         """The swarm's next positions (n, d); updates the velocities."""
         rng = self.random_state
         n = len(self.X)
-        leader = self.rep_X[select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)]
+        if self.velocity == "coello" and self.boundary == "bound" and self.density == "grid":
+            return self._move_compiled(rng)
+        lead = self._leaders(n, rng)
+        leader = self.rep_X[lead]
         velocity = coello_velocity if self.velocity == "coello" else smpso_velocity
         V = velocity(self.V, self.X, self.pbest_X, leader, self.w, rng)
         if self._vmax is not None:
@@ -251,21 +331,61 @@ class MOPSO(Algorithm):
         self.V = V
         return X
 
+    def _leaders(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """Each particle's leader (n,) repository rows: the grid's roulette, or the
+        crowding-distance tournament."""
+        if self.density == "crowding":
+            return compiled_swarm.crowding_tournament(self.rep_crowding, n, rng)
+        return compiled_swarm.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
+
+    def _move_compiled(self, rng: np.random.Generator) -> np.ndarray:
+        """_move for Coello's velocity and the "bound" repair in one compiled call: the same
+        draws in the same order (select_leaders', coello_velocity's, then the mutation's)."""
+        n, d = self.X.shape
+        u1, u2 = rng.random(n), rng.random(n)
+        r1, r2 = rng.random((n, d)), rng.random((n, d))
+        limit = self._vmax is not None
+        vmax = self._vmax if limit else self.xl
+        if self.mutation == "coello":
+            p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
+            flip = rng.random(n) < p
+            dim = rng.integers(0, d, size=n)
+            u = rng.random(n)
+        else:  # mutated below
+            p, flip, dim, u = 0.0, np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), u1
+        X, self.V = compiled_swarm.move(self.rep_cell, u1, u2, self.grid_fitness_x, self.X, self.V,
+                                  self.pbest_X, self.rep_X, self.w, r1, r2, vmax, limit,
+                                  self.xl, self.xu, self.boundary_velocity, p, flip, dim, u)
+        return X if self.mutation == "coello" else self._mutate(X, rng)
+
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)
+        G, H = self._constraint_arrays(infills)
+        return self._tell(X, F, CV, G, H, Rows(infills))
+
+    def _tell(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray, G: np.ndarray,
+              H: np.ndarray, source: Any) -> None:
+        """An evaluated batch (as in ``_tell_first``) after the first."""
         self.X = X
-        self._update_repository(infills, X, F, CV)
-        self._update_pbest(X, F, CV)
+        if not self._compiled_tell:
+            self._update_repository(source, X, F, CV)
+            self._update_pbest(X, F, CV)
+            return
+        # _update_repository, then _update_pbest, compiled in one go (the same draws)
+        b = self._register(source)
+        (self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row, self.rep_cell,
+         _) = compiled.tell(self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row,
+                            b, X, F, CV, self.pbest_X, self.pbest_F, self.pbest_CV,
+                            self.archive_size, self.n_div, self.random_state)
+        self._rep_pop = None
 
     def _update_pbest(self, X: np.ndarray, F: np.ndarray, CV: np.ndarray) -> None:
-        replace = pbest_replace_mask(F, CV, self.pbest_F, self.pbest_CV, self.random_state)
-        self.pbest_X[replace] = X[replace]
-        self.pbest_F[replace] = F[replace]
-        self.pbest_CV[replace] = CV[replace]
+        compiled.update_pbest(X, F, CV, self.pbest_X, self.pbest_F, self.pbest_CV,
+                              self.random_state)
 
     def _set_optimum(self) -> None:
         # the repository is the result; it is already non-dominated under Deb's rules
-        self.opt = self.repository
+        self.opt = REPOSITORY
 
     # ------------------------------------------------------------------ helpers
 
@@ -313,27 +433,35 @@ class MOPSO(Algorithm):
         self._proposed, self._proposed_X = pop, X
         return self._proposed
 
-    def _update_repository(self, infills: Population, X: np.ndarray, F: np.ndarray,
+    def _update_repository(self, source: Any, X: np.ndarray, F: np.ndarray,
                            CV: np.ndarray) -> np.ndarray:
-        """Merge the evaluated infills (n, d), (n, m), (n,) into the repository; returns the
-        rows of [repository; infills] kept (the kernel update_repository's ``keep``)."""
-        keep, cell = update_repository(
-            self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div, self.random_state
-        )
-        cand_F = np.concatenate([self.rep_F, F])
-        cand_CV = np.concatenate([self.rep_CV, CV])
-        inds = np.concatenate([np.asarray(self.repository, dtype=object), np.asarray(infills)])
-        self.repository = inds[keep].view(Population)
-        self.rep_X = np.concatenate([self.rep_X, X])[keep]
-        self.rep_F = cand_F[keep]
-        self.rep_CV = cand_CV[keep]
+        """Merge the evaluated batch (n, d), (n, m), (n,) into the repository; returns the
+        rows of [repository; batch] kept (the kernel update_repository's ``keep``).
+        ``source.individuals(rows)`` gives the batch's pymoo Individuals: only the rows
+        that enter are asked for."""
+        if self.density == "crowding":
+            keep, crowding = compiled_swarm.update_crowding_archive(
+                self.rep_F, self.rep_CV, F, CV, self.archive_size, self.random_state)
+            cell = np.zeros(len(keep), dtype=np.int64)  # no grid
+        else:
+            update = (compiled.update_repository if compiled.cells_fit(F.shape[1], self.n_div)
+                      else update_repository)  # numpy numbers the occupied cells otherwise
+            keep, cell = update(
+                self.rep_F, self.rep_CV, F, CV, self.archive_size, self.n_div,
+                self.random_state)
+            crowding = None
+        b = self._register(source)
+        self.rep_X, self.rep_F, self.rep_CV, self._rep_src, self._rep_row = compiled.gather(
+            keep, self.rep_X, X, self.rep_F, F, self.rep_CV, CV, self._rep_src, self._rep_row, b)
+        self._rep_pop = None
         self.rep_cell = cell
+        self.rep_crowding = crowding
         return keep
 
     def _mutate(self, X: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         if self.mutation == "coello":
             p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
-            return coello_mutation(X, self.xl, self.xu, p, rng)
+            return compiled_swarm.coello_mutation(X, self.xl, self.xu, p, rng)
         if self.mutation == "polynomial":
             prob = 1.0 / X.shape[1] if self.pm_prob is None else self.pm_prob
             return polynomial_mutation(

@@ -23,6 +23,7 @@ from pymoo.core.individual import Individual, calc_cv
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 
+from .compiled import total_violation as compiled_violation
 from .kernels import total_violation
 
 TESTED_FROM = (0, 6, 2)  # pyproject.toml: pymoo>=0.6.2,<0.7
@@ -75,12 +76,23 @@ def _plain_cv_eps() -> tuple[float, float] | None:
 
 
 PLAIN_CV_EPS = _plain_cv_eps()
+# an Individual is feasible when CV <= this (Individual.FEAS)
+CV_EPS = float(_TEMPLATE.config.get("cv_eps", 0.0)) if isinstance(
+    getattr(_TEMPLATE, "config", None), dict) else 0.0
+# properties whose setter only stores the value in "_" + name (EvaluatedBatch sets those
+# attributes directly; layout_problems compares the result with pymoo's public path)
+_PLAIN_ATTRS = frozenset(k for k in ("X", "F", "G", "H", "CV")
+                         if "_" + k in vars(_TEMPLATE) and isinstance(getattr(Individual, k,
+                                                                              None), property))
 # containers that must be fresh per Individual; the constraint config is shared read-only
 _FRESH = tuple(
     (k, type(v))
     for k, v in vars(_TEMPLATE).items()
     if isinstance(v, dict | set | list) and k != "config"
 )
+
+
+_FRESH_OTHER = tuple((k, kind) for k, kind in _FRESH if k not in ("evaluated", "data"))
 
 
 def default_evaluator() -> Evaluator:
@@ -92,6 +104,9 @@ def pymoo_violation(G: np.ndarray, H: np.ndarray) -> np.ndarray:
     """pymoo's total constraint violation under its default config. G: (n, p), H: (n, q) ->
     CV (n,): vectorised when that config is the plain sum form, else pymoo's per row."""
     if PLAIN_CV_EPS is not None:
+        if G.shape[1] <= 2 and H.shape[1] <= 2:  # the compiled loop, the same sums
+            return compiled_violation(np.ascontiguousarray(G, dtype=float),
+                                      np.ascontiguousarray(H, dtype=float), *PLAIN_CV_EPS)
         return total_violation(G, H, *PLAIN_CV_EPS)
     return np.array([calc_cv(G=g, H=h, config=_TEMPLATE.config)
                      for g, h in zip(G, H, strict=True)])
@@ -151,6 +166,116 @@ class ArrayEvaluator(Evaluator):
                 setattr(ind, key, v)
         for ind in pop:
             ind.evaluated.update(keys)
+
+
+    def evaluate_batch(self, problem: Problem, X: np.ndarray, n_gen: int, constrained: bool,
+                       **kwargs) -> EvaluatedBatch:
+        """Evaluate the stacked positions X (n, d) without building Individuals first.
+
+        The same problem call as ``eval`` on ``new_population(X)`` (one ``problem.evaluate``
+        on the stacked X with ``evaluate_values_of``), counts n_eval, and runs the callback
+        on the batch's Population (built only then). Returns the batch as arrays; its
+        Individuals are built on demand (``EvaluatedBatch.individuals``), laid out as
+        ``eval`` and pymoo's ``infill`` would have left them (generation ``n_gen``).
+        """
+        X = np.array(X, dtype=float)  # own copy: the Individuals' X rows are views into it
+        out = problem.evaluate(X, return_values_of=self.evaluate_values_of,
+                               return_as_dictionary=True, **kwargs)
+        batch = EvaluatedBatch(X, out, n_gen, constrained)
+        self.n_eval += len(X)
+        if self.callback:
+            self.callback(batch.population())
+        return batch
+
+
+class EvaluatedBatch:
+    """One evaluated batch held as arrays; its pymoo Individuals are built once, on demand.
+
+    ``X`` (n, d), ``F`` (n, m), ``G`` (n, p), ``H`` (n, q) and the total violation ``CV``
+    (n,) (zeros when unconstrained; pymoo's default violation on the stacked G, H, or the
+    problem's own CV). An Individual built by ``individuals`` has the attributes an
+    Individual of ``new_population(X)`` has after ``ArrayEvaluator.eval`` and pymoo's
+    ``infill`` (``data`` n_gen and n_iter) and, when constrained, its CV set: what MOPSO's
+    population path leaves on its infills.
+    """
+
+    def __init__(self, X: np.ndarray, out: dict, n_gen: int, constrained: bool) -> None:
+        n = len(X)
+        self.X, self.n_gen, self.constrained = X, int(n_gen), constrained
+        self._keys = set(out)
+        # the values ArrayEvaluator.eval would assign; problem.evaluate returns fresh
+        # arrays (astype), which the batch owns
+        self._values = values = {k: v for k, v in out.items() if v is not None}
+        self.F = np.asarray(values["F"], dtype=float)
+        self._inds = None  # the Individuals, an object array once one is asked for
+        if not constrained:
+            self.G = self.H = np.zeros((n, 0))
+            self.CV = np.zeros(n)
+            self._cv_rows = None  # pymoo computes an unconstrained CV lazily, as before
+            return
+        G, H = values.get("G"), values.get("H")
+        self.G = np.zeros((n, 0)) if G is None else np.asarray(G, dtype=float).reshape(n, -1)
+        self.H = np.zeros((n, 0)) if H is None else np.asarray(H, dtype=float).reshape(n, -1)
+        if "CV" in values:  # the problem gave its own violation: pymoo reads it
+            self._cv_rows = np.asarray(values["CV"]).reshape(n, -1)
+            self.CV = np.asarray(self._cv_rows[:, 0], dtype=float)
+        else:
+            self.CV = pymoo_violation(self.G, self.H)
+            self._cv_rows = self.CV[:, None]
+
+    def __len__(self) -> int:
+        return len(self.X)
+
+    def individuals(self, rows: np.ndarray) -> np.ndarray:
+        """The Individuals of the given rows (int array), built on first request -> object
+        array (len(rows),)."""
+        if self._inds is None:
+            self._inds = np.empty(len(self.X), dtype=object)
+        inds = self._inds
+        todo = [i for i in rows.tolist() if inds[i] is None]
+        if todo:
+            base = _TEMPLATE.__dict__
+            new = Individual.__new__
+            keys = self._keys
+            values = [("_" + k if k in _PLAIN_ATTRS else k, v)
+                      for k, v in ((k, np.asarray(v)) for k, v in self._values.items())
+                      if not (v.ndim == 2 and v.shape[1] == 0 and k in _EMPTY_BY_DEFAULT)]
+            cv = self._cv_rows
+            data = {"n_gen": self.n_gen, "n_iter": self.n_gen}
+            X = self.X
+            for i in todo:
+                ind = new(Individual)
+                d = base.copy()  # the template's attributes; its containers are fresh below
+                for k, kind in _FRESH_OTHER:
+                    d[k] = kind()
+                d["evaluated"] = set(keys)
+                d["data"] = dict(data)
+                d["_X"] = X[i]
+                ind.__dict__ = d
+                for key, val in values:
+                    if key[0] == "_":  # a plain property (X, F, G, H, CV): its attribute
+                        d[key] = val[i]
+                    else:
+                        setattr(ind, key, val[i])
+                if cv is not None:
+                    d["_CV"] = cv[i]
+                inds[i] = ind
+        return inds[rows]
+
+    def stack(self, key: str, rows: np.ndarray) -> np.ndarray:
+        """np.array([ind.<key> for the Individuals of rows]) for key G or H, read from the
+        arrays (what Population.get gives on them), without building the Individuals."""
+        val = self._values.get(key)
+        if val is not None:
+            val = np.asarray(val)
+        if val is None or (val.ndim == 2 and val.shape[1] == 0 and key in _EMPTY_BY_DEFAULT):
+            return np.array([getattr(_TEMPLATE, key)] * len(rows))
+        return np.array(val[rows])
+
+    def population(self, rows: np.ndarray | None = None) -> Population:
+        """The batch (or its given rows) as a pymoo Population of its Individuals."""
+        rows = np.arange(len(self)) if rows is None else rows
+        return self.individuals(rows).view(Population)
 
 
 def new_population(X: np.ndarray) -> Population:
