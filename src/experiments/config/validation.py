@@ -142,7 +142,11 @@ def check_report(report: Mapping[str, Any]) -> None:
             if metric not in STATS_METRICS:
                 raise ConfigError("report.confirmatory.metrics", metric,
                                   f"must be among {', '.join(STATS_METRICS)}")
-    margin = report.get("equivalence_margin", 0.01)
+    check_margin(report.get("equivalence_margin", 0.01))
+
+
+def check_margin(margin: Any) -> None:
+    """report.equivalence_margin: a number in (0, 1), a fraction of the baseline median."""
     if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0 < margin < 1:
         raise ConfigError("report.equivalence_margin", margin,
                           "must be a number between 0 and 1 (a fraction of the baseline median)")

@@ -56,9 +56,9 @@ def _subset_sum_counts(doubled: tuple[int, ...], size: int | None) -> np.ndarray
 
 
 @lru_cache(maxsize=256)
-def _rank_sum_distribution(doubled: tuple[int, ...], size: int) -> tuple[np.ndarray, int]:
+def _rank_sum_distribution(doubled: tuple[int, ...], size: int) -> np.ndarray:
     counts = _subset_sum_counts(doubled, size)
-    return counts / counts.sum(), sum(doubled)
+    return counts / counts.sum()
 
 
 def _doubled_ranks(pooled: np.ndarray) -> tuple[tuple[int, ...], np.ndarray]:
@@ -98,7 +98,7 @@ def mann_whitney(x: Sequence[float], y: Sequence[float]) -> RankTest:
     ties = len(set(key)) < len(key)
     small = min(n, m)
     if _feasible(n + m, small):
-        dist, _ = _rank_sum_distribution(key, small)
+        dist = _rank_sum_distribution(key, small)
         # the rank sum of the smaller sample, doubled, as an index into dist
         s = int(doubled[:n].sum()) if small == n else int(doubled[n:].sum())
         ge, le = float(dist[s:].sum()), float(dist[:s + 1].sum())
@@ -125,7 +125,7 @@ def _no_tie_critical(n: int, m: int, alpha: float) -> int | None:
     """The largest k with P(U <= k - 1) <= alpha / 2 under the exact no-tie null, or None."""
     if _feasible(n + m, min(n, m)):
         small = min(n, m)
-        dist, _ = _rank_sum_distribution(tuple(range(2, 2 * (n + m) + 1, 2)), small)
+        dist = _rank_sum_distribution(tuple(range(2, 2 * (n + m) + 1, 2)), small)
         base = small * (small + 1)  # doubled minimal rank sum: U = 0 there
         cdf = np.cumsum(dist[base::2])  # P(U <= k) for k = 0, 1, ...
         k = int(np.searchsorted(cdf, alpha / 2.0, side="right"))

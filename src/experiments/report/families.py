@@ -151,6 +151,7 @@ def declared(sweep: Sweep, known_metrics: Sequence[str]) -> tuple[Confirmatory |
     claim). Raises InputError for a malformed declaration or margin.
     """
     from experiments.config.schema import DEFAULT_MARGIN, ConfirmatoryConfig
+    from experiments.config.validation import check_margin
 
     spec, note = _declared_value(sweep, "confirmatory", asdict(ConfirmatoryConfig()))
     if note:
@@ -158,7 +159,5 @@ def declared(sweep: Sweep, known_metrics: Sequence[str]) -> tuple[Confirmatory |
     margin, note = _declared_value(sweep, "equivalence_margin", DEFAULT_MARGIN)
     if note:
         sweep.warnings.append(note)
-    if isinstance(margin, bool) or not isinstance(margin, int | float) or not 0 < margin < 1:
-        raise InputError("report.equivalence_margin", Typed(margin),
-                         "must be a number between 0 and 1 (a fraction of the baseline median)")
+    check_margin(margin)
     return parse(spec, known_metrics), float(margin)

@@ -7,10 +7,9 @@ for LaTeX here, so a method or arena name with an underscore prints as it reads.
 
 from __future__ import annotations
 
-import math
-
 import pandas as pd
 
+from .markdown import mean_sd
 from .naming import Names, method_name
 
 _SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
@@ -34,12 +33,6 @@ def _tex(df: pd.DataFrame, caption: str, label: str, *, longtable: bool = False)
     return out.rstrip("\n") + "\n"
 
 
-def _pm(mean: float, std: float, nd: int) -> str:
-    if mean is None or math.isnan(mean):
-        return ""
-    return f"{mean:.{nd}f} ± {'–' if std is None or math.isnan(std) else f'{std:.{nd}f}'}"
-
-
 def table3_tex(t3: pd.DataFrame, keys: list[str], baseline: str, *,
                names: Names = method_name) -> str:
     """Table III: mean ± sd of the totals over the runs that reached the goal, per group."""
@@ -47,16 +40,16 @@ def table3_tex(t3: pd.DataFrame, keys: list[str], baseline: str, *,
     cols.update({k: t3[k] for k in keys if k != "arena"})
     cols.update({
         "Method": t3["method"],
-        "Total energy (kJ)": [_pm(m, s, 3) for m, s in zip(t3["energy_kJ_mean"],
+        "Total energy (kJ)": [mean_sd(m, s, 3) for m, s in zip(t3["energy_kJ_mean"],
                                                              t3["energy_kJ_std"], strict=True)],
-        "Total time (s)": [_pm(m, s, 2) for m, s in zip(t3["time_s_mean"], t3["time_s_std"],
+        "Total time (s)": [mean_sd(m, s, 2) for m, s in zip(t3["time_s_mean"], t3["time_s_std"],
                                                           strict=True)],
-        "Steps": [_pm(m, s, 2) for m, s in zip(t3["steps_mean"], t3["steps_std"],
+        "Steps": [mean_sd(m, s, 2) for m, s in zip(t3["steps_mean"], t3["steps_std"],
                                                strict=True)],
         "Reached": [f"{a}/{b}" for a, b in zip(t3["reached"], t3["runs"], strict=True)],
-        "Physical energy (kJ)": [_pm(m, s, 3) for m, s in zip(
+        "Physical energy (kJ)": [mean_sd(m, s, 3) for m, s in zip(
             t3["physical_energy_kJ_mean"], t3["physical_energy_kJ_std"], strict=True)],
-        "Physical time (s)": [_pm(m, s, 2) for m, s in zip(
+        "Physical time (s)": [mean_sd(m, s, 2) for m, s in zip(
             t3["physical_time_s_mean"], t3["physical_time_s_std"], strict=True)],
         f"Energy vs {names(baseline)}": t3["verdict_total_energy_J"],
         f"Time vs {names(baseline)}": t3["verdict_total_time_s"]})

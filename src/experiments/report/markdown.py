@@ -30,7 +30,8 @@ def md(df: pd.DataFrame) -> str:
     return df.to_markdown(index=False, disable_numparse=True)
 
 
-def _fmt(mean: float, std: float, nd: int) -> str:
+def mean_sd(mean: float, std: float, nd: int) -> str:
+    """"1.234 ± 0.056" ("1.234 ± –" without a spread, "" without a mean)."""
     if mean is None or math.isnan(mean):
         return ""
     if std is None or math.isnan(std):
@@ -60,21 +61,21 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
     algorithms = list(dict.fromkeys(t3["algorithm"]))
     view = pd.DataFrame({
         **_group_columns(t3, keys), "Method": t3["method"],
-        "Total Energy (kJ)": [_fmt(m, s, 3) for m, s in zip(t3["energy_kJ_mean"],
+        "Total Energy (kJ)": [mean_sd(m, s, 3) for m, s in zip(t3["energy_kJ_mean"],
                                                                t3["energy_kJ_std"], strict=True)],
-        "Total Time (s)": [_fmt(m, s, 2) for m, s in zip(t3["time_s_mean"], t3["time_s_std"],
+        "Total Time (s)": [mean_sd(m, s, 2) for m, s in zip(t3["time_s_mean"], t3["time_s_std"],
                                                             strict=True)],
-        "Total No of steps": [_fmt(m, s, 2) for m, s in zip(t3["steps_mean"], t3["steps_std"],
+        "Total No of steps": [mean_sd(m, s, 2) for m, s in zip(t3["steps_mean"], t3["steps_std"],
                                                                strict=True)],
         "n (reached / runs)": [f"{a} / {b}" for a, b in zip(t3["reached"], t3["runs"],
                                                             strict=True)],
         "Success rate": ["" if math.isnan(v) else f"{100 * v:.0f} %" for v in t3["success_rate"]],
-        "Physical energy (kJ)": [_fmt(m, s, 3) for m, s in zip(
+        "Physical energy (kJ)": [mean_sd(m, s, 3) for m, s in zip(
             t3["physical_energy_kJ_mean"], t3["physical_energy_kJ_std"], strict=True)],
-        "Physical time (s)": [_fmt(m, s, 2) for m, s in zip(
+        "Physical time (s)": [mean_sd(m, s, 2) for m, s in zip(
             t3["physical_time_s_mean"], t3["physical_time_s_std"], strict=True)],
         "Incomplete": t3["incomplete"].astype(str), "Missing": t3["missing"].astype(str),
-        "CPU s / step": [_fmt(m, s, 3) for m, s in zip(
+        "CPU s / step": [mean_sd(m, s, 3) for m, s in zip(
             t3["planning_cpu_s_per_step_mean"], t3["planning_cpu_s_per_step_std"],
             strict=True)],
         f"Energy vs {base}": t3["verdict_total_energy_J"],
@@ -136,13 +137,13 @@ def steps_markdown(st: pd.DataFrame, combos: list[tuple[tuple[str, ...], str]],
             continue
         view = pd.DataFrame({
             "Step": sub["step"].astype(str), "n": sub["n"].astype(str),
-            "Average Energy (J)": [_fmt(m, s, 2) for m, s in zip(
+            "Average Energy (J)": [mean_sd(m, s, 2) for m, s in zip(
                 sub["energy_J_mean"], sub["energy_J_std"], strict=True)],
-            "Average Time (s)": [_fmt(m, s, 2) for m, s in zip(
+            "Average Time (s)": [mean_sd(m, s, 2) for m, s in zip(
                 sub["time_s_mean"], sub["time_s_std"], strict=True)],
-            "Physical energy (J)": [_fmt(m, s, 2) for m, s in zip(
+            "Physical energy (J)": [mean_sd(m, s, 2) for m, s in zip(
                 sub["physical_energy_J_mean"], sub["physical_energy_J_std"], strict=True)],
-            "Physical time (s)": [_fmt(m, s, 2) for m, s in zip(
+            "Physical time (s)": [mean_sd(m, s, 2) for m, s in zip(
                 sub["physical_time_s_mean"], sub["physical_time_s_std"], strict=True)],
         })
         parts += [md(view), ""]

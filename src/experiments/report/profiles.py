@@ -64,10 +64,11 @@ def profiles(frame: pd.DataFrame, keys: list[str], baseline: str) -> pd.DataFram
     return out.iloc[order].reset_index(drop=True)
 
 
-def plot_profiles(frame: pd.DataFrame, keys: list[str], path: Path, baseline: str, *,
-                  names: Names = method_name) -> bool:
-    """The profile against tau, and (budget varying) the fraction within TAU_SHOWN against
-    the budget and the CPU seconds. False (nothing drawn) without a reached run."""
+def plot_profiles(frame: pd.DataFrame, keys: list[str], table: pd.DataFrame, path: Path,
+                  baseline: str, *, names: Names = method_name) -> bool:
+    """The profile against tau, and (budget varying) the fraction within TAU_SHOWN of
+    ``table`` (``profiles(frame, keys, baseline)``) against the budget and the CPU seconds.
+    False (nothing drawn) without a reached run."""
     from matplotlib.figure import Figure
 
     data = ratios(frame, keys)
@@ -91,7 +92,6 @@ def plot_profiles(frame: pd.DataFrame, keys: list[str], path: Path, baseline: st
     axes[0].legend(fontsize=8, loc="lower right")
     axes[0].set_title("performance profile, every run of every budget", fontsize=9)
     if budgets:
-        table = profiles(frame, keys, baseline)
         col = f"within_{TAU_SHOWN:.2f}"
         for alg in algorithms:
             g = table[table["algorithm"] == alg].copy()

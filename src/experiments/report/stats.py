@@ -32,7 +32,7 @@ import pandas as pd
 from boxpush.errors import InputError, Typed
 
 from . import exact
-from .effects import a12, a12_interval
+from .effects import a12, a12_interval  # noqa: F401  (a12: part of this module's API)
 
 COLUMNS: tuple[str, ...] = (
     "metric", "algorithm", "baseline", "n", "n_baseline", "median", "median_baseline",
@@ -114,7 +114,7 @@ def _continuous(x: np.ndarray, y: np.ndarray, margin: float) -> dict[str, Any]:
     if not len(x) or not len(y):
         return row
     res = exact.mann_whitney(x, y)
-    a = a12(x, y)
+    a = res.u / (len(x) * len(y))  # A12 = U / (n m), U counting ties as halves
     lo, hi = a12_interval(x, y, 1 - ALPHA)
     row.update(test=res.test, U=res.u, p=res.p_two_sided, a12=a, a12_low=lo, a12_high=hi,
                magnitude=magnitude(a))
@@ -237,8 +237,11 @@ def _p_text(p: float) -> str:
     return "< 0.001" if p < 0.001 else f"{p:.3f}"
 
 
-def _signed(v: float) -> str:
-    return f"{v:+.1f}" if math.isfinite(v) else ("+inf" if v > 0 else "-inf")
+def signed(v: float, fmt: str = ".1f") -> str:
+    """v with its sign in ``fmt`` ("+0.3"), infinities as +inf / -inf."""
+    if math.isinf(v):
+        return "+inf" if v > 0 else "-inf"
+    return format(v, "+" + fmt)
 
 
 def verdict(row: Mapping[str, Any], higher_is_better: bool = False,
@@ -255,8 +258,8 @@ def verdict(row: Mapping[str, Any], higher_is_better: bool = False,
         return "n/a (no reached runs to compare)"
     parts = [row["verdict"] or "inconclusive"]
     if math.isfinite(row.get("shift_pct", math.nan)):
-        parts.append(f"{_signed(row['shift_pct'])} % [{_signed(row['shift_low_pct'])}, "
-                     f"{_signed(row['shift_high_pct'])}]")
+        parts.append(f"{signed(row['shift_pct'])} % [{signed(row['shift_low_pct'])}, "
+                     f"{signed(row['shift_high_pct'])}]")
     tag = " (C)" if row["family"] == CONFIRMATORY else " (E)"
     parts.append(f"p_holm {_p_text(p)}{tag}")
     return ", ".join(parts)

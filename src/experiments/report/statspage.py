@@ -10,8 +10,9 @@ import pandas as pd
 from . import across
 from .analysis import ALL_RUNS, POWER, Statistics
 from .effects import BOOTSTRAP, SEED
+from .markdown import md
 from .naming import Names, method_name
-from .stats import ALPHA, CONFIRMATORY, DEGENERATE, SUCCESS, Ranks
+from .stats import ALPHA, CONFIRMATORY, DEGENERATE, SUCCESS, Ranks, signed
 
 METHOD = (
     "**Tests.** Per group (the config keys that vary apart from the seed) and metric, each "
@@ -63,21 +64,11 @@ def _p(v: float) -> str:
     return f"{v:.2e}" if v < 1e-3 else f"{v:.4f}"
 
 
-def _signed(v: float, fmt: str) -> str:
-    if math.isinf(v):
-        return "+inf" if v > 0 else "-inf"
-    return format(v, "+" + fmt)
-
-
 def _interval(v: float, lo: float, hi: float, fmt: str = ".3g") -> str:
     """"+165 [-55.5, +643]": the estimate and its interval, signed, in one format."""
     if v is None or not math.isfinite(v):
         return ""
-    return f"{_signed(v, fmt)} [{_signed(lo, fmt)}, {_signed(hi, fmt)}]"
-
-
-def md(df: pd.DataFrame) -> str:
-    return df.to_markdown(index=False, disable_numparse=True)
+    return f"{signed(v, fmt)} [{signed(lo, fmt)}, {signed(hi, fmt)}]"
 
 
 def comparison_view(sub: pd.DataFrame, keys: list[str], base: str, names: Names,

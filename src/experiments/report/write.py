@@ -192,7 +192,8 @@ def _write_all(sweep: Sweep, root: Path, partial: bool, baseline: str | None) ->
         drawn.setdefault("", []).append(path.name)
         result.files.append(path)
     path = root / "fig_profiles.png"
-    if stats is not None and profiles.plot_profiles(frame, keys, path, baseline, names=names):
+    if st.profiles is not None and profiles.plot_profiles(frame, keys, st.profiles, path,
+                                                          baseline, names=names):
         drawn.setdefault("", []).append(path.name)
         result.files.append(path)
     report = root / "report.md"
