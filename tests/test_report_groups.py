@@ -31,8 +31,10 @@ MODEL = ModelParams().to_dict()
 def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "nsga2",
              seed: int = 0, budget: int = 1000, energy: float = 100.0, steps: int = 3,
              status: str = "reached", cpu: float | None = 0.6, baseline: str | None = None,
-             distance: str = "euclidean") -> Path:
-    """A complete run directory whose summary.json agrees with its steps.csv."""
+             distance: str = "euclidean", e12: float = 3.0, t12: float = 2.0,
+             report: dict | None = None) -> Path:
+    """A complete run directory whose summary.json agrees with its steps.csv; ``e12`` and
+    ``t12`` are each step's e1 + e2 and t1 + t2, ``report`` the config's report node."""
     d = root / name
     d.mkdir(parents=True)
     col = {c: i for i, c in enumerate(STEPS_COLUMNS)}
@@ -43,7 +45,8 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
         r[col["x"]], r[col["y"]] = 2.0 + k, 2.0
         r[col["x_next"]], r[col["y_next"]] = 3.0 + k, 2.0
         r[col["f2"]], r[col["f1"]] = energy / steps, 10.0 * (k + 1)
-        r[col["e1"]], r[col["e2"]], r[col["t1"]], r[col["t2"]] = 1.0, 2.0, 0.5, 1.5
+        r[col["e1"]], r[col["e2"]] = e12 / 3, 2 * e12 / 3
+        r[col["t1"]], r[col["t2"]] = t12 / 4, 3 * t12 / 4
         rows.append(r)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -57,8 +60,9 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
               "planner": {"distance": distance, "max_steps": 30},
               "arena": {"name": arena, "bounds": MAP1["bounds"]},
               "algorithm": {"name": algorithm, "pop_size": 100}}
-    if baseline is not None:
-        config["report"] = {"baseline": baseline}
+    if baseline is not None or report is not None:
+        config["report"] = {**({"baseline": baseline} if baseline is not None else {}),
+                            **(report or {})}
     summary = {
         "arena": arena, "algorithm": algorithm, "seed": seed, "status": status, "message": "",
         "steps": steps, "total_energy_J": sum(r[col["f2"]] for r in rows),
@@ -172,6 +176,9 @@ def test_stats_csv_columns_and_values_against_scipy(budget_report):
     assert {r["n"] for r in e} == {"4"}
     s = [r for r in rows if r["algorithm"] == "smsemoa" and r["metric"] == "success"]
     assert {r["n"] for r in s} == {"5"} and {r["median"] for r in s} == {"0.8"}
+    # every primary endpoint also over every run (the stuck one ranked worst)
+    assert {f"{m}_all_runs" for m in ("total_energy_J", "total_time_s", "physical_energy_J",
+                                       "physical_time_s")} <= {r["metric"] for r in rows}
     md = (root / "stats.md").read_text()
     assert "### arena = map1, budget.evaluations = 1000" in md and "Friedman" in md
     assert "## The confirmatory family" in md and "Bayesian signed-rank" in md
@@ -205,7 +212,7 @@ def test_table3_verdicts_and_cpu_per_step(budget_report):
     assert float(t3[("1000", "mopso")]["planning_cpu_s_per_step_std"]) == pytest.approx(
         np.std(cpu, ddof=1), rel=1e-9)
     md = (root / "table3.md").read_text()
-    assert "CPU s / step" in md and "| Energy vs NSGA-II " in md
+    assert "CPU s / step" in md and "| Total energy vs NSGA-II (paper: sum of f2) " in md
     assert "| budget.evaluations" in md.replace("  ", " ")
 
 

@@ -218,14 +218,26 @@ def test_performance_profile_by_hand():
     frame = pd.DataFrame({
         "algorithm": ["a", "a", "b", "b"], "arena": "m", "budget.evaluations": "100",
         "success": [1, 1, 1, 0], "total_energy_J": [100.0, 104.0, 101.5, 50.0],
+        "physical_energy_J": [2.0, 2.1, 1.6, 1.0], "physical_time_s": [20.0, 21.0, 23.0, 9.0],
         "planning_cpu_s_per_step": [1.0, 3.0, 2.0, 2.0]})
     r = ratios(frame, ["arena", "budget.evaluations"])
     # best reached: 100 (b's 50 did not reach the goal and is never within)
     assert r["ratio"].tolist() == [1.0, 1.04, 1.015, math.inf]
+    assert ratios(frame, ["arena"], "physical_energy_J")["ratio"].tolist() == [
+        2.0 / 1.6, 2.1 / 1.6, 1.0, math.inf]
     prof = profiles(frame, ["arena", "budget.evaluations"], "a").set_index("algorithm")
     assert prof.loc["a", "within_1.01"] == 0.5 and prof.loc["a", "within_1.05"] == 1.0
     assert prof.loc["b", "within_1.05"] == 0.5 and prof.loc["b", "within_1.10"] == 0.5
     assert prof.loc["a", "planning_cpu_s_per_step_median"] == 2.0
+    # physical energy: best 1.6 (b's); a's 2.0 and 2.1 are 1.25 and 1.31 times it
+    assert prof.loc["a", "physical_energy_J_within_1.10"] == 0.0
+    assert prof.loc["b", "physical_energy_J_within_1.01"] == 0.5
+    # physical time: best 20 (a's); a's 21 is within 1.05, b's 23 within none
+    assert prof.loc["a", "physical_time_s_within_1.01"] == 0.5
+    assert prof.loc["a", "physical_time_s_within_1.05"] == 1.0
+    assert prof.loc["b", "physical_time_s_within_1.10"] == 0.0
+    # total energy's columns first, under the names they had before the physical ones
+    assert list(prof.columns)[3:6] == ["within_1.01", "within_1.05", "within_1.10"]
 
 
 def test_latex_tables_are_booktabs_and_escaped():
@@ -243,10 +255,17 @@ def test_latex_tables_are_booktabs_and_escaped():
                         "physical_energy_kJ_mean": 0.1, "physical_energy_kJ_std": 0.0,
                         "physical_time_s_mean": 1.0, "physical_time_s_std": 0.1,
                         "verdict_total_energy_J": "worse, +2.0 % [+1.0, +3.0]",
-                        "verdict_total_time_s": "baseline"}])
+                        "verdict_total_time_s": "baseline",
+                        "verdict_physical_energy_J": "better, -5.0 % [-7.0, -3.0]",
+                        "verdict_physical_time_s": "inconclusive"}])
     tex = table3_tex(t3, ["arena"], "nsga2")
     assert "1.000 $\\pm$ 0.500" in tex and "2.00 $\\pm$ --" in tex and "\\midrule" in tex
-    assert "+2.0 \\% [+1.0, +3.0]" in tex
+    assert "+2.0 \\% [+1.0, +3.0]" in tex and "-5.0 \\% [-7.0, -3.0]" in tex
+    # the header row: the paper's totals first, then the physical endpoints
+    head = next(line for line in tex.splitlines() if line.startswith("World map"))
+    where = [head.index(h) for h in ("Total energy vs NSGA-II", "Total time vs NSGA-II",
+                                     "Physical energy vs NSGA-II", "Physical time vs NSGA-II")]
+    assert where == sorted(where)
 
 
 def test_a_bad_report_declaration_fails_before_any_run(tmp_path):

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .markdown import mean_sd
+from .markdown import mean_sd, verdict_header
 from .naming import Names, method_name
+from .tables import VERDICT_METRICS
 
 _SPECIAL = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
             "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}",
@@ -35,7 +36,8 @@ def _tex(df: pd.DataFrame, caption: str, label: str, *, longtable: bool = False)
 
 def table3_tex(t3: pd.DataFrame, keys: list[str], baseline: str, *,
                names: Names = method_name) -> str:
-    """Table III: mean ± sd of the totals over the runs that reached the goal, per group."""
+    """Table III: mean ± sd of the totals over the runs that reached the goal, per group, and
+    the verdicts on the primary endpoints."""
     cols: dict[str, object] = {"World map": t3["arena"]}
     cols.update({k: t3[k] for k in keys if k != "arena"})
     cols.update({
@@ -51,12 +53,14 @@ def table3_tex(t3: pd.DataFrame, keys: list[str], baseline: str, *,
             t3["physical_energy_kJ_mean"], t3["physical_energy_kJ_std"], strict=True)],
         "Physical time (s)": [mean_sd(m, s, 2) for m, s in zip(
             t3["physical_time_s_mean"], t3["physical_time_s_std"], strict=True)],
-        f"Energy vs {names(baseline)}": t3["verdict_total_energy_J"],
-        f"Time vs {names(baseline)}": t3["verdict_total_time_s"]})
+        **{verdict_header(m, names(baseline)): t3[f"verdict_{m}"] for m in VERDICT_METRICS}})
     return _tex(pd.DataFrame(cols), "Totals per group (mean ± sample sd over the runs that "
-                "reached the goal) and the verdicts against the baseline (Hodges-Lehmann "
-                "shift in % of the baseline median with its 95 % interval; p_holm within "
-                "the family, C confirmatory, E exploratory)", "tab:boxpush-table3")
+                "reached the goal) and the verdicts against the baseline on the primary "
+                "endpoints: the paper's total energy and time (sums of the chosen f2 and f1), "
+                "then the physical energy and time the robots spend (E1 + E2, t1 + t2) "
+                "(Hodges-Lehmann shift in % of the baseline median with its 95 % interval; "
+                "p_holm within the family, C confirmatory, E exploratory)",
+                "tab:boxpush-table3")
 
 
 def stats_tex(stats: pd.DataFrame, keys: list[str], baseline: str, *,

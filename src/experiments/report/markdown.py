@@ -15,6 +15,7 @@ from experiments.rundir.reading import flatten
 from .naming import Names, method_name, natural
 from .stats import ALPHA, SUCCESS
 from .sweep import NOT_SET, SWEEP_JOBS, Sweep
+from .tables import VERDICT_METRICS
 
 # Table III of Ghosh et al. 2012, as published: sums of the chosen objective values.
 PAPER_TABLE3: tuple[tuple[str, str, float, float, int], ...] = (
@@ -37,6 +38,25 @@ def mean_sd(mean: float, std: float, nd: int) -> str:
     if std is None or math.isnan(std):
         return f"{mean:.{nd}f} ± –"
     return f"{mean:.{nd}f} ± {std:.{nd}f}"
+
+
+# Table III's verdict headers: what each primary endpoint is, the paper's totals first
+ENDPOINTS: dict[str, str] = {
+    "total_energy_J": "Total energy (paper: sum of f2)",
+    "total_time_s": "Total time (paper: sum of f1)",
+    "physical_energy_J": "Physical energy (E1 + E2)",
+    "physical_time_s": "Physical time (t1 + t2)",
+}
+# the relative-difference table: (table3.csv column stem, header)
+REL_COLUMNS: tuple[tuple[str, str], ...] = (
+    ("energy_kJ", "Total energy"), ("time_s", "Total time"), ("steps", "Steps"),
+    ("physical_energy_kJ", "Physical energy"), ("physical_time_s", "Physical time"))
+
+
+def verdict_header(metric: str, base: str) -> str:
+    """"Physical energy (E1 + E2) vs NSGA-II": the header of a verdict column."""
+    what, _, how = ENDPOINTS[metric].partition(" (")
+    return f"{what} vs {base} ({how}"
 
 
 def _pct(v: float) -> str:
@@ -78,15 +98,13 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
         "CPU s / step": [mean_sd(m, s, 3) for m, s in zip(
             t3["planning_cpu_s_per_step_mean"], t3["planning_cpu_s_per_step_std"],
             strict=True)],
-        f"Energy vs {base}": t3["verdict_total_energy_J"],
-        f"Time vs {base}": t3["verdict_total_time_s"],
+        **{verdict_header(m, base): t3[f"verdict_{m}"] for m in VERDICT_METRICS},
     })
     rel = t3[t3["algorithm"] != baseline]
     rel_view = pd.DataFrame({
         **_group_columns(rel, keys), "Method": rel["method"],
-        f"Energy vs {base}": [_pct(v) for v in rel[f"rel_energy_kJ_vs_{baseline}_pct"]],
-        f"Time vs {base}": [_pct(v) for v in rel[f"rel_time_s_vs_{baseline}_pct"]],
-        f"Steps vs {base}": [_pct(v) for v in rel[f"rel_steps_vs_{baseline}_pct"]],
+        **{f"{what} vs {base}": [_pct(v) for v in rel[f"rel_{stem}_vs_{baseline}_pct"]]
+           for stem, what in REL_COLUMNS},
     })
     groups = "per arena" + "".join(f", {k}" for k in keys if k != "arena")
     parts = [
@@ -97,11 +115,15 @@ def table3_markdown(t3: pd.DataFrame, keys: list[str], baseline: str, *,
         "part of the success rate. Total energy and time are the paper's totals: sums over "
         "the steps of the chosen solutions' f2 and f1 (they include the predicted remaining "
         "cost t3/E3 and the penalty E4). Physical energy and time are the sums of E1 + E2 "
-        "and t1 + t2: what the robots spend. Blank: no run reached the goal.", "",
+        "and t1 + t2: what the robots spend. Both pairs are primary endpoints: the paper's "
+        "totals because its claim is made on them, the physical ones because they are the "
+        "cost of the plan. Blank: no run reached the goal.", "",
         "CPU s / step: the planning CPU seconds (summary.json `planning_cpu_s`, measured, so "
         "they vary between equal runs) divided by the run's steps, over the finished runs; "
         "blank for runs made before it was measured. The verdicts against "
-        f"{base} in the same group: better, worse (exact two-sided Mann-Whitney U test, "
+        f"{base} in the same group, on each primary endpoint (the paper's total energy and "
+        "time, then physical energy and time): better, worse (exact two-sided Mann-Whitney U "
+        "test, "
         f"p_holm < {ALPHA} within its family: (C) the declared confirmatory family, (E) an "
         "exploratory one), equivalent (TOST within the equivalence margin) or inconclusive, "
         "with the Hodges-Lehmann shift in % of the baseline's median and its 95 % interval; "

@@ -1,5 +1,5 @@
-"""stats.md: the declared family first, then the families' power, the tests across problems,
-every comparison per group, the ranks and the performance profiles."""
+"""stats.md: the primary endpoints' verdicts and the declared family first, then the families'
+power, the tests across problems, every comparison per group, the ranks and the profiles."""
 
 from __future__ import annotations
 
@@ -7,12 +7,13 @@ import math
 
 import pandas as pd
 
-from . import across
+from . import across, profiles
 from .analysis import ALL_RUNS, POWER, Statistics
 from .effects import BOOTSTRAP, SEED
-from .markdown import md
+from .markdown import ENDPOINTS, md, verdict_header
 from .naming import Names, method_name
-from .stats import ALPHA, CONFIRMATORY, DEGENERATE, SUCCESS, Ranks, signed
+from .stats import ALPHA, CONFIRMATORY, DEGENERATE, SUCCESS, VERDICTS, Ranks, signed, verdict
+from .tables import VERDICT_METRICS
 
 METHOD = (
     "**Tests.** Per group (the config keys that vary apart from the seed) and metric, each "
@@ -24,8 +25,15 @@ METHOD = (
     "sample). `success`: Fisher's exact test of the success counts (its median columns hold "
     "the success rates). U is the algorithm's statistic. Runs that did not reach the goal "
     "are left out of the continuous metrics, as in Table III; n counts what was compared; "
-    "`total_energy_J_all_runs` and `total_time_s_all_runs` (present when a run failed) "
-    "keep every run, a failed one ranked worst (+inf). Lower is better except for success.",
+    "`total_energy_J_all_runs`, `total_time_s_all_runs`, `physical_energy_J_all_runs` and "
+    "`physical_time_s_all_runs` (present when a run failed) keep every run, a failed one "
+    "ranked worst (+inf). Lower is better except for success.",
+    "",
+    "**Primary endpoints.** The paper's total energy and total time (sums of the chosen "
+    "solutions' f2 and f1: mostly the predicted remaining cost and the clearance penalty) and "
+    "the physical energy and physical time (sums of E1 + E2 and t1 + t2: what the robots "
+    "spend). Each has a verdict in Table III and in the summary below; which of them are "
+    "confirmatory is what `report.confirmatory` declares.",
     "",
     "**Families.** The confirmatory family is declared in the config (`report.confirmatory`, "
     "default the paper's claim); Holm adjusts p within it only. Every other comparison is "
@@ -152,6 +160,44 @@ def _ranks_lines(ranks: list[Ranks], names: Names) -> list[str]:
     return p
 
 
+def primary_view(stats: pd.DataFrame, keys: list[str], base: str,
+                 names: Names) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The primary endpoints' verdicts: counts per method and endpoint over the groups, and
+    one row per group and method with each endpoint's verdict text (as in Table III)."""
+    higher = stats.attrs.get("higher_is_better", {})
+    sub = stats[stats["metric"].isin(VERDICT_METRICS)]
+    algorithms = list(dict.fromkeys(sub["algorithm"]))
+    counts = pd.DataFrame(
+        [(names(a), ENDPOINTS[m], *(str(int(((sub["algorithm"] == a) & (sub["metric"] == m)
+                                             & (sub["verdict"] == v)).sum())) for v in VERDICTS))
+         for a in algorithms for m in VERDICT_METRICS],
+        columns=["Method", "Endpoint", *(v.capitalize() for v in VERDICTS)])
+    cells: dict[tuple[tuple[str, ...], str], dict[str, str]] = {}
+    for row in sub.to_dict("records"):
+        group = tuple(str(row[k]) for k in keys)
+        cells.setdefault((group, row["algorithm"]), {})[row["metric"]] = verdict(
+            row, higher.get(row["metric"], False))
+    per_group = pd.DataFrame(
+        [(*group, names(alg), *(got.get(m, "") for m in VERDICT_METRICS))
+         for (group, alg), got in cells.items()],
+        columns=[*keys, "Method", *(verdict_header(m, base) for m in VERDICT_METRICS)])
+    return counts, per_group
+
+
+def _primary_lines(stats: pd.DataFrame, keys: list[str], names: Names) -> list[str]:
+    base = names(str(stats["baseline"].iat[0]))
+    counts, per_group = primary_view(stats, keys, base, names)
+    if not len(per_group):
+        return []
+    return ["## Primary endpoints: the paper's totals and the physical ones", "",
+            "The verdicts against the baseline on the paper's total energy and time and on "
+            "the physical energy and time the robots spend. Counts over the groups, then per "
+            "group: the verdict, the Hodges-Lehmann shift in % of the baseline median with its "
+            "95 % interval, p_holm in its family ((C) the declared confirmatory family, (E) "
+            "exploratory: Holm over every comparison of that metric).", "",
+            md(counts), "", md(per_group), ""]
+
+
 def stats_markdown(st: Statistics, keys: list[str], baseline: str, *,
                    names: Names = method_name) -> str:
     """stats.md of the report's Statistics."""
@@ -167,6 +213,7 @@ def stats_markdown(st: Statistics, keys: list[str], baseline: str, *,
     if stats is None or not len(stats):
         p += ["No comparison (no algorithm other than the baseline with runs).", ""]
         return "\n".join(p).rstrip("\n") + "\n"
+    p += _primary_lines(stats, keys, names)
     p += ["## The confirmatory family", ""]
     if st.confirmatory is None:
         p += ["None declared (`report.confirmatory: null`): every comparison is exploratory.",
@@ -206,13 +253,15 @@ def stats_markdown(st: Statistics, keys: list[str], baseline: str, *,
             "Runs": prof["runs"].astype(str),
             "CPU s / step (median)": [_num(v, 3) for v in prof[
                 "planning_cpu_s_per_step_median"]],
-            **{f"within {c.split('_')[1]}": [f"{100 * v:.0f} %" for v in prof[c]]
-               for c in prof.columns if c.startswith("within_")}})
+            **{f"{what} within {c.rsplit('_', 1)[1]}": [f"{100 * v:.0f} %" for v in prof[c]]
+               for _, prefix, what in profiles.METRICS
+               for c in profiles.within_columns(prefix)}})
         p += ["## Performance profiles", "",
-              "The fraction of runs whose total energy is within a factor tau of the best any "
-              "run of the sweep reached on that problem (the group without its budget); a run "
-              "that did not reach the goal is never within, so failures count. Per "
-              "algorithm and budget (also in [profiles.csv](profiles.csv)):", "", md(view), "",
+              "The fraction of runs whose total energy, physical energy or physical time is "
+              "within a factor tau of the least any run of the sweep reached on that problem "
+              "(the group without its budget); a run that did not reach the goal is never "
+              "within, so failures count. Per algorithm and budget (also in "
+              "[profiles.csv](profiles.csv)):", "", md(view), "",
               "![Performance profiles](fig_profiles.png)", ""]
     if set(ALL_RUNS) & set(stats["metric"]):
         p += [f"Metrics ending in `_all_runs` include the runs that did not reach the goal "

@@ -19,7 +19,15 @@ TOTALS: tuple[tuple[str, str, float], ...] = (
     ("energy_kJ", "total_energy_J", 1e-3), ("time_s", "total_time_s", 1.0),
     ("steps", "steps", 1.0), ("physical_energy_kJ", "physical_energy_J", 1e-3),
     ("physical_time_s", "physical_time_s", 1.0))
-VERDICT_METRICS: tuple[str, ...] = ("total_energy_J", "total_time_s")
+# the primary endpoints with a verdict against the baseline: the paper's totals, then what
+# the robots spend (E1 + E2, t1 + t2)
+VERDICT_METRICS: tuple[str, ...] = ("total_energy_J", "total_time_s", "physical_energy_J",
+                                    "physical_time_s")
+# the verdicts and relative differences of the first version of the table (the totals and
+# steps); the physical ones came later and follow every older column
+_FIRST_VERDICTS = VERDICT_METRICS[:2]
+_FIRST_REL = ("energy_kJ", "time_s", "steps")
+_LATER_REL = ("physical_energy_kJ", "physical_time_s")
 
 
 def _mean_std(values: list[float]) -> tuple[float, float]:
@@ -51,7 +59,8 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None, *,
            names: Names = method_name) -> pd.DataFrame:
     """Per group and algorithm: counts, success rate, mean and sample std of the totals over
     the runs that reached the goal, the relative difference to the baseline, planning CPU
-    seconds per step, and the verdicts of the U test against the baseline."""
+    seconds per step, and the verdicts of the U test against the baseline on the primary
+    endpoints (``VERDICT_METRICS``: the paper's totals, then physical energy and time)."""
     keys = sweep.group_keys
     runs_of = by_combo(sweep)
     verdicts: dict[tuple[Any, ...], str] = {}
@@ -98,11 +107,12 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None, *,
     cols = [*keys, "algorithm", "method", "runs", "reached", "success_rate", "incomplete",
             "missing", *stems]
     extra = ["planning_cpu_s_per_step_mean", "planning_cpu_s_per_step_std",
-             *(f"verdict_{m}" for m in VERDICT_METRICS), "collision_rate",
+             *(f"verdict_{m}" for m in _FIRST_VERDICTS), "collision_rate",
              "perceived_energy_gap_pct_mean"]
-    df = pd.DataFrame(rows, columns=cols + extra)
+    later_verdicts = [f"verdict_{m}" for m in VERDICT_METRICS if m not in _FIRST_VERDICTS]
+    df = pd.DataFrame(rows, columns=cols + extra + later_verdicts)
     base_of = {tuple(r[k] for k in keys): r for r in rows if r["algorithm"] == baseline}
-    for col in ("energy_kJ", "time_s", "steps"):
+    for col in (*_FIRST_REL, *_LATER_REL):
         rel = []
         for r in rows:
             b_row = base_of.get(tuple(r[k] for k in keys))
@@ -112,8 +122,9 @@ def table3(sweep: Sweep, baseline: str, stats: pd.DataFrame | None = None, *,
                        else 100.0 * (v - b) / b)
         df[f"rel_{col}_vs_{baseline}_pct"] = rel
     # the columns of the first version of this table first, the newer ones after them
-    return df[cols + [f"rel_{c}_vs_{baseline}_pct" for c in ("energy_kJ", "time_s", "steps")]
-              + extra]
+    rel_cols = {c: f"rel_{c}_vs_{baseline}_pct" for c in (*_FIRST_REL, *_LATER_REL)}
+    return df[cols + [rel_cols[c] for c in _FIRST_REL] + extra
+              + [rel_cols[c] for c in _LATER_REL] + later_verdicts]
 
 
 def steps_table(sweep: Sweep, baseline: str, *, names: Names = method_name) -> pd.DataFrame:

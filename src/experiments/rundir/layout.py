@@ -86,8 +86,11 @@ CHECKSUMS = "files"  # summary.json's key: {file name: SHA-256 hex} of the files
 SUMMARY_METRICS: tuple[str, ...] = (
     "total_energy_J", "total_time_s", "physical_energy_J", "physical_time_s", "steps",
 )
-# what the report's statistics compare: the summary metrics, success (0/1), and the totals
-# over every run (a run that did not reach the goal counted worst)
+# what the report's statistics compare: the summary metrics, success (0/1), and the primary
+# endpoints (the paper's totals, then the physical ones) over every run (a run that did not
+# reach the goal counted worst)
 ALL_RUNS_METRICS: dict[str, str] = {"total_energy_J_all_runs": "total_energy_J",
-                                    "total_time_s_all_runs": "total_time_s"}
+                                    "total_time_s_all_runs": "total_time_s",
+                                    "physical_energy_J_all_runs": "physical_energy_J",
+                                    "physical_time_s_all_runs": "physical_time_s"}
 STATS_METRICS: tuple[str, ...] = (*SUMMARY_METRICS, "success", *ALL_RUNS_METRICS)
