@@ -167,9 +167,9 @@ def primary_view(stats: pd.DataFrame, keys: list[str], base: str,
     higher = stats.attrs.get("higher_is_better", {})
     sub = stats[stats["metric"].isin(VERDICT_METRICS)]
     algorithms = list(dict.fromkeys(sub["algorithm"]))
+    tally = sub.groupby(["algorithm", "metric", "verdict"], sort=False).size()
     counts = pd.DataFrame(
-        [(names(a), ENDPOINTS[m], *(str(int(((sub["algorithm"] == a) & (sub["metric"] == m)
-                                             & (sub["verdict"] == v)).sum())) for v in VERDICTS))
+        [(names(a), ENDPOINTS[m], *(str(int(tally.get((a, m, v), 0))) for v in VERDICTS))
          for a in algorithms for m in VERDICT_METRICS],
         columns=["Method", "Endpoint", *(v.capitalize() for v in VERDICTS)])
     cells: dict[tuple[tuple[str, ...], str], dict[str, str]] = {}
@@ -184,8 +184,8 @@ def primary_view(stats: pd.DataFrame, keys: list[str], base: str,
     return counts, per_group
 
 
-def _primary_lines(stats: pd.DataFrame, keys: list[str], names: Names) -> list[str]:
-    base = names(str(stats["baseline"].iat[0]))
+def _primary_lines(stats: pd.DataFrame, keys: list[str], base: str,
+                   names: Names) -> list[str]:
     counts, per_group = primary_view(stats, keys, base, names)
     if not len(per_group):
         return []
@@ -213,7 +213,7 @@ def stats_markdown(st: Statistics, keys: list[str], baseline: str, *,
     if stats is None or not len(stats):
         p += ["No comparison (no algorithm other than the baseline with runs).", ""]
         return "\n".join(p).rstrip("\n") + "\n"
-    p += _primary_lines(stats, keys, names)
+    p += _primary_lines(stats, keys, base, names)
     p += ["## The confirmatory family", ""]
     if st.confirmatory is None:
         p += ["None declared (`report.confirmatory: null`): every comparison is exploratory.",
