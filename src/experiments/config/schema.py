@@ -26,6 +26,8 @@ from boxpush.mopso import MOPSO
 from boxpush.noise import NoiseParams
 from experiments.rundir.runnames import register_resolver
 
+from .equal_cpu import register_resolver as register_equal_cpu
+
 # conf/ lives at the repository root (src/experiments/config/schema.py -> parents[3]).
 # the algorithm every other one is compared with, unless report.baseline says otherwise
 DEFAULT_BASELINE = "nsga2"
@@ -35,6 +37,9 @@ CONF_DIR: Path = Path(__file__).resolve().parents[3] / "conf"
 @dataclass
 class BudgetConfig:
     evaluations: int = 10_000  # problem evaluations per step, the same for every algorithm
+    # a level of conf/equal_cpu.csv (e.g. nsga2@10000): with +experiment=equal_cpu, the
+    # evaluations that give each algorithm that CPU per step; null: equal evaluations
+    equal_cpu: str | None = None
 
 
 # Mirror of boxpush.ModelParams (SI units), derived from it so the two cannot drift apart;
@@ -252,6 +257,7 @@ def register_configs() -> None:
     cs.store(name="nsga2_schema", node=NSGA2Config)
     cs.store(name="smsemoa_schema", node=SMSEMOAConfig)
     register_resolver()
+    register_equal_cpu()
 
 
 register_configs()

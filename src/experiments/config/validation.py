@@ -21,6 +21,7 @@ from boxpush.noise import NoiseParams
 from experiments.rundir.layout import STATS_METRICS
 
 from .algorithms import algorithm_factory
+from .equal_cpu import equal_cpu_budget
 
 log = logging.getLogger(__name__)
 # numpy's SeedSequence takes any integer; the report reads seeds into 64-bit columns
@@ -98,6 +99,24 @@ def plan_settings(config: Mapping[str, Any],
             resample_evaluations=resample_evaluations)
     except ArgumentError as exc:
         raise exc.renamed(lambda field: PLAN_KEYS.get(field, f"planner.{field}")) from None
+
+
+def _check_equal_cpu(config: Mapping[str, Any]) -> None:
+    """budget.equal_cpu, when set, is the budget the table gives this algorithm (the overlay
+    +experiment=equal_cpu reads it), so that no run is labelled equal-CPU at another budget."""
+    level = (config.get("budget") or {}).get("equal_cpu")
+    if level is None:
+        return
+    if not isinstance(level, str):
+        raise ConfigError("budget.equal_cpu", level, "must be null or a level name such as "
+                          "nsga2@10000 (conf/equal_cpu.csv)")
+    alg = str(config["algorithm"].get("name"))
+    want = equal_cpu_budget(level, alg)
+    got = config["budget"]["evaluations"]
+    if got != want:
+        raise ConfigError("budget.evaluations", got,
+                          f"must be {want}, {alg}'s budget at budget.equal_cpu={level} "
+                          "(conf/equal_cpu.csv); run with +experiment=equal_cpu, which sets it")
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:
@@ -179,6 +198,7 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
                                         "integers)")
     evaluations = config["budget"]["evaluations"]
     _positive_int(evaluations, "budget.evaluations")
+    _check_equal_cpu(config)
     check_report(config.get("report") or {})
     alg = dict(config["algorithm"])
     check_finite_floats(alg, "algorithm")  # every option, operators' included

@@ -105,6 +105,18 @@ def _needs_quotes(override: str) -> bool:
         not value.isascii() or "'" in value or '"' in value)
 
 
+def _chain(exc: BaseException) -> list[BaseException]:
+    """``exc`` and every exception it was raised from or during, nearest first."""
+    out: list[BaseException] = []
+    todo: list[BaseException | None] = [exc]
+    while todo:
+        err = todo.pop(0)
+        if err is not None and all(err is not e for e in out):
+            out.append(err)
+            todo += [err.__cause__, err.__context__]
+    return out
+
+
 def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
     """One line for a Hydra composition or override-parsing error."""
     from hydra.errors import MissingConfigException, OverrideParseException
@@ -122,11 +134,13 @@ def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
         if group:
             return (f"{group}={name}: unknown (available: "
                     f"{', '.join(exc.options or []) or 'none'})")
+    # a resolver's own error (e.g. budget.equal_cpu's) names its key; OmegaConf wraps it
+    for err in _chain(exc):
+        if isinstance(err, InputError):
+            return err.line()
     for err in (exc, exc.__cause__, exc.__context__):
         if isinstance(err, OmegaConfBaseException):
             return omegaconf_line(err, overrides)
-        if isinstance(err, InputError):
-            return err.line()
     text = str(exc)
     return text.splitlines()[0] if text else type(exc).__name__
 

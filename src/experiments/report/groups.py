@@ -59,7 +59,17 @@ def group_keys(runs: list[Run]) -> list[str]:
         for k in leaves:
             if len({value_text(f.get(k, NOT_SET)) for f in flats}) > 1:
                 keys.add(k)
+    if all(_equal_cpu(c) for c in configs):
+        # each algorithm's budget follows from budget.equal_cpu (the calibration table): the
+        # optimisers of one level are compared with each other, not per evaluation count
+        keys.discard("budget.evaluations")
     return ["arena", *sorted(keys, key=natural)]
+
+
+def _equal_cpu(config: dict[str, Any]) -> bool:
+    """The run was planned at an equal-CPU level (budget.equal_cpu set)."""
+    budget = config.get("budget")
+    return isinstance(budget, dict) and budget.get("equal_cpu") is not None
 
 
 def _distinct_texts(values: Any) -> set[str]:
