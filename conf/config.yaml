@@ -53,6 +53,12 @@ planner:
   lattice_cache_dir: null  # null: $BOXPUSH_LATTICE_CACHE, else ~/.cache/boxpush/lattice
   progress_tol_m: 0.001    # [m] a step gaining less than this towards the goal stalls
   stall_patience: 3        # this many stalled steps in a row end the run as stuck
+  # The decision rule that takes one solution of each step's front (boxpush.decision;
+  # docs/fronts.md#planning-with-a-fixed-normalisation): front = the paper's least sum of
+  # objectives min-max normalised over the front found; fixed = the least f1/s + f2/J, with
+  # [s, J] = decision_scale, or null: the objectives of the step's null move (no turn, no push)
+  decision: front
+  decision_scale: null     # [time s, energy J]: the fixed rule's divisors (read by fixed only)
 
 # Noisy sensing and acting (boxpush.noise; docs/model.md "Noise"): all zero is the paper's
 # noise-free model, and then the runs are byte-identical to the reference.

@@ -116,6 +116,9 @@ def test_composition_rejects_wrong_keys_and_types(cfg_of, override):
     (["arena.bounds=[5.0,0.0,1.0,12.0]"], "arena.bounds"),
     (["arena.name=other"], "arena.name"),
     (["planner.distance=manhattan"], "planner.distance"),
+    (["planner.decision=best"], "planner.decision"),
+    (["planner.decision=fixed", "planner.decision_scale=[1.0,0.0]"], "planner.decision_scale"),
+    (["planner.decision_scale=[1.0,2.0,3.0]"], "planner.decision_scale"),
 ])
 def test_validate_rejects_bad_values(cfg_of, overrides, key):
     cfg = cfg_of(*overrides)
@@ -123,6 +126,21 @@ def test_validate_rejects_bad_values(cfg_of, overrides, key):
         validate(plain_config(cfg), dict(cfg.hydra.runtime.choices))
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith(key) and info.value.key.startswith(key), msg
+
+
+def test_the_decision_rule_reaches_the_plan_settings(cfg_of):
+    from experiments.config.validation import plan_settings
+
+    cfg = cfg_of()
+    assert (cfg.planner.decision, cfg.planner.decision_scale) == ("front", None)
+    cfg = cfg_of("planner.decision=fixed", "planner.decision_scale=[2,300]")
+    plan = validate(plain_config(cfg), dict(cfg.hydra.runtime.choices)).plan
+    assert (plan.decision, plan.decision_scale) == ("fixed", (2.0, 300.0))
+    # a config made before the keys existed planned with the paper's rule
+    old = plain_config(cfg_of())
+    for key in ("decision", "decision_scale"):
+        del old["planner"][key]
+    assert (plan_settings(old).decision, plan_settings(old).decision_scale) == ("front", None)
 
 
 def test_validate_accepts_the_defaults(cfg_of):

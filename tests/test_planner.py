@@ -15,6 +15,7 @@ from boxpush import (
     plan,
     pose_clearance,
 )
+from boxpush.decision import choose_fixed, fixed_scale
 from boxpush.distances import GeodesicDistance
 from boxpush.errors import ArgumentError
 
@@ -157,6 +158,66 @@ def test_choose_least_normalised_sum_with_deterministic_ties():
     assert choose(tie) == 0
     assert choose(tie[::-1]) == 1
     assert choose(np.array([[3.0, 3.0]])) == 0
+
+
+def test_choose_fixed_hand_worked_and_blind_to_the_front_extent():
+    F = np.array([[0.0, 4.0], [1.0, 1.0], [4.0, 0.0]])
+    # min-max over F: sums 1, .5, 1 -> (1, 1)
+    assert choose(F) == 1
+    # a dominated point far out in f2 stretches the front's extent to (4, 100): sums
+    # .04, .26, 1, 1.25 -> the paper's rule now takes (0, 4)
+    wide = np.vstack([F, [1.0, 100.0]])
+    assert choose(wide) == 0
+    # fixed divisors (1, 1): sums 4, 2, 4 (and 101): (1, 1) with or without the far point
+    assert choose_fixed(F, np.array([1.0, 1.0])) == choose_fixed(wide, np.array([1.0, 1.0])) == 1
+    # (1, 0.1): 40, 11, 4 -> (4, 0)
+    assert choose_fixed(F, np.array([1.0, 0.1])) == 2
+    # ties as in choose: the smaller f1 wins, whatever the order
+    tie = np.array([[0.0, 2.0], [1.0, 1.0]])
+    assert choose_fixed(tie, np.array([1.0, 1.0])) == 0
+    assert choose_fixed(tie[::-1], np.array([1.0, 1.0])) == 1
+    with pytest.raises(ValueError):
+        choose_fixed(F, np.array([1.0, 0.0]))
+    with pytest.raises(ValueError):
+        choose_fixed(np.zeros((0, 2)), np.array([1.0, 1.0]))
+
+
+def test_fixed_scale_is_the_given_pair_else_the_null_move():
+    null = np.array([84.6, 7388.7])
+    np.testing.assert_array_equal(fixed_scale(null), null)
+    np.testing.assert_array_equal(fixed_scale(null, (2.0, 300.0)), [2.0, 300.0])
+    # a divisor that is not a positive finite number counts as 1
+    np.testing.assert_array_equal(fixed_scale(np.array([0.0, np.nan])), [1.0, 1.0])
+
+
+def test_plan_with_the_fixed_decision_takes_the_least_fixed_sum():
+    arena = load_arena("map1")
+    s = dict(evaluations=400, max_steps=2)
+    front = plan(arena, NSGA2(pop_size=20), seed=3, settings=PlanSettings(**s))
+    assert plan(arena, NSGA2(pop_size=20), seed=3,
+                settings=PlanSettings(**s, decision="front")).path().tolist() \
+        == front.path().tolist()
+    fixed = plan(arena, NSGA2(pop_size=20), seed=3, settings=PlanSettings(**s, decision="fixed"))
+    # the same first front (same seed, same pose), another choice from it
+    first, other = front.steps[0], fixed.steps[0]
+    np.testing.assert_array_equal(first.front_F, other.front_F)
+    for step in fixed.steps:  # the divisors: the step's null move (its HV reference point)
+        assert step.chosen == choose_fixed(step.front_F, step.reference_point)
+    assert other.chosen != first.chosen
+    given = plan(arena, NSGA2(pop_size=20), seed=3,
+                 settings=PlanSettings(**s, decision="fixed", decision_scale=(1.0, 1000.0)))
+    for step in given.steps:
+        assert step.chosen == choose_fixed(step.front_F, np.array([1.0, 1000.0]))
+
+
+@pytest.mark.parametrize("kw, field", [({"decision": "best"}, "decision"),
+                                       ({"decision_scale": (1.0, -2.0)}, "decision_scale"),
+                                       ({"decision_scale": (1.0,)}, "decision_scale"),
+                                       ({"decision_scale": (True, 2.0)}, "decision_scale")])
+def test_plan_settings_refuse_a_bad_decision(kw, field):
+    with pytest.raises(ArgumentError) as info:
+        PlanSettings(**kw)
+    assert info.value.key == field
 
 
 def test_hypervolume_2d_hand_worked():

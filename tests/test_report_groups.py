@@ -32,9 +32,10 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
              seed: int = 0, budget: int = 1000, energy: float = 100.0, steps: int = 3,
              status: str = "reached", cpu: float | None = 0.6, baseline: str | None = None,
              distance: str = "euclidean", e12: float = 3.0, t12: float = 2.0,
-             report: dict | None = None) -> Path:
+             report: dict | None = None, planner: dict | None = None) -> Path:
     """A complete run directory whose summary.json agrees with its steps.csv; ``e12`` and
-    ``t12`` are each step's e1 + e2 and t1 + t2, ``report`` the config's report node."""
+    ``t12`` are each step's e1 + e2 and t1 + t2, ``report`` the config's report node,
+    ``planner`` more planner.* keys in its config."""
     d = root / name
     d.mkdir(parents=True)
     col = {c: i for i, c in enumerate(STEPS_COLUMNS)}
@@ -57,7 +58,7 @@ def make_run(root: Path, name: str, *, arena: str = "map1", algorithm: str = "ns
     (d / FRONTS).write_text("step,index,f1,f2,alpha,d1,f_rot,f_trans,d,chosen\n"
                                "1,0,10.0,5.0,0.0,0.25,5.0,5.0,1.0,1\n")
     config = {"seed": seed, "budget": {"evaluations": budget},
-              "planner": {"distance": distance, "max_steps": 30},
+              "planner": {"distance": distance, "max_steps": 30, **(planner or {})},
               "arena": {"name": arena, "bounds": MAP1["bounds"]},
               "algorithm": {"name": algorithm, "pop_size": 100}}
     if baseline is not None or report is not None:
@@ -406,3 +407,56 @@ def test_reference_report_keeps_table3_and_steps(tmp_path):
     assert e["family"] == "confirmatory"
     shown = f"{e['verdict']}, {float(e['shift_pct']):+.1f} % ["
     assert shown in (dst / "table3.md").read_text()
+
+
+def test_a_key_older_runs_lack_is_the_schema_default_so_they_form_one_group(tmp_path):
+    root = tmp_path / "sweep"
+    for alg in ("nsga2", "mopso"):
+        # seed 0 made before planner.decision existed, seed 1 after (at its default)
+        make_run(root, f"map1_{alg}_seed0", algorithm=alg, seed=0,
+                 energy=ENERGY[alg])
+        make_run(root, f"map1_{alg}_seed1", algorithm=alg, seed=1, energy=ENERGY[alg] + 1,
+                 planner={"decision": "front", "decision_scale": None})
+    sweep = read_sweep(root)
+    assert sweep.group_keys == ["arena"]
+    old = next(r for r in sweep.runs if r.name == "map1_nsga2_seed0")
+    assert old.summary["config"]["planner"]["decision"] == "front"
+    assert old.summary["config"]["planner"]["decision_scale"] is None
+    # the file on disk is not touched
+    assert "decision" not in json.loads((root / old.name / SUMMARY).read_text())["config"][
+        "planner"]
+    write_report(root)
+    t3 = read_csv(root / "table3.csv")
+    assert [r["algorithm"] for r in t3] == ["nsga2", "mopso"]
+    assert all(r["runs"] == "2" for r in t3), t3
+    report = (root / "report.md").read_text()
+    row = next(line for line in report.splitlines() if "| planner.decision " in line)
+    assert "front" in row and "differs" not in row and "not set" not in row
+    # another value of the key is a group of its own; the older runs are in the default's
+    make_run(root, "map1_nsga2_seed2_decision=fixed", seed=2,
+             planner={"decision": "fixed", "decision_scale": None})
+    sweep = read_sweep(root)
+    assert sweep.group_keys == ["arena", "planner.decision"]
+    assert {r.name: r.group["planner.decision"] for r in sweep.runs if r.finished} == {
+        "map1_nsga2_seed0": "front", "map1_nsga2_seed1": "front", "map1_mopso_seed0": "front",
+        "map1_mopso_seed1": "front", "map1_nsga2_seed2_decision=fixed": "fixed"}
+
+
+def test_an_older_run_and_a_newer_one_of_the_same_config_are_duplicates(tmp_path):
+    root = tmp_path / "sweep"
+    make_run(root, "map1_nsga2_seed0")
+    make_run(root, "map1_nsga2_seed0_decision=front", planner={"decision": "front",
+                                                              "decision_scale": None})
+    sweep = read_sweep(root)
+    assert [r.status for r in sweep.runs] == ["reached", "duplicate"]
+
+
+def test_a_folder_of_older_runs_only_reads_as_before(tmp_path):
+    from experiments.report.schema_defaults import fill_missing_defaults
+
+    root = tmp_path / "sweep"
+    for s in range(2):
+        make_run(root, f"map1_nsga2_seed{s}", seed=s)
+    sweep = read_sweep(root)
+    assert all("decision" not in r.summary["config"]["planner"] for r in sweep.runs)
+    assert fill_missing_defaults(sweep.runs) == []

@@ -1,4 +1,4 @@
-"""The paper's decision rule and the 2-D hypervolume of a front."""
+"""The decision rules (the paper's min-max over the front, a fixed one) and the 2-D hypervolume."""
 
 from __future__ import annotations
 
@@ -8,6 +8,10 @@ import numpy as np
 
 if TYPE_CHECKING:
     from .trajectory import StepRecord
+
+
+# planner.decision: "front" (the paper's rule, min-max over the front found) or "fixed"
+DECISIONS = ("front", "fixed")
 
 
 def choose(F: np.ndarray) -> int:
@@ -21,7 +25,37 @@ def choose(F: np.ndarray) -> int:
         raise ValueError("choose: the front is empty")
     lo, hi = F.min(axis=0), F.max(axis=0)
     span = np.where(hi > lo, hi - lo, 1.0)
-    total = ((F - lo) / span).sum(axis=1)
+    return _least(F, ((F - lo) / span).sum(axis=1))
+
+
+def fixed_scale(null_F: np.ndarray, scale: np.ndarray | tuple[float, ...] | None = None
+                ) -> np.ndarray:
+    """The fixed rule's divisors (m,): ``scale`` if given, else the objectives ``null_F`` (m,)
+    of the state's null move (no turn, no push: ``StepProblem.null_move``). A divisor that is
+    not a positive finite number counts as 1 (as a zero range does in ``choose``)."""
+    s = np.asarray(null_F if scale is None else scale, dtype=float).reshape(-1)
+    return np.where(np.isfinite(s) & (s > 0), s, 1.0)
+
+
+def choose_fixed(F: np.ndarray, scale: np.ndarray) -> int:
+    """Index of the solution with the least sum of objectives divided by a fixed ``scale``.
+
+    F is (k, m), ``scale`` (m,) positive (``fixed_scale``): the weights do not depend on the
+    front, so a point's rank among the others does not change when points are added or
+    removed. Ties as in ``choose``.
+    """
+    F = np.asarray(F, dtype=float)
+    if F.ndim != 2 or len(F) == 0:
+        raise ValueError("choose_fixed: the front is empty")
+    scale = np.asarray(scale, dtype=float).reshape(-1)
+    if scale.shape != (F.shape[1],) or not np.all(np.isfinite(scale) & (scale > 0)):
+        raise ValueError(f"choose_fixed: scale {scale.tolist()} must be {F.shape[1]} positive "
+                         "finite numbers")
+    return _least(F, (F / scale).sum(axis=1))
+
+
+def _least(F: np.ndarray, total: np.ndarray) -> int:
+    """Index of the least ``total``; ties to the smaller f1, then f2, ..., then the index."""
     keys = [np.arange(len(F))] + [F[:, j] for j in range(F.shape[1] - 1, -1, -1)] + [total]
     return int(np.lexsort(keys)[0])
 

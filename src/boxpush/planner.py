@@ -14,7 +14,7 @@ from pymoo.core.callback import Callback
 from pymoo.optimize import minimize
 
 from .arena import Arena
-from .decision import choose, hypervolume_2d
+from .decision import choose, choose_fixed, fixed_scale, hypervolume_2d
 from .distances import Distance, EuclideanDistance, make_distance
 from .feasibility import check_grid_size, check_start_clearance
 from .noise import NoiseParams, NoisyStepProblem, act, execute, noise_rng, perceive
@@ -116,6 +116,8 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int,
     of each step's budget are kept back to resample the final front before the decision
     (boxpush.resampling); the optimiser runs on the rest. Without noise and resampling
     the run is exactly the paper's.
+    ``settings.decision`` is the decision rule: "front" (the paper's, ``choose``) or "fixed"
+    (``choose_fixed`` with ``fixed_scale(null move, settings.decision_scale)``).
     ``settings.distance`` is one of boxpush.distances.DISTANCES, or a distance object
     already built for this arena and model (boxpush.distances.make_distance);
     ``geodesic_cell_m`` is read by 'geodesic', ``lattice`` (default settings if None) by
@@ -182,8 +184,11 @@ def plan(arena: Arena, algorithm: Algorithm | AlgorithmFactory, seed: int,
                                 samples=samples)
             decide_F, resampled = rs.F, rs.evaluations
             used += resampled
-        i = choose(decide_F)
         ref = problem.null_move()
+        if s.decision == "fixed":  # weights of the state, not of the front found
+            i = choose_fixed(decide_F, fixed_scale(ref, s.decision_scale))
+        else:
+            i = choose(decide_F)
         extra = None
         if noisy:
             assert rng is not None

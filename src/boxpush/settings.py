@@ -1,4 +1,4 @@
-"""The planner's settings (boxpush.plan): the step budget, the run's limits and the distance."""
+"""The planner's settings (boxpush.plan): the step budget, limits, distance and decision rule."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import math
 import numbers
 from dataclasses import dataclass
 
+from .decision import DECISIONS
 from .distances import DISTANCES, Distance, LatticeSettings
 from .errors import ArgumentError
 
@@ -27,6 +28,12 @@ class PlanSettings:
         stall_patience: ... and this many stalled steps in a row end the run ``stuck``.
         resample_evaluations: Of each step's budget, kept back to resample the final front
             before the decision (boxpush.resampling); the optimiser runs on the rest.
+        decision: The decision rule (boxpush.decision.DECISIONS): "front", the paper's least
+            sum of objectives min-max normalised over the front found (``choose``), or
+            "fixed", the least sum of objectives divided by a scale that does not depend on
+            the front (``choose_fixed``).
+        decision_scale: The fixed rule's divisors (time [s], energy [J]); None: the
+            objectives of the step's null move (no turn, no push). Read by "fixed" only.
 
     A bad value raises ``boxpush.errors.ArgumentError`` naming the field.
     """
@@ -40,6 +47,8 @@ class PlanSettings:
     progress_tol_m: float = 1e-3
     stall_patience: int = 3
     resample_evaluations: int = 0
+    decision: str = "front"
+    decision_scale: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         for name in ("evaluations", "max_steps", "stall_patience", "geodesic_max_cells"):
@@ -59,6 +68,17 @@ class PlanSettings:
             raise ArgumentError("resample_evaluations", r,
                                 f"must be an integer in [0, $evaluations={self.evaluations})",
                                 refs=("evaluations",))
+        if self.decision not in DECISIONS:
+            raise ArgumentError("decision", self.decision,
+                                f"must be one of {', '.join(DECISIONS)}")
+        scale = self.decision_scale
+        if scale is not None and not (
+                isinstance(scale, (tuple, list)) and len(scale) == 2
+                and all(isinstance(v, numbers.Real) and not isinstance(v, bool)
+                        and math.isfinite(v) and v > 0 for v in scale)):
+            shown = list(scale) if isinstance(scale, tuple) else scale
+            raise ArgumentError("decision_scale", shown,
+                                "must be null or two positive numbers [time s, energy J]")
 
 
 def _integer(value: object) -> bool:

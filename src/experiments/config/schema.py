@@ -62,6 +62,10 @@ class PlannerConfig:
     lattice_cache_dir: str | None = None  # None: $BOXPUSH_LATTICE_CACHE or ~/.cache/boxpush
     progress_tol_m: float = 0.001  # a step gaining less than this towards the goal stalls [m]
     stall_patience: int = 3  # this many stalled steps in a row end the run as stuck
+    # the decision rule: front (the paper's: min-max over the front found) or fixed (divided
+    # by decision_scale, or else by the step's null-move objectives; boxpush.decision)
+    decision: str = "front"
+    decision_scale: list[float] | None = None  # fixed's divisors [s, J]; None: the null move
 
 
 # Mirror of boxpush.noise.NoiseParams (all zero: the paper's noise-free runs), plus the

@@ -95,9 +95,17 @@ def plan_settings(config: Mapping[str, Any],
             geodesic_max_cells=planner["geodesic_max_cells"],
             lattice=lattice_settings(planner), progress_tol_m=planner["progress_tol_m"],
             stall_patience=planner["stall_patience"],
-            resample_evaluations=resample_evaluations)
+            resample_evaluations=resample_evaluations,
+            # runs made before these keys existed planned with the paper's rule
+            decision=planner.get("decision", "front"),
+            decision_scale=_scale(planner.get("decision_scale")))
     except ArgumentError as exc:
         raise exc.renamed(lambda field: PLAN_KEYS.get(field, f"planner.{field}")) from None
+
+
+def _scale(value: Any) -> Any:
+    """planner.decision_scale as PlanSettings takes it: a tuple (a list from the config)."""
+    return tuple(value) if isinstance(value, (list, tuple)) else value
 
 
 def plain_config(cfg: DictConfig | Mapping[str, Any]) -> dict[str, Any]:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from experiments.rundir.checksums import mismatched_files
+from experiments.rundir.checksums import config_hash, mismatched_files
 from experiments.rundir.layout import (
     FRONTS,
     STEPS,
@@ -33,6 +33,7 @@ from experiments.rundir.reading import (
 from .groups import _config_value, group_keys
 from .naming import method_key, natural, value_key
 from .runtables import read_steps
+from .schema_defaults import fill_missing_defaults
 from .sweep import (
     DIR_NAME,
     RUN_MARKERS,
@@ -176,13 +177,17 @@ def read_sweep(sweep_dir: str | os.PathLike[str], *, steps: bool = True) -> Swee
     warn: list[str] = []
     runs = [_load_run(d, names, warn) for d, names in dirs]
     jobs, command = read_jobs(root, warn)
+    # a key that runs made before it existed lack: the schema's default (one group, not two)
+    filled = {id(r) for r in fill_missing_defaults(runs)}
     # duplicates: a second complete directory of the same config (complete runs win)
     seen_hash: dict[Any, Run] = {}
     for r in sorted(runs, key=lambda r: (not r.finished, r.name)):
         if r.summary is None:
             continue
-        # same config (its hash) and the same identity in the summary
-        h = (r.summary.get("config_hash"), r.arena, r.algorithm, r.seed)
+        # same config (its hash; of the filled config for an older run) and the same identity
+        digest = (config_hash(r.summary["config"]) if id(r) in filled
+                  else r.summary.get("config_hash"))
+        h = (digest, r.arena, r.algorithm, r.seed)
         if h in seen_hash:
             msg = f"same config as {seen_hash[h].name} (left out of the tables)"
             warn.append(f"{root / r.name}: {msg}")
