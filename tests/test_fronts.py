@@ -16,12 +16,13 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
-from boxpush import ModelParams, load_arena
+from boxpush import ModelParams, choose, load_arena
 from boxpush.kinematics import body_points, to_world
 from experiments import cli
 from experiments.fronts import report as fronts_report
 from experiments.fronts.app import CPU_FILE, FRONTS_FILE, JOB_FILE, checkpoint_grid
 from experiments.fronts.quality import REF_POINT, nondominated
+from experiments.fronts.regret import regret_parts
 from experiments.fronts.report import write_front_quality
 from experiments.fronts.states import GAP_M, N_LINE, arena_states
 
@@ -78,8 +79,10 @@ def test_nondominated_against_brute_force():
     assert {tuple(p) for p in got} == brute and len(got) == len(brute)
 
 
-def _fake_job(sweep: Path, algorithm: str, seed: int, fronts: dict[int, list], budget=100):
-    """A complete job directory whose final fronts (per state) are given in raw units."""
+def _fake_job(sweep: Path, algorithm: str, seed: int, fronts: dict[int, list], budget=100,
+              null_move: list[float] | None = None, config: dict | None = None):
+    """A complete job directory whose final fronts (per state) are given in raw units
+    (``null_move``: every state's, as fronts_job.json records it; None: not recorded)."""
     name = f"toy_{algorithm}_e{budget}_euclidean_seed{seed}"
     d = sweep / name
     d.mkdir(parents=True)
@@ -92,9 +95,10 @@ def _fake_job(sweep: Path, algorithm: str, seed: int, fronts: dict[int, list], b
     job = {"name": name, "arena": "toy", "algorithm": algorithm, "label": algorithm,
            "seed": seed, "budget.evaluations": budget, "planner.distance": "euclidean",
            "checkpoints": [budget],
-           "states": [{"index": s, "kind": "line", "pose": [0.0, 0.0, 0.0], "note": "t"}
+           "states": [{"index": s, "kind": "line", "pose": [0.0, 0.0, 0.0], "note": "t",
+                       **({} if null_move is None else {"null_move": null_move})}
                       for s in fronts],
-           "config_hash": "x", "config": {}}
+           "config_hash": "x", "config": config or {}}
     (d / JOB_FILE).write_text(json.dumps(job))
 
 
@@ -132,11 +136,12 @@ def test_front_quality_calls_the_report_statistics(tmp_path, monkeypatch):
     real = fronts_report.compare
 
     def compare(df, *, metrics, group_keys, baseline, algorithm_col="algorithm",
-                higher_is_better=None):
+                higher_is_better=None, family_of=None):
         calls.update(df=df.copy(), metrics=metrics, group_keys=group_keys, baseline=baseline,
-                     higher_is_better=higher_is_better)
+                     higher_is_better=higher_is_better, family_of=family_of)
         return real(df, metrics=metrics, group_keys=group_keys, baseline=baseline,
-                    algorithm_col=algorithm_col, higher_is_better=higher_is_better)
+                    algorithm_col=algorithm_col, higher_is_better=higher_is_better,
+                    family_of=family_of)
 
     monkeypatch.setattr(fronts_report, "compare", compare)
     for seed in (0, 1):
@@ -144,11 +149,107 @@ def test_front_quality_calls_the_report_statistics(tmp_path, monkeypatch):
         _fake_job(tmp_path, "b", seed, {0: [(15.0, 150.0)]})
     files = write_front_quality(tmp_path, baseline="a")
     assert (tmp_path / "front_quality_stats.csv") in files
-    assert calls["metrics"] == ["hv_norm", "igd_plus"] and calls["baseline"] == "a"
+    decision = ["regret", "decision_loss", "front_loss", "regret_fixed"]
+    assert calls["metrics"] == ["hv_norm", "igd_plus", *decision] and calls["baseline"] == "a"
     assert calls["group_keys"] == ["arena", "planner.distance", "budget.evaluations"]
-    assert calls["higher_is_better"] == {"hv_norm": True, "igd_plus": False}
+    assert calls["higher_is_better"] == {"hv_norm": True, "igd_plus": False,
+                                         **dict.fromkeys(decision, False)}
+    # the front quality keeps its own Holm family; the decision's is apart
+    assert [calls["family_of"]({"metric": m}) for m in ("hv_norm", "igd_plus", *decision)] \
+        == ["exploratory"] * 2 + ["exploratory: decision"] * 4
     df = calls["df"]
-    assert len(df) == 4 and {"algorithm", "seed", "hv_norm", "igd_plus"} <= set(df.columns)
+    assert len(df) == 4 and {"algorithm", "seed", "hv_norm", "igd_plus", *decision} <= set(
+        df.columns)
+    stats = pd.read_csv(tmp_path / "front_quality_stats.csv")
+    assert set(stats["metric"]) == {"hv_norm", "igd_plus", *decision}
+
+
+# ----------------------------------------------------------------------------- the decision
+
+# Hand-worked (every value a binary fraction, so sums are exact). The reference front R is
+# the union {(0, 64), (.5, 38), (1, 36), (4, 32), (8, 0)} of a = {(0, 64), (8, 0)} and
+# b = {(.5, 38), (1, 36), (4, 32)}: ideal (0, 0), nadir (8, 64), g = f1 / 8 + f2 / 64,
+# g on R = 1, .65625, .6875, 1, 1; the paper's rule on R picks (.5, 38), g = .65625.
+# a: its rule ties (0, 64) and (8, 0) (both sum to 1 over a's own extent), the smaller f1
+# wins: g = 1 = min_a g, so regret .34375 = decision_loss 0 + front_loss .34375.
+# b: over b's extent (span 3.5 s, 6 J) the sums are 1, .81, 1: it picks (1, 36), g = .6875,
+# while min_b g = .65625 at (.5, 38): regret .03125 = decision_loss .03125 + front_loss 0.
+# The fixed rule with the null move (16, 64): h = f1 / 16 + f2 / 64 = 1, .625, .625, .75, .5
+# on R: it picks (8, 0), g = 1, ref_offset_fixed = .65625 - 1 = -.34375. On a it picks
+# (8, 0): regret_fixed 0 = 0 + .34375 - .34375; on b it picks (.5, 38) (a tie with (1, 36),
+# the smaller f1 wins): regret_fixed = .65625 - 1 = -.34375 = 0 + 0 - .34375.
+FRONT_A = [(0.0, 64.0), (8.0, 0.0)]
+FRONT_B = [(0.5, 38.0), (1.0, 36.0), (4.0, 32.0)]
+HAND = {"a": dict(regret=.34375, decision_loss=0.0, front_loss=.34375, regret_fixed=0.0,
+                  decision_loss_fixed=0.0, ref_offset_fixed=-.34375),
+        "b": dict(regret=.03125, decision_loss=.03125, front_loss=0.0, regret_fixed=-.34375,
+                  decision_loss_fixed=0.0, ref_offset_fixed=-.34375)}
+
+
+def test_regret_parts_hand_worked():
+    R = nondominated(np.array(FRONT_A + FRONT_B))
+    assert len(R) == 5
+    ideal, scale = R.min(axis=0), R.max(axis=0) - R.min(axis=0)
+    for name, front in (("a", FRONT_A), ("b", FRONT_B)):
+        got = regret_parts(np.array(front), R, ideal, scale, np.array([16.0, 64.0]))
+        assert got == HAND[name], name  # exact: binary fractions
+    none = regret_parts(np.zeros((0, 2)), R, ideal, scale, np.array([16.0, 64.0]))
+    assert all(math.isnan(v) for v in none.values())
+    # no null move recorded: the fixed rule's columns are empty, the paper's are not
+    old = regret_parts(np.array(FRONT_B), R, ideal, scale, None)
+    assert old["regret"] == .03125 and math.isnan(old["regret_fixed"])
+
+
+def test_regret_parts_add_up_and_the_paper_rule_on_the_reference_is_its_best():
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        fronts = [rng.random((rng.integers(1, 12), 2)) * [50.0, 4000.0] + [20.0, 500.0]
+                  for _ in range(3)]
+        R = nondominated(np.vstack(fronts))
+        ideal, nadir = R.min(axis=0), R.max(axis=0)
+        scale = np.where(nadir > ideal, nadir - ideal, 1.0)
+        g_r = ((R - ideal) / scale).sum(axis=1)
+        # the rule's pick on R is R's least g: the part "min_R g - g(pick)" is exactly 0
+        assert g_r[choose(R)] == g_r.min()
+        fixed = rng.random(2) * [80.0, 8000.0] + 1.0
+        for F in fronts:
+            p = regret_parts(F, R, ideal, scale, fixed)
+            assert p["regret"] == pytest.approx(p["decision_loss"] + p["front_loss"],
+                                                rel=0, abs=1e-12)
+            assert p["regret_fixed"] == pytest.approx(
+                p["decision_loss_fixed"] + p["front_loss"] + p["ref_offset_fixed"],
+                rel=0, abs=1e-12)
+            # R is made of these fronts: it weakly dominates each, so nothing is negative
+            assert p["decision_loss"] >= 0 and p["front_loss"] >= 0 and p["regret"] >= 0
+            assert p["decision_loss_fixed"] >= 0 and p["ref_offset_fixed"] <= 0
+
+
+def test_front_quality_writes_the_regret_per_state_and_per_run(tmp_path):
+    for seed in (0, 1):
+        _fake_job(tmp_path, "a", seed, {0: FRONT_A}, null_move=[16.0, 64.0])
+        _fake_job(tmp_path, "b", seed, {0: FRONT_B}, null_move=[16.0, 64.0])
+    # planner.decision_scale replaces the null move: h = f1 / 1 + f2 / 32 = 2, 1.6875, 2.125,
+    # 5, 8 on R picks (.5, 38) there and on b's front: regret_fixed 0, ref_offset_fixed 0
+    _fake_job(tmp_path, "c", 0, {0: FRONT_B}, null_move=[16.0, 64.0],
+              config={"planner": {"decision_scale": [1.0, 32.0]}})
+    write_front_quality(tmp_path, baseline="a")
+    q = pd.read_csv(tmp_path / "front_quality.csv")
+    assert list(q.columns) == [
+        "arena", "planner.distance", "budget.evaluations", "algorithm", "seed", "state",
+        "n_points", "hv_norm", "igd_plus", "regret", "decision_loss", "front_loss",
+        "regret_fixed", "decision_loss_fixed", "ref_offset_fixed", "cpu_s"]
+    for name in ("a", "b"):
+        rows = q[q["algorithm"] == name]
+        for col, want in HAND[name].items():
+            assert rows[col].tolist() == [want, want], (name, col)
+    c = q[q["algorithm"] == "c"].iloc[0]
+    assert (c["regret"], c["regret_fixed"], c["ref_offset_fixed"]) == (.03125, 0.0, 0.0)
+    stats = pd.read_csv(tmp_path / "front_quality_stats.csv").set_index(["metric",
+                                                                        "algorithm"])
+    assert stats.loc[("regret", "b"), "median"] == .03125
+    assert stats.loc[("regret", "b"), "median_baseline"] == .34375
+    md = (tmp_path / "front_quality.md").read_text()
+    assert "## The decision" in md and "regret_fixed_median" in md
 
 
 # ----------------------------------------------------------------------------- the command

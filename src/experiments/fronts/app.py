@@ -10,7 +10,8 @@ job directory gets
   byte-identical for the same config and seed;
 - ``state_cpu.csv``: CPU seconds of the optimiser at each checkpoint (measured, so kept
   out of the byte-identical files);
-- ``fronts_job.json`` (written last): the config, its hash and the states.
+- ``fronts_job.json`` (written last): the config, its hash and the states (each with the
+  objectives of its null move, the fixed decision rule's divisors: boxpush.decision).
 
 When the multirun ends, ``experiments.fronts.report.write_front_quality`` writes
 ``front_quality.csv`` / ``.md`` and figures into the sweep folder. Defaults:
@@ -122,8 +123,10 @@ def _run_states(config: dict[str, Any], settings: RunSettings, out: Path,
     seeds = step_seeds(settings.seed, len(states))
     front_rows: list[dict[str, Any]] = []
     cpu_rows: list[dict[str, Any]] = []
+    nulls: list[list[float]] = []
     for st in states:
         problem = StepProblem(settings.arena, np.array(st.pose), settings.model, distance=dist)
+        nulls.append([float(v) for v in problem.null_move()])
         rec = _Checkpoints(grid)
         minimize(problem, settings.algorithm(), ("n_eval", evaluations),
                  seed=int(seeds[st.index]), callback=rec, verbose=False, copy_algorithm=False)
@@ -144,7 +147,8 @@ def _run_states(config: dict[str, Any], settings: RunSettings, out: Path,
            "label": config["algorithm"].get("label") or config["algorithm"]["name"],
            "seed": config["seed"], "budget.evaluations": evaluations,
            "planner.distance": settings.plan.distance, "checkpoints": grid,
-           "states": [_state_dict(s) for s in states], "config_hash": digest,
+           "states": [_state_dict(s, n) for s, n in zip(states, nulls, strict=True)],
+           "config_hash": digest,
            "config": config}
     atomic_write(out / JOB_FILE,
                  lambda p: p.write_text(json.dumps(job, indent=2, sort_keys=True) + "\n"))
@@ -156,8 +160,11 @@ def _run_states(config: dict[str, Any], settings: RunSettings, out: Path,
     return job
 
 
-def _state_dict(s: State) -> dict[str, Any]:
-    return {"index": s.index, "kind": s.kind, "pose": list(s.pose), "note": s.note}
+def _state_dict(s: State, null_move: list[float]) -> dict[str, Any]:
+    """A state as fronts_job.json keeps it; ``null_move``: the objectives (f1 s, f2 J) of
+    standing still there (StepProblem.null_move), the fixed decision rule's divisors."""
+    return {"index": s.index, "kind": s.kind, "pose": list(s.pose), "note": s.note,
+            "null_move": null_move}
 
 
 class FrontQualityCallback(HydraCallback):

@@ -4,7 +4,7 @@ Files (in the sweep folder): ``front_quality.csv`` (one row per job and state; `
 its own last column, everything else byte-identical for the same sweep),
 ``front_states.csv``, ``front_anytime.csv``, ``front_eaf_<arena>_<distance>_<a>_vs_<b>.csv``,
 ``front_quality_stats.csv``, ``front_quality.md`` and ``fig_front_*.png``. The metrics are
-experiments.fronts.quality's.
+experiments.fronts.quality's (front quality) and experiments.fronts.regret's (the decision).
 """
 
 from __future__ import annotations
@@ -21,6 +21,15 @@ from experiments.report.figures import save_png
 from experiments.report.stats import compare
 
 from .quality import GROUP, METRICS, REF_POINT, RUN_KEYS, load, reference_fronts, score
+from .regret import REGRET_COLUMNS, REGRET_METRICS, score_regret
+
+# the decision's comparisons are Holm-adjusted apart from the front quality's, so that adding
+# them leaves the front-quality family as it was
+DECISION_FAMILY = "exploratory: decision"
+
+
+def _family(row) -> str:
+    return DECISION_FAMILY if row["metric"] in REGRET_METRICS else "exploratory"
 
 
 def _stats(per_run: pd.DataFrame, baseline: str) -> tuple[pd.DataFrame | None, str]:
@@ -28,9 +37,10 @@ def _stats(per_run: pd.DataFrame, baseline: str) -> tuple[pd.DataFrame | None, s
     if baseline not in set(per_run["algorithm"]):
         return None, f"statistics not computed: baseline {baseline!r} is not in the sweep"
     df = per_run.copy()
-    stats = compare(df, metrics=list(METRICS), group_keys=[*GROUP, "budget.evaluations"],
-                    baseline=baseline, algorithm_col="algorithm",
-                    higher_is_better=dict(METRICS))
+    stats = compare(df, metrics=[*METRICS, *REGRET_METRICS],
+                    group_keys=[*GROUP, "budget.evaluations"], baseline=baseline,
+                    algorithm_col="algorithm",
+                    higher_is_better={**METRICS, **REGRET_METRICS}, family_of=_family)
     return stats, ""
 
 
@@ -155,6 +165,8 @@ def write_front_quality(sweep_dir: str | Path, *, baseline: str = DEFAULT_BASELI
     budgets = {j["budget.evaluations"] for j in jobs}
     is_final = scores["checkpoint"] == scores["budget.evaluations"]
     quality = scores[is_final].drop(columns="checkpoint").copy()
+    quality = quality.merge(score_regret(points, refs, jobs, RUN_KEYS), on=[*RUN_KEYS, "state"],
+                            how="left")
     cpu_final = cpu[cpu["checkpoint"] == cpu["budget.evaluations"]]
     quality = quality.merge(cpu_final[[*RUN_KEYS, "state", "cpu_s"]], on=[*RUN_KEYS, "state"],
                             how="left")
@@ -187,9 +199,10 @@ def write_front_quality(sweep_dir: str | Path, *, baseline: str = DEFAULT_BASELI
     atomic_write(path, lambda p: states.to_csv(p, index=False))
     files.append(path)
 
-    # per run: the mean over states (igd_plus over the states with a front)
+    # per run: the mean over states (igd_plus and the regrets over the states with a front)
     per_run = (quality.groupby(RUN_KEYS, sort=True)
                .agg(hv_norm=("hv_norm", "mean"), igd_plus=("igd_plus", "mean"),
+                    **{c: (c, "mean") for c in REGRET_COLUMNS},
                     states=("state", "count"),
                     empty_states=("n_points", lambda s: int((s == 0).sum())),
                     cpu_s=("cpu_s", "sum"))
@@ -250,6 +263,10 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
     table = (per_run.groupby([*GROUP, "budget.evaluations", "algorithm"], sort=True)
              .agg(runs=("seed", "count"), hv_norm_median=("hv_norm", "median"),
                   hv_norm_min=("hv_norm", "min"), igd_plus_median=("igd_plus", "median"),
+                  regret_median=("regret", "median"),
+                  decision_loss_median=("decision_loss", "median"),
+                  front_loss_median=("front_loss", "median"),
+                  regret_fixed_median=("regret_fixed", "median"),
                   empty_states=("empty_states", "sum"),
                   cpu_s_per_state=("cpu_s", lambda s: float(np.median(s)))))
     n_states = per_run.groupby(GROUP)["states"].max()
@@ -268,6 +285,23 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
         "",
         table.reset_index().to_markdown(index=False, floatfmt=".4g"),
         "",
+        "## The decision",
+        "",
+        "How far the point each rule picks on an algorithm's front lies from the point it "
+        "picks on the reference front, in one yardstick per state: g = the sum of objectives "
+        "normalised by the reference front's ideal and nadir (experiments/fronts/regret.py). "
+        "`regret` is the paper's rule (min-max over the algorithm's own front): g(its pick) - "
+        "g(the rule's pick on the reference front) = `decision_loss` (g(its pick) - the least "
+        "g on its front: the cost of normalising by the front's own extent) + `front_loss` "
+        "(the least g on its front - the least on the reference front: the front's own "
+        "shortfall). `regret_fixed` is the same for the fixed rule (planner.decision=fixed: "
+        "objectives divided by the state's null-move objectives, or planner.decision_scale) "
+        "= `decision_loss_fixed` + `front_loss` + `ref_offset_fixed` (the least g on the "
+        "reference front - g of the fixed rule's pick there, <= 0). All lower is better, 0 "
+        "at best; per run, means over the states with a front (front_quality.csv has them "
+        "per state). The statistics Holm-adjust these comparisons as a family of their own "
+        f"(`{DECISION_FAMILY}`).",
+        "",
         "## Statistics",
         "",
     ]
@@ -278,9 +312,10 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
         lines += [f"Each algorithm against `{baseline}` on the per-run means "
                   "(experiments.report.stats.compare: exact Mann-Whitney U or the exact "
                   "permutation test with ties, Hodges-Lehmann shift and A12 with 95 % "
-                  "intervals, TOST within +-1 % of the baseline median, Holm over one "
-                  "exploratory family; docs/statistics.md). Every column: "
-                  "front_quality_stats.csv.", "",
+                  "intervals, TOST within +-1 % of the baseline median; Holm within "
+                  "two exploratory families, `exploratory` (hv_norm, igd_plus) and "
+                  f"`{DECISION_FAMILY}` (the decision's metrics); docs/statistics.md). "
+                  "Every column: front_quality_stats.csv.", "",
                   comparison_view(stats, keys, baseline, str, with_keys=True)
                   .to_markdown(index=False, disable_numparse=True), ""]
     else:
