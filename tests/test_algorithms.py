@@ -189,6 +189,19 @@ def test_extended_overlay_sweeps_every_arena_algorithm_budget_and_distance():
     assert ext_cfg == base_cfg
 
 
+def test_decision_overlay_sweeps_both_rules_over_four_optimisers():
+    launch = pv.prevalidate(["+experiment=decision", "seed=range(0,2)"], True)
+    names = sorted(n for n, _ in launch.jobs)
+    assert len(names) == 2 * 4 * 2 * 2
+    assert "map1_mopso_tuned_seed1_decision=fixed" in names
+    assert "map2_smsemoa_seed0_decision=front" in names
+    cfg = _compose(CONF_DIR, "+experiment=decision")
+    assert cfg.report.confirmatory is None  # no claim of the paper is about the fixed rule
+    paper = plain_config(_compose(CONF_DIR))
+    assert {k: v for k, v in plain_config(cfg).items() if k != "report"} == {
+        k: v for k, v in paper.items() if k != "report"}
+
+
 def test_paper_overlay_passes_the_cli_validation():
     launch = pv.prevalidate(["+experiment=paper", "seed=range(0,10)"], True)
     # the paper's overlay keeps the reference's run names
