@@ -22,7 +22,7 @@ from pymoo.core.problem import Problem
 from pymoo.util.display.multi import MultiObjectiveOutput
 
 from ..errors import ArgumentError, Typed
-from . import compiled, compiled_swarm
+from . import compiled, compiled_swarm, draws
 from . import pymoo_private as private
 from .budget import max_iter_from_termination
 from .kernels import (
@@ -339,24 +339,17 @@ class MOPSO(LazyPymooState, Algorithm):
         return compiled_swarm.select_leaders(self.rep_cell, n, rng, self.grid_fitness_x)
 
     def _move_compiled(self, rng: np.random.Generator) -> np.ndarray:
-        """_move for Coello's velocity and the "bound" repair in one compiled call: the same
-        draws in the same order (select_leaders', coello_velocity's, then the mutation's)."""
-        n, d = self.X.shape
-        u1, u2 = rng.random(n), rng.random(n)
-        r1, r2 = rng.random((n, d)), rng.random((n, d))
+        """_move for Coello's velocity and the "bound" repair in one compiled call that makes
+        its own draws (boxpush.mopso.draws), numpy's in the same order: select_leaders',
+        coello_velocity's, then the mutation's."""
+        coello = self.mutation == "coello"
+        p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent) if coello else 0.0
         limit = self._vmax is not None
-        vmax = self._vmax if limit else self.xl
-        if self.mutation == "coello":
-            p = mutation_probability(self.n_iter, self.n_max_iter, self._exponent)
-            flip = rng.random(n) < p
-            dim = rng.integers(0, d, size=n)
-            u = rng.random(n)
-        else:  # mutated below
-            p, flip, dim, u = 0.0, np.zeros(n, dtype=bool), np.zeros(n, dtype=np.int64), u1
-        X, self.V = compiled_swarm.move(self.rep_cell, u1, u2, self.grid_fitness_x, self.X, self.V,
-                                  self.pbest_X, self.rep_X, self.w, r1, r2, vmax, limit,
-                                  self.xl, self.xu, self.boundary_velocity, p, flip, dim, u)
-        return X if self.mutation == "coello" else self._mutate(X, rng)
+        X, self.V = compiled_swarm.fly(
+            draws.bits(rng), self.rep_cell, self.grid_fitness_x, self.X, self.V, self.pbest_X,
+            self.rep_X, self.w, self._vmax if limit else self.xl, limit, self.xl, self.xu,
+            self.boundary_velocity, p, coello)
+        return X if coello else self._mutate(X, rng)
 
     def _advance(self, infills: Population | None = None, **kwargs) -> None:
         X, F, CV = self._arrays(infills)

@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from ..sweep_kernels import _Compiled, _mx
+from .draws import bits, permutation, uniform
 
 # numba passes an array argument with reference counting: a helper called once per pair
 # of points costs more than the comparison, so the pair loops below are written out inline
@@ -236,6 +237,7 @@ def _group(cell):
     return inverse, counts, order, start
 
 
+@njit
 def _merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div):
     """The merge, its grid and, over capacity k, the truncation's plan up to its draws:
     (keep (j,) rows of [rep; new], F (j, m), cell (j,), over, plan of _truncation_plan)."""
@@ -409,7 +411,52 @@ def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, 
     return oX, oF, oCV, osrc, orow, cell, keep
 
 
-merge_and_plan = _Compiled(_merge_and_plan)
+@njit
+def _draw_truncation(address, over, n_keep, none, at_level, extra):
+    """The truncation's draws, numpy's calls of kernels.truncate_crowded in its order:
+    (permutation(len(at_level))[:extra], random(n_keep)) when ``over``, else (none, [])."""
+    if over:
+        return permutation(address, len(at_level))[:extra], uniform(address, n_keep)
+    return none, np.zeros(0)
+
+
+@njit
+def _update_repository_drawn(address, F_rep, CV_rep, F_new, CV_new, k, n_div):
+    """update_repository in one compiled call, drawing from the bit generator at
+    ``address`` (boxpush.mopso.draws) -> (keep, cell)."""
+    keep, F, cell, over, plan = _merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div)
+    if not over:
+        return keep, cell
+    inverse, target, order, start, at_level, extra = plan
+    picked, u = _draw_truncation(address, over, len(keep), inverse, at_level, extra)
+    return _truncate_and_grid(keep, F, inverse, target, order, start, at_level, picked, u,
+                              n_div)
+
+
+@njit
+def _tell_drawn(address, rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X,
+                pbest_F, pbest_CV, k, n_div):
+    """tell in one compiled call: merge_and_plan, the truncation's draws and the pbest
+    coins (random(n) < 0.5) from the bit generator at ``address``, then finish_tell."""
+    keep, Fk, cell, over, plan = _merge_and_plan(rep_F, rep_CV, F, CV, k, n_div)
+    inverse, target, order, start, at_level, extra = plan
+    picked, u = _draw_truncation(address, over, len(keep), inverse, at_level, extra)
+    coin = uniform(address, len(F)) < 0.5
+    return _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, picked,
+                        u, n_div, rep_X, X, rep_F, F, rep_CV, CV, rep_src, rep_row, b,
+                        pbest_X, pbest_F, pbest_CV, coin)
+
+
+@njit
+def _pbest_drawn(address, F, CV, X, pbest_F, pbest_CV, pbest_X):
+    """_pbest_step for the coins random(n) < 0.5 drawn from the bit generator at address."""
+    _pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, uniform(address, len(F)) < 0.5)
+
+
+merge_and_plan = _Compiled(_merge_and_plan.py_func)
+update_repository_drawn = _Compiled(_update_repository_drawn.py_func)
+tell_drawn = _Compiled(_tell_drawn.py_func)
+pbest_drawn = _Compiled(_pbest_drawn.py_func)
 truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
 pbest_replace = _Compiled(_pbest_replace.py_func)
 pbest_update = _Compiled(_pbest_update.py_func)
@@ -426,30 +473,17 @@ def cells_fit(m: int, n_div: int) -> bool:
 
 
 def update_repository(F_rep, CV_rep, F_new, CV_new, k, n_div, rng):
-    """kernels.update_repository, compiled between the draws: (keep, cell)."""
-    keep, F, cell, over, plan = merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div)
-    if not over:
-        return keep, cell
-    at_level, extra = plan[4], plan[5]
-    picked = rng.permutation(len(at_level))[:extra]
-    u = rng.random(len(keep))
-    return truncate_and_grid(keep, F, *plan[:5], picked, u, n_div)
+    """kernels.update_repository, compiled, with its draws: (keep, cell)."""
+    return update_repository_drawn(bits(rng), F_rep, CV_rep, F_new, CV_new, k, n_div)
 
 
 def tell(rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X, pbest_F, pbest_CV,
          k, n_div, rng):
-    """update_repository, then update_pbest, in two compiled calls around the same draws
+    """update_repository, then update_pbest, in one compiled call with the same draws
     (the truncation's, then the pbest coins) -> the new repository's (X, F, CV, src, row,
     cell) and ``keep``, the rows of [rep; new] kept; pbest_* updated in place."""
-    keep, Fk, cell, over, plan = merge_and_plan(rep_F, rep_CV, F, CV, k, n_div)
-    if over:
-        picked = rng.permutation(len(plan[4]))[:plan[5]]
-        u = rng.random(len(keep))
-    else:
-        picked, u = plan[0], np.zeros(0)
-    coin = rng.random(len(F)) < 0.5
-    return finish_tell(keep, Fk, cell, over, *plan[:5], picked, u, n_div, rep_X, X, rep_F, F,
-                       rep_CV, CV, rep_src, rep_row, b, pbest_X, pbest_F, pbest_CV, coin)
+    return tell_drawn(bits(rng), rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV,
+                      pbest_X, pbest_F, pbest_CV, k, n_div)
 
 
 def pbest_replace_mask(F_new, CV_new, F_pb, CV_pb, rng):
@@ -460,5 +494,4 @@ def pbest_replace_mask(F_new, CV_new, F_pb, CV_pb, rng):
 
 def update_pbest(X, F, CV, pbest_X, pbest_F, pbest_CV, rng):
     """pbest_replace_mask, then the replaced personal bests set in place, in one call."""
-    coin = rng.random(len(F)) < 0.5
-    pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin)
+    pbest_drawn(bits(rng), F, CV, X, pbest_F, pbest_CV, pbest_X)

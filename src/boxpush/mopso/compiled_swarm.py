@@ -14,6 +14,7 @@ from numba import njit
 
 from ..sweep_kernels import _Compiled, _mn, _mx
 from .compiled import _group, _merge
+from .draws import bits, integers, uniform
 
 
 @njit
@@ -96,6 +97,43 @@ def _move(cell, u1, u2, x, X, V, pbest_X, rep_X, w, r1, r2, vmax, limit, xl, xu,
 
 
 @njit
+def _fly(address, cell, x, X, V, pbest_X, rep_X, w, vmax, limit, xl, xu, factor, p, mutate):
+    """_move with its draws from the bit generator at ``address`` (boxpush.mopso.draws), in
+    the order of the numpy kernels' calls: the leaders' u1, u2 (n,), the velocity's r1, r2
+    (n, d), then, when ``mutate``, Coello's flip (random(n) < p), dim (integers(0, d, n))
+    and u (n,) -> (X, V) (n, d)."""
+    n, d = X.shape
+    u1 = uniform(address, n)
+    u2 = uniform(address, n)
+    r1 = uniform(address, n * d).reshape((n, d))
+    r2 = uniform(address, n * d).reshape((n, d))
+    lead = _leaders(cell, u1, u2, x)
+    Xn, Vn = _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor)
+    if mutate:
+        flip = uniform(address, n) < p
+        dim = integers(address, d, n)
+        u = uniform(address, n)
+        Xn = _coello_mutate(Xn, xl, xu, p, flip, dim, u)
+    return Xn, Vn
+
+
+@njit
+def _leaders_drawn(address, cell, n, x):
+    """_leaders for u1, u2 = random(n), random(n) from the bit generator at address."""
+    u1 = uniform(address, n)
+    return _leaders(cell, u1, uniform(address, n), x)
+
+
+@njit
+def _coello_mutation_drawn(address, X, xl, xu, p):
+    """_coello_mutate for flip = random(n) < p, dim = integers(0, d, n), u = random(n)."""
+    n, d = X.shape
+    flip = uniform(address, n) < p
+    dim = integers(address, d, n)
+    return _coello_mutate(X, xl, xu, p, flip, dim, uniform(address, n))
+
+
+@njit
 def _crowding(F):
     """NSGA-II's crowding distance of the rows of F (k, m) -> (k,): per objective, the
     rows sorted by it (stable), the two ends inf, the others the gap between their
@@ -151,29 +189,42 @@ def _tournament(cd, a, b):
     return out
 
 
+@njit
+def _crowding_archive_drawn(address, F_rep, CV_rep, F_new, CV_new, k):
+    """_crowding_archive for the ties random(len(F_rep) + len(F_new)), drawn first."""
+    tie = uniform(address, len(F_rep) + len(F_new))
+    return _crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie)
+
+
+@njit
+def _tournament_drawn(address, cd, n):
+    """_tournament for (a, b) = integers(0, len(cd), size=(2, n)) (rows a, then b)."""
+    ab = integers(address, len(cd), 2 * n)
+    return _tournament(cd, ab[:n], ab[n:])
+
+
 leaders = _Compiled(_leaders.py_func)
 coello_mutate = _Compiled(_coello_mutate.py_func)
 fly_bound = _Compiled(_fly_bound.py_func)
 move = _Compiled(_move.py_func)
+fly = _Compiled(_fly.py_func)
+leaders_drawn = _Compiled(_leaders_drawn.py_func)
+coello_mutation_drawn = _Compiled(_coello_mutation_drawn.py_func)
 crowding_archive = _Compiled(_crowding_archive.py_func)
 tournament = _Compiled(_tournament.py_func)
 crowding = _Compiled(_crowding.py_func)
+crowding_archive_drawn = _Compiled(_crowding_archive_drawn.py_func)
+tournament_drawn = _Compiled(_tournament_drawn.py_func)
 
 
 def select_leaders(cell, n, rng, x=10.0):
-    """kernels.select_leaders, compiled between the draws."""
-    u1 = rng.random(n)
-    u2 = rng.random(n)
-    return leaders(cell, u1, u2, float(x))
+    """kernels.select_leaders, compiled with its draws."""
+    return leaders_drawn(bits(rng), cell, n, float(x))
 
 
 def coello_mutation(X, xl, xu, p, rng):
-    """kernels.coello_mutation, compiled after the draws."""
-    n, d = X.shape
-    flip = rng.random(n) < p
-    dim = rng.integers(0, d, size=n)
-    u = rng.random(n)
-    return coello_mutate(X, xl, xu, float(p), flip, dim, u)
+    """kernels.coello_mutation, compiled with its draws."""
+    return coello_mutation_drawn(bits(rng), X, xl, xu, float(p))
 
 
 def update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng):
@@ -181,12 +232,11 @@ def update_crowding_archive(F_rep, CV_rep, F_new, CV_new, k, rng):
 
     Draws the tie-breakers first, one per row of [rep; new] (used only when the merge
     leaves more than k); tests/test_mopso_compiled.py holds a numpy reference."""
-    n = len(F_rep) + len(F_new)
-    tie = rng.random(n)
-    return crowding_archive(F_rep, CV_rep, F_new, CV_new, k, tie)
+    return crowding_archive_drawn(bits(rng), F_rep, CV_rep, F_new, CV_new, k)
 
 
 def crowding_tournament(cd, n, rng):
     """n leaders by binary tournament on the crowding distances cd (k,) -> (n,) rows."""
-    ab = rng.integers(0, len(cd), size=(2, n))
-    return tournament(cd, ab[0], ab[1])
+    if not len(cd):  # numpy's error for an empty range
+        rng.integers(0, 0, size=(2, n))
+    return tournament_drawn(bits(rng), cd, n)
