@@ -453,7 +453,16 @@ def _pbest_drawn(address, F, CV, X, pbest_F, pbest_CV, pbest_X):
     _pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, uniform(address, len(F)) < 0.5)
 
 
+@njit
+def _nondominated_grid(F, CV, n_div):
+    """kernels.nondominated_mask's rows (the merge into an empty repository) and the grid's
+    cells over them -> (keep (j,), cell (j,))."""
+    keep = np.flatnonzero(_merge(F[:0], CV[:0], F, CV)[1])
+    return keep, _grid(F[keep], n_div)
+
+
 merge_and_plan = _Compiled(_merge_and_plan.py_func)
+nondominated_grid = _Compiled(_nondominated_grid.py_func)
 update_repository_drawn = _Compiled(_update_repository_drawn.py_func)
 tell_drawn = _Compiled(_tell_drawn.py_func)
 pbest_drawn = _Compiled(_pbest_drawn.py_func)

@@ -20,7 +20,7 @@ import numpy as np
 from pymoo.core.individual import Individual
 
 from ..errors import ArgumentError
-from . import compiled_swarm
+from . import compiled, compiled_swarm
 from . import pymoo_private as private
 from .algorithm import MOPSO
 from .budget import max_evals_from_termination, swarm_generations
@@ -102,22 +102,21 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         self.rep_H[idx] = running_mean(self.rep_H[idx], count, H)
         self.rep_samples[idx] = count + 1
         self.rep_CV[idx] = self._violation(self.rep_G[idx], self.rep_H[idx])
-        fresh = []
-        for i in idx.tolist():  # fresh Individuals: an evaluated one never changes
-            old = self._member(i)
-            ind = Individual(X=self.rep_X[i].copy(), F=self.rep_F[i].copy(),
-                             G=self.rep_G[i].copy(), H=self.rep_H[i].copy())
-            ind.CV = np.array([self.rep_CV[i]])
-            ind.evaluated = set(old.evaluated) | {"CV"}
-            ind.data = {**old.data, "samples": int(self.rep_samples[i])}
-            fresh.append(ind)
-        self._replace_members(idx, fresh)
-        keep = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV))
+        # fresh Individuals (an evaluated one never changes), built when opt is read
+        self._replace_members(idx, Means(self.rep_X[idx], self.rep_F[idx], self.rep_G[idx],
+                                         self.rep_H[idx], self.rep_CV[idx],
+                                         self.rep_samples[idx], self._member_sources(idx)))
+        if self.density == "grid" and compiled.cells_fit(self.rep_F.shape[1], self.n_div):
+            keep, cell = compiled.nondominated_grid(self.rep_F, self.rep_CV, self.n_div)
+        else:
+            keep, cell = np.flatnonzero(nondominated_mask(self.rep_F, self.rep_CV)), None
         self._subset_repository(keep)
         for name in ("rep_X", "rep_F", "rep_CV", "rep_G", "rep_H", "rep_samples"):
             setattr(self, name, getattr(self, name)[keep])
         if self.density == "crowding":
             self.rep_crowding = compiled_swarm.crowding(self.rep_F)
+        elif cell is not None:
+            self.rep_cell = cell
         else:
             _, self.rep_cell, _, _ = grid_cells(self.rep_F, self.n_div)
 
@@ -126,3 +125,36 @@ class DynamicMOPSO(MOPSO, reevaluating=True):
         if not self._constrained:
             return np.zeros(len(G))
         return private.pymoo_violation(G, H)
+
+
+class Means:
+    """Re-evaluated repository members as a source of Individuals (boxpush.mopso.lazy): their
+    running means X (r, d), F (r, m), G (r, p), H (r, q), CV (r,) and sample counts (r,).
+
+    Member i's Individual is built when first read, as a fresh pymoo Individual with those
+    values, its ``evaluated`` (plus "CV") and ``data`` those of the Individual it replaces
+    (``olds[i]``: that one's (source, row)), and ``data["samples"]`` its count.
+    """
+
+    def __init__(self, X: np.ndarray, F: np.ndarray, G: np.ndarray, H: np.ndarray,
+                 CV: np.ndarray, samples: np.ndarray, olds: list[tuple[Any, int]]) -> None:
+        self.X, self.F, self.G, self.H, self.CV, self.samples = X, F, G, H, CV, samples
+        self._olds = olds
+        self._inds = np.empty(len(X), dtype=object)
+
+    def individuals(self, rows: np.ndarray) -> np.ndarray:
+        inds = self._inds
+        for i in np.asarray(rows).tolist():
+            if inds[i] is None:
+                source, row = self._olds[i]
+                old = source.individuals(np.array([row]))[0]
+                ind = Individual(X=self.X[i].copy(), F=self.F[i].copy(), G=self.G[i].copy(),
+                                 H=self.H[i].copy())
+                ind.CV = np.array([self.CV[i]])
+                ind.evaluated = set(old.evaluated) | {"CV"}
+                ind.data = {**old.data, "samples": int(self.samples[i])}
+                inds[i] = ind
+        return inds[rows]
+
+    def stack(self, key: str, rows: np.ndarray) -> np.ndarray:
+        return np.array([getattr(ind, key) for ind in self.individuals(rows)])

@@ -74,13 +74,14 @@ class LazyPymooState:
         self._rep_row = self._rep_row[rows]
         self._rep_pop = None
 
-    def _member(self, i: int) -> Any:
-        """The pymoo Individual of repository member i (built now if not yet)."""
-        return self._sources[int(self._rep_src[i])].individuals(self._rep_row[i:i + 1])[0]
+    def _member_sources(self, idx: np.ndarray) -> list[tuple[Any, int]]:
+        """(source, row) of each repository member idx (r,): where its Individual is built."""
+        return [(self._sources[b], r) for b, r in zip(self._rep_src[idx].tolist(),
+                                                      self._rep_row[idx].tolist(), strict=True)]
 
-    def _replace_members(self, idx: np.ndarray, individuals: list[Any]) -> None:
-        """Members idx (r,) are the given new Individuals from now on."""
-        b = self._register(Rows(individuals))
+    def _replace_members(self, idx: np.ndarray, source: Any) -> None:
+        """Members idx (r,) are rows 0..r-1 of the given source from now on."""
+        b = self._register(source)
         self._rep_src, self._rep_row = self._rep_src.copy(), self._rep_row.copy()
         self._rep_src[idx] = b
         self._rep_row[idx] = np.arange(len(idx))

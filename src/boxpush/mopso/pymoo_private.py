@@ -179,13 +179,67 @@ class ArrayEvaluator(Evaluator):
         ``eval`` and pymoo's ``infill`` would have left them (generation ``n_gen``).
         """
         X = np.array(X, dtype=float)  # own copy: the Individuals' X rows are views into it
-        out = problem.evaluate(X, return_values_of=self.evaluate_values_of,
-                               return_as_dictionary=True, **kwargs)
+        if plain_evaluate(problem) and X.ndim == 2 and X.shape[1] == problem.n_var:
+            out = evaluate_plain(problem, X, self.evaluate_values_of, **kwargs)
+        else:
+            out = problem.evaluate(X, return_values_of=self.evaluate_values_of,
+                                   return_as_dictionary=True, **kwargs)
         batch = EvaluatedBatch(X, out, n_gen, constrained)
         self.n_eval += len(X)
         if self.callback:
             self.callback(batch.population())
         return batch
+
+
+_STOCK = ("evaluate", "do", "_evaluate_vectorized", "_format_dict")
+
+
+def plain_evaluate(problem: Problem) -> bool:
+    """Whether ``problem.evaluate`` on a 2-d X is pymoo's bookkeeping around one
+    ``problem._evaluate`` call and nothing else: pymoo's own evaluate, do,
+    _evaluate_vectorized and _format_dict, vectorised, no callback, no NaN replacement."""
+    cls = type(problem)
+    return (all(getattr(cls, name, None) is getattr(Problem, name) for name in _STOCK)
+            and not problem.elementwise and problem.callback is None
+            and problem.replace_nan_values_by is None)
+
+
+def evaluate_plain(problem: Problem, X: np.ndarray, values: list, **kwargs) -> dict:
+    """``problem.evaluate(X, return_values_of=values, return_as_dictionary=True, **kwargs)``
+    for a ``plain_evaluate`` problem and X (n, n_var), without its bookkeeping: the same
+    ``_evaluate`` call (kwargs only if the problem requires them), pymoo's reshapes and
+    defaults (_format_dict: F (n, n_obj), G (n, n_ieq), H (n, n_eq); a value not set is
+    inf) and each value as a fresh float64 array (evaluate's ``np.array(v).astype``)."""
+    n = len(X)
+    out = dict.fromkeys(values)
+    problem._evaluate(X, out, **(kwargs if problem.requires_kwargs else {}))
+    shape = {"F": (n, problem.n_obj), "G": (n, problem.n_ieq_constr),
+             "H": (n, problem.n_eq_constr), "dF": (n, problem.n_obj, problem.n_var),
+             "dG": (n, problem.n_ieq_constr, problem.n_var),
+             "dH": (n, problem.n_eq_constr, problem.n_var)}
+    ret = {}
+    for name, v in out.items():
+        if v is None:
+            continue
+        if name in shape:
+            if isinstance(v, list):
+                v = np.column_stack(v)
+            try:
+                v = v.reshape(shape[name])
+            except Exception as e:  # pymoo's message
+                raise Exception(f"Problem Error: {name} can not be set, expected shape "
+                                f"{shape[name]} but provided {v.shape}", e) from e
+        ret[name] = v
+    for name in values:
+        if name not in ret:
+            ret[name] = np.full(shape.get(name, n), np.inf)
+    for name, v in ret.items():
+        v = np.asarray(v)
+        try:
+            ret[name] = v.astype(np.float64)  # a copy: the caller owns it
+        except Exception:  # noqa: BLE001 - pymoo keeps what does not convert
+            ret[name] = np.array(v)
+    return ret
 
 
 class EvaluatedBatch:
@@ -352,6 +406,16 @@ def layout_problems() -> list[str]:
         ArrayEvaluator().eval(_Probe(), fast)
         Evaluator().eval(_Probe(), public)
         problems += _differences("after an evaluation", fast, public)
+        probe = _Probe()
+        if not plain_evaluate(probe):
+            problems.append("Problem.evaluate's bookkeeping (evaluate, do, elementwise, "
+                            "callback, replace_nan_values_by) is not where evaluate_plain "
+                            "expects it")
+        values = ["F", "G", "H"]
+        mine = evaluate_plain(probe, X, values)
+        theirs = probe.evaluate(X, return_values_of=values, return_as_dictionary=True)
+        if list(mine) != list(theirs) or not all(_same(mine[k], theirs[k]) for k in theirs):
+            problems.append(f"evaluate_plain gives {mine!r}, Problem.evaluate {theirs!r}")
     except Exception as exc:  # any failure is a moved layout: name it, do not hide it
         problems.append(f"comparing the fast path with pymoo's public interface failed on "
                         f"pymoo {PYMOO_VERSION}: {exc!r}")
