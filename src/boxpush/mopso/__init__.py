@@ -7,8 +7,10 @@
 - ``dynamic``: DynamicMOPSO, the re-evaluating variant that ``MOPSO(reevaluate > 0)`` builds;
 - ``kernels``: the pure, seeded array kernels (dominance, grid, leaders, truncation, moves,
   mutations, running means);
-- ``compiled``, ``compiled_swarm``: the same arithmetic compiled with numba between the same
+- ``compiled``, ``compiled_swarm``: the same arithmetic compiled with numba with the same
   random draws (repository update, pbest; leaders, flight, mutation, crowding archive);
+- ``draws``: numpy's Generator draws made inside the compiled calls, on the generator's own
+  bit stream;
 - ``lazy``: the Populations pymoo reads (``opt``, ``pop``, ``off``, the result) built from
   the arrays when read;
 - ``budget``: pymoo terminations read as generation and evaluation limits;

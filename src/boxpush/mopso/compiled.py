@@ -1,8 +1,10 @@
 """MOPSO's repository update, leader roulette and pbest rule compiled with numba.
 
 The same results as the numpy kernels of boxpush.mopso.kernels, bit for bit, for the same
-random draws: every draw stays in Python (the caller's ``rng``, the same calls with the same
-shapes in the same order) and only the arithmetic between them is compiled. The decisions
+random draws: the kernels take their draws as arrays, and the entry points that take the
+caller's ``rng`` (``tell``, ``update_repository``, ``update_pbest``) make numpy's draws, the
+same calls with the same shapes in the same order, inside the compiled call
+(boxpush.mopso.draws). The decisions
 are comparisons of the same floats; the only floating-point arithmetic (the grid's
 ``floor((F - lower) * (n_div / width))``, the roulette's ``x / count`` and its running sum,
 ``u * total``, ``u * count``) is done in the same order on the same operands. numpy's
@@ -399,7 +401,7 @@ def _pbest_step(F, CV, X, pbest_F, pbest_CV, pbest_X, coin):
 def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, picked, u,
                  n_div, rep_X, X, rep_F, F, rep_CV, CV, rep_src, rep_row, b, pbest_X,
                  pbest_F, pbest_CV, coin):
-    """After merge_and_plan and the draws: the truncation (when over), the kept rows
+    """After _merge_and_plan and the draws: the truncation (when over), the kept rows
     (_gather) and the pbest rule for the coin flips (in place) -> (X, F, CV, src, row, cell,
     keep) of the new repository."""
     if over:
@@ -413,8 +415,7 @@ def _finish_tell(keep, Fk, cell, over, inverse, target, order, start, at_level, 
 
 @njit
 def _draw_truncation(address, over, n_keep, none, at_level, extra):
-    """The truncation's draws, numpy's calls of kernels.truncate_crowded in its order:
-    (permutation(len(at_level))[:extra], random(n_keep)) when ``over``, else (none, [])."""
+    """truncate_crowded's draws when ``over`` (its permutation[:extra], u), else (none, [])."""
     if over:
         return permutation(address, len(at_level))[:extra], uniform(address, n_keep)
     return none, np.zeros(0)
@@ -422,8 +423,7 @@ def _draw_truncation(address, over, n_keep, none, at_level, extra):
 
 @njit
 def _update_repository_drawn(address, F_rep, CV_rep, F_new, CV_new, k, n_div):
-    """update_repository in one compiled call, drawing from the bit generator at
-    ``address`` (boxpush.mopso.draws) -> (keep, cell)."""
+    """update_repository with its draws (bit generator at ``address``) -> (keep, cell)."""
     keep, F, cell, over, plan = _merge_and_plan(F_rep, CV_rep, F_new, CV_new, k, n_div)
     if not over:
         return keep, cell
@@ -436,8 +436,8 @@ def _update_repository_drawn(address, F_rep, CV_rep, F_new, CV_new, k, n_div):
 @njit
 def _tell_drawn(address, rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X,
                 pbest_F, pbest_CV, k, n_div):
-    """tell in one compiled call: merge_and_plan, the truncation's draws and the pbest
-    coins (random(n) < 0.5) from the bit generator at ``address``, then finish_tell."""
+    """tell in one compiled call: _merge_and_plan, the truncation's draws and the pbest
+    coins (random(n) < 0.5) from the bit generator at ``address``, then _finish_tell."""
     keep, Fk, cell, over, plan = _merge_and_plan(rep_F, rep_CV, F, CV, k, n_div)
     inverse, target, order, start, at_level, extra = plan
     picked, u = _draw_truncation(address, over, len(keep), inverse, at_level, extra)
@@ -461,17 +461,12 @@ def _nondominated_grid(F, CV, n_div):
     return keep, _grid(F[keep], n_div)
 
 
-merge_and_plan = _Compiled(_merge_and_plan.py_func)
 nondominated_grid = _Compiled(_nondominated_grid.py_func)
 update_repository_drawn = _Compiled(_update_repository_drawn.py_func)
 tell_drawn = _Compiled(_tell_drawn.py_func)
 pbest_drawn = _Compiled(_pbest_drawn.py_func)
-truncate_and_grid = _Compiled(_truncate_and_grid.py_func)
 pbest_replace = _Compiled(_pbest_replace.py_func)
-pbest_update = _Compiled(_pbest_update.py_func)
 gather = _Compiled(_gather.py_func)
-pbest_step = _Compiled(_pbest_step.py_func)
-finish_tell = _Compiled(_finish_tell.py_func)
 total_violation = _Compiled(_total_violation.py_func)
 
 
@@ -488,9 +483,8 @@ def update_repository(F_rep, CV_rep, F_new, CV_new, k, n_div, rng):
 
 def tell(rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV, pbest_X, pbest_F, pbest_CV,
          k, n_div, rng):
-    """update_repository, then update_pbest, in one compiled call with the same draws
-    (the truncation's, then the pbest coins) -> the new repository's (X, F, CV, src, row,
-    cell) and ``keep``, the rows of [rep; new] kept; pbest_* updated in place."""
+    """update_repository, then update_pbest, in one compiled call with their draws -> the
+    new repository's (X, F, CV, src, row, cell) and ``keep`` (rows of [rep; new] kept)."""
     return tell_drawn(bits(rng), rep_X, rep_F, rep_CV, rep_src, rep_row, b, X, F, CV,
                       pbest_X, pbest_F, pbest_CV, k, n_div)
 

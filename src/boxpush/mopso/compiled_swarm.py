@@ -2,9 +2,9 @@
 velocity with the "bound" repair, Coello's mutation, and the crowding-distance archive of
 ``density="crowding"`` (its distances, removal and binary tournament).
 
-As in boxpush.mopso.compiled: every random draw stays numpy's call on the caller's ``rng``
-(the same calls, shapes and order as the numpy kernels of boxpush.mopso.kernels), and only
-the arithmetic between the draws is compiled, in numpy's order of operations.
+As in boxpush.mopso.compiled: every random draw is numpy's on the caller's generator (the
+same calls, shapes and order as the numpy kernels of boxpush.mopso.kernels), made inside
+the compiled call (boxpush.mopso.draws), and the arithmetic is numpy's order of operations.
 """
 
 from __future__ import annotations
