@@ -1,0 +1,4 @@
+- arena=map1
+- algorithm=mopso
+- +experiment=confirmatory
+- seed=18

@@ -1,0 +1,4 @@
+- arena=map1
+- algorithm=nsga2
+- +experiment=confirmatory
+- seed=9

@@ -1,0 +1,4 @@
+- arena=map2
+- algorithm=mopso
+- +experiment=confirmatory
+- seed=19

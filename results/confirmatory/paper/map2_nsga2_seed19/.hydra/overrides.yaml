@@ -1,0 +1,4 @@
+- arena=map2
+- algorithm=nsga2
+- +experiment=confirmatory
+- seed=19
