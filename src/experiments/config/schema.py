@@ -4,6 +4,8 @@ The YAML files under ``conf/`` fill these dataclasses in; because the root confi
 a mistyped key (``model.mas_kg=1``) or a wrong type (``seed=abc``) fails at composition.
 
 - ``base_config``: the root schema (``Config``), first entry of ``conf/config.yaml``'s defaults.
+- ``generated_arena_schema``: a generated arena's (``GeneratedArenaConfig``), first entry of
+  ``conf/arena/generated.yaml``'s defaults.
 - ``mopso_schema``, ``nsga2_schema``, ``smsemoa_schema``: the per-algorithm schemas, first
   entries of ``conf/algorithm/<name>.yaml``'s defaults (``/<name>_schema@_here_``; stored
   outside any group so that they are not offered as choices). A new algorithm needs no
@@ -22,9 +24,12 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from boxpush import ModelParams
+from boxpush.arena_generator import GeneratorParams
 from boxpush.mopso import MOPSO
 from boxpush.noise import NoiseParams
 from experiments.rundir.runnames import register_resolver
+
+from .generated import register_resolver as register_generated_resolver
 
 # conf/ lives at the repository root (src/experiments/config/schema.py -> parents[3]).
 # the algorithm every other one is compared with, unless report.baseline says otherwise
@@ -122,6 +127,25 @@ class ArenaConfig:
     goal: list[float] = MISSING  # x [m], y [m]
     obstacles: list[Any] = field(default_factory=list)  # convex polygons: lists of [x, y]
     description: str = ""
+
+
+# Mirror of boxpush.arena_generator.GeneratorParams, derived from it (its __post_init__
+# checks the ranges)
+GeneratorConfig = make_dataclass(
+    "GeneratorConfig",
+    [(f.name, {"int": int, "float": float}[str(f.type)], field(default=f.default))
+     for f in fields(GeneratorParams)])
+GeneratorConfig.__doc__ = "Mirror of boxpush.arena_generator.GeneratorParams."
+
+
+@dataclass
+class GeneratedArenaConfig(ArenaConfig):
+    """A generated arena (conf/arena/generated.yaml): the generator's seed and parameters;
+    the geometry keys are resolved from them (experiments.config.generated). Only runs of a
+    generated arena have these keys, so every other run's config and hash stay."""
+
+    generator_seed: int = 0
+    generator: GeneratorConfig = field(default_factory=GeneratorConfig)
 
 
 @dataclass
@@ -251,7 +275,9 @@ def register_configs() -> None:
     cs.store(name="mopso_schema", node=MopsoConfig)
     cs.store(name="nsga2_schema", node=NSGA2Config)
     cs.store(name="smsemoa_schema", node=SMSEMOAConfig)
+    cs.store(name="generated_arena_schema", node=GeneratedArenaConfig)
     register_resolver()
+    register_generated_resolver()
 
 
 register_configs()

@@ -21,6 +21,7 @@ from boxpush.noise import NoiseParams
 from experiments.rundir.layout import STATS_METRICS
 
 from .algorithms import algorithm_factory
+from .generated import hand_made_form
 
 log = logging.getLogger(__name__)
 # numpy's SeedSequence takes any integer; the report reads seeds into 64-bit columns
@@ -206,7 +207,7 @@ def validate(config: Mapping[str, Any], choices: Mapping[str, Any] | None = None
         raise ConfigError("noise.resample_evaluations", resample,
                           f"budget.evaluations - this must be a multiple of algorithm.pop_size="
                           f"{alg['pop_size']} (the optimiser runs whole generations)")
-    arena_cfg = dict(config["arena"])
+    arena_cfg = hand_made_form(config["arena"])  # a generated arena: its generator's geometry
     name = arena_cfg.get("name")
     if choices is not None:
         for group, got in (("arena", name), ("algorithm", alg.get("name"))):

@@ -105,6 +105,22 @@ def _needs_quotes(override: str) -> bool:
         not value.isascii() or "'" in value or '"' in value)
 
 
+def _input_error(exc: BaseException) -> InputError | None:
+    """The first InputError among an error and its causes and contexts (OmegaConf wraps a
+    resolver's error in one of its own, more than once)."""
+    seen: set[int] = set()
+    todo: list[BaseException | None] = [exc]
+    while todo:
+        err = todo.pop(0)
+        if err is None or id(err) in seen:
+            continue
+        if isinstance(err, InputError):
+            return err
+        seen.add(id(err))
+        todo += [err.__cause__, err.__context__]
+    return None
+
+
 def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
     """One line for a Hydra composition or override-parsing error."""
     from hydra.errors import MissingConfigException, OverrideParseException
@@ -122,6 +138,9 @@ def hydra_line(exc: BaseException, overrides: Sequence[str]) -> str:
         if group:
             return (f"{group}={name}: unknown (available: "
                     f"{', '.join(exc.options or []) or 'none'})")
+    found = _input_error(exc)  # a resolver's own error (a generated arena's) says it best
+    if found is not None:
+        return found.line()
     for err in (exc, exc.__cause__, exc.__context__):
         if isinstance(err, OmegaConfBaseException):
             return omegaconf_line(err, overrides)

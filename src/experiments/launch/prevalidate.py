@@ -17,6 +17,7 @@ from typing import Any
 from boxpush.arena import arena_from_mapping, read_arena_file
 from boxpush.errors import InputError, Typed
 from experiments.config.arenafiles import arena_files, env_searchpath, find_arena_file
+from experiments.config.generated import is_generated
 from experiments.config.schema import CONF_DIR
 from experiments.config.validation import plain_config, validate
 from experiments.rundir.progress import duration_text
@@ -78,8 +79,10 @@ class Composer:
     their values set through OmegaConf, which checks them against the same structured schema
     (about 0.05 s). Anything else, and any value the shortcut cannot set, is composed by
     Hydra, so its error message is Hydra's. No shipped config interpolates a value outside
-    ``hydra.``, so a copy resolves as a composition would (tests/test_hardening.py compares
-    the two on the extended grid). The resume sweeper uses it too.
+    ``hydra.`` but a generated arena's geometry, which reads only its own arena node
+    (``${generated_arena:...}``), so a copy resolves as a composition would
+    (tests/test_hardening.py compares the two on the extended grid). The resume sweeper uses
+    it too.
     """
 
     def __init__(self, compose: Callable[[list[str]], Any]) -> None:
@@ -152,7 +155,8 @@ def check_arena_name(name: str, searchpath: Sequence[str]) -> None:
                          f"{found[0]} and {found[1]} (rename one; Hydra would use the first)")
     path = found[0]
     data = read_arena_file(path)
-    arena_from_mapping(data, source=str(path), name=name, check_free=False)
+    if not (isinstance(data, Mapping) and is_generated(data)):  # a generated one: its schema
+        arena_from_mapping(data, source=str(path), name=name, check_free=False)
     got = data.get("name")
     if got != name:
         raise InputError("arena.name", got, f"must equal the file's name {name!r}", str(path))
