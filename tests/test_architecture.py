@@ -9,7 +9,7 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 # experiments' subpackages, bottom to top: a module imports only from its own subpackage or
 # from one below it (and boxpush, which never imports experiments)
 LAYERS = {"rundir": 0, "config": 1, "launch": 2, "viz": 3, "report": 3, "run": 4,
-          "fronts": 4, "cli": 5, "__main__": 6}
+          "fronts": 4, "tuning": 4, "cli": 5, "__main__": 6}
 MAX_LINES = 500
 
 

@@ -1,4 +1,4 @@
-"""``python -m experiments``: dispatch to the run, fronts, report and view commands."""
+"""``python -m experiments``: dispatch to the run, fronts, report, view and tune commands."""
 
 from __future__ import annotations
 
@@ -24,6 +24,8 @@ commands:
              python -m experiments report results/sweeps/2026-01-31_12-00-00
              python -m experiments report DIR --baseline mopso   compare with mopso
   view     open a run, or one arena's runs side by side, in rerun (view --help; --web)
+  tune     tune an optimiser by the one protocol of all (Optuna; tune --help)
+             python -m experiments tune algorithm=nsga2
 
 A=B..C in a run argument means the integers B to C inclusive (Hydra's range(B,C+1)).
 """
@@ -55,8 +57,15 @@ def cmd_view(argv: Sequence[str]) -> int:
     return view_main(argv)
 
 
+def cmd_tune(argv: Sequence[str]) -> int:
+    from experiments.tuning.command import main as tune_main
+
+    return tune_main(argv)
+
+
 # each command imports its packages when it runs: `--help` and bad input answer at once
-COMMANDS = {"run": cmd_run, "report": cmd_report, "view": cmd_view, "fronts": cmd_fronts}
+COMMANDS = {"run": cmd_run, "report": cmd_report, "view": cmd_view, "fronts": cmd_fronts,
+            "tune": cmd_tune}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

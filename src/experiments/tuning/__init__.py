@@ -1,0 +1,1 @@
+"""Tuning every optimiser by one protocol: seeded Optuna TPE over planned runs."""
