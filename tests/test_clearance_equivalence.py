@@ -28,7 +28,9 @@ from boxpush.kinematics import step_poses
 from random_arenas import random_triangles
 
 P = ModelParams()
-ARENAS = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "arena").glob("*.yaml"))
+# the hand-made arenas (generated.yaml is the generator's config: tests/test_arena_generator.py)
+ARENAS = sorted(p.stem for p in (Path(__file__).parents[1] / "conf" / "arena").glob("*.yaml")
+                if p.stem != "generated")
 
 
 def reference_problem(arena, pose, model=P):

@@ -73,9 +73,10 @@ def test_unknown_subcommand(capsys):
 # Every kind of bad input of the issue, checked in-process (the same code path as the
 # command: the run is refused before the Hydra app starts). key: what the line must start with.
 BAD = [
-    (["arena=map9"], "error: arena=map9: unknown (available: large, map1, map2, passage,"),
+    (["arena=map9"], "error: arena=map9: unknown (available: generated, large, map1, map2,"),
     (["algorithm=pso"], "error: algorithm=pso: unknown (available: mopso, mopso_dynamic, "
-                        "mopso_tuned, nsga2, smsemoa)"),
+                        "mopso_optuna, mopso_tuned, nsga2, nsga2_optuna, smsemoa, "
+                        "smsemoa_optuna)"),
     (["seed=abc"], "error: seed=abc: must be an integer"),
     (["model.mass_kg=heavy"], "error: model.mass_kg=heavy: must be a number"),
     (["model.mas_kg=1"], "error: model.mas_kg=1: unknown key (allowed under model: "),
@@ -145,8 +146,8 @@ def test_hydra_flags_pass_through(tmp_path):
     assert "name: nsga2" in res.stdout and "mass_kg: 40.0" in res.stdout
     assert "seed: 3" in res.stdout
     res = _python_m("run", "--help", cwd=tmp_path)
-    assert res.returncode == 0 and "arena: large, map1, map2, passage, slalom, utrap" in \
-        res.stdout, res.stdout
+    arenas = "arena: generated, large, map1, map2, passage, slalom, utrap"
+    assert res.returncode == 0 and arenas in res.stdout, res.stdout
     assert not list(tmp_path.rglob("summary.json"))
 
 

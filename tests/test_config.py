@@ -88,11 +88,13 @@ def test_every_algorithm_file_builds_its_target_class(cfg_of):
     assert {"mopso", "mopso_tuned", "nsga2", "smsemoa"} <= set(names)
     for name in names:
         node = OmegaConf.to_container(cfg_of(f"algorithm={name}").algorithm)
-        assert node["name"] == name and node["label"] and node["pop_size"] == 100
+        assert node["name"] == name and node["label"]
+        # the tuned ones (docs/tuning.md) chose their own population
+        assert node["pop_size"] == 100 or name.endswith("_optuna")
         alg = build_algorithm(node)
         # isinstance: MOPSO with reevaluate > 0 (mopso_dynamic) builds its subclass DynamicMOPSO
         assert isinstance(alg, get_class(node["_target_"]))
-        assert alg.pop_size == 100
+        assert alg.pop_size == node["pop_size"]
 
 
 @pytest.mark.parametrize("override", ["seed=abc", "model.mass_kg=heavy", "model.mas_kg=1",

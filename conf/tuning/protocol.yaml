@@ -19,7 +19,7 @@ train:                     # the training instances: generated arenas x run seed
 test:                      # never seen by the tuner: other generated seeds and the hand-made arenas
   generator_seeds: [200, 201, 202, 203, 204]
   arenas: [map1, map2, passage, utrap, slalom]
-  run_seeds: [0]
+  run_seeds: [0, 1, 2]
 out: results/tuning        # trials, references, curves, test results
 config_dir: conf/algorithm # where the tuned <algorithm>_optuna.yaml is written; null: not written
 jobs: 2                    # processes that plan a trial's instances (results do not depend on it)

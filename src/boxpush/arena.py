@@ -312,4 +312,10 @@ def load_arena(name_or_path: str | os.PathLike[str]) -> Arena:
                              f"{', '.join(available_arenas()) or 'none'})")
     if not path.is_file():
         raise ArenaError("arena", Typed(str(path)), "no such file")
-    return arena_from_mapping(read_arena_file(path), source=str(path), name=path.stem)
+    data = read_arena_file(path)
+    if isinstance(data, Mapping) and "generator" in data:  # conf/arena/generated.yaml's form
+        raise ArenaError("arena", Typed(path.stem), "a generated arena's config (its geometry is "
+                         "resolved by the experiments' config): in Python use "
+                         "boxpush.arena_generator.generate_arena(seed, GeneratorParams(...))",
+                         str(path))
+    return arena_from_mapping(data, source=str(path), name=path.stem)

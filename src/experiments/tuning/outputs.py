@@ -89,6 +89,9 @@ def write_curve(out: Path, algorithms: list[str], labels: dict[str, str]) -> Pat
         values = [r["value"] for r in rows]
         line, = ax.step(x, best_so_far(values), where="post", label=labels[algorithm])
         ax.plot(x, values, ".", color=line.get_color(), alpha=0.4)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.axhline(1.0, color="grey", lw=0.8, ls=":")
     ax.set_xlabel("trial")
     ax.set_ylabel("objective (1 = the reference run)")
