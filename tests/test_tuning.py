@@ -27,7 +27,6 @@ def _tiny(out: Path, trials: int) -> dict:
                           f"out={out}", "config_dir=null"])
 
 
-@pytest.mark.slow  # five tiny studies: about 1-2 min on 2 shared cores
 def test_same_trials_twice_and_a_restart_continues_exactly(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     rows_a = tune(_tiny(a, 2), "mopso", a)
