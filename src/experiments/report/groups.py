@@ -54,6 +54,9 @@ def group_keys(runs: list[Run]) -> list[str]:
                 for k in {k for f in fl for k in f}:
                     if len({value_text(f.get(k, NOT_SET)) for f in fl}) > 1:
                         leaves.add(k)
+            if any(k.startswith("arena.generator") for k in leaves):
+                # a generated arena's geometry follows from its generator keys
+                leaves -= {f"arena.{k}" for k in ("bounds", "start", "goal", "obstacles")}
             keys |= leaves - {"arena.name"}
             continue
         for k in leaves:
