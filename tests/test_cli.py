@@ -109,6 +109,14 @@ BAD = [
     (["report.equivalence_margin=0"], "error: report.equivalence_margin=0.0: must be a number "
                                       "between 0 and 1"),
     (["report.confirmatory.metrics=energy"], "error: report.confirmatory.metrics=energy: "),
+    # budget.equal_cpu (conf/equal_cpu.csv): an unknown level, an algorithm the table lacks,
+    # a level without the overlay that sets its budget
+    (["+experiment=equal_cpu", "budget.equal_cpu=bogus"], "error: budget.equal_cpu='bogus': "
+                                                          "must be one of "),
+    (["+experiment=equal_cpu", "algorithm=mopso_dynamic"], "error: algorithm.name='mopso_dynamic"
+                                                           "': has no equal-CPU budget at "),
+    (["budget.equal_cpu=nsga2@10000", "algorithm=mopso"], "error: budget.evaluations=10000: "
+                                                          "must be "),
 ]
 
 

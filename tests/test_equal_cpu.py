@@ -1,14 +1,11 @@
 """The equal-CPU budgets: the calibration table's interpolation, budget.equal_cpu's composition
-and checks, and the report's groups of an equal-CPU sweep."""
+(its bad values: test_cli.py), and the report's groups of an equal-CPU sweep."""
 
 from __future__ import annotations
 
 import csv
 import json
 
-import pytest
-
-from experiments import cli
 from experiments.config.equal_cpu import TABLE, budget_at, levels, table_rows
 from experiments.report import read_sweep
 from experiments.rundir.checksums import config_hash
@@ -65,24 +62,6 @@ def test_composed_budget_is_the_tables(compose_cfg):
                               f"algorithm={alg}")
             assert cfg.budget.evaluations == want
             assert cfg.budget.equal_cpu == level
-
-
-@pytest.mark.parametrize("args, line", [
-    (["+experiment=equal_cpu", "budget.equal_cpu=bogus"], "error: budget.equal_cpu='bogus': "
-                                                          "must be one of "),
-    (["+experiment=equal_cpu", "algorithm=mopso_dynamic"], "error: algorithm.name='mopso_dynamic"
-                                                           "': has no equal-CPU budget at "),
-    (["budget.equal_cpu=nsga2@10000", "algorithm=mopso"], "error: budget.evaluations=10000: "
-                                                          "must be "),
-])
-def test_bad_equal_cpu_is_one_line_exit_2(args, line, tmp_path, capsys):
-    out = tmp_path / "out"
-    code = cli.main(["run", *args, f"hydra.run.dir={out}", f"hydra.sweep.dir={out}"])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert err.startswith(line), err
-    assert err.count("\n") == 1 and "Traceback" not in err
-    assert not out.exists()
 
 
 def test_equal_cpu_sweep_groups_across_budgets(tmp_path):
