@@ -6,8 +6,10 @@ from __future__ import annotations
 import csv
 import json
 
-from experiments.config.equal_cpu import TABLE, budget_at, levels, table_rows
-from experiments.report import read_sweep
+import pandas as pd
+
+from experiments.config.equal_cpu import TABLE, budget_at, levels, reference_budget, table_rows
+from experiments.report import read_sweep, write_report
 from experiments.rundir.checksums import config_hash
 from experiments.rundir.layout import SUMMARY
 from experiments.rundir.runfiles import summary_json
@@ -81,3 +83,32 @@ def test_equal_cpu_sweep_groups_across_budgets(tmp_path):
     assert sweep.group_keys == ["arena", "budget.equal_cpu"]
     groups = {sweep.group_of(r) for r in sweep.runs}
     assert groups == {("map1", "nsga2@1000"), ("map1", "nsga2@2000")}
+
+
+def test_reference_budget():
+    assert reference_budget("nsga2@10000") == 10000
+    assert reference_budget("my@alg@500") == 500
+    assert reference_budget("nsga2") is None and reference_budget("nsga2@x") is None
+
+
+def test_declared_budget_reads_an_equal_cpu_group_at_its_level(tmp_path):
+    """A family declared at budget.evaluations 10000 takes the equal-CPU group nsga2@10000
+    (whose optimisers run other evaluations) and not the group nsga2@1000."""
+    confirmatory = {"algorithms": ["mopso"], "metrics": ["total_energy_J"],
+                    "where": {"arena": ["map1"], "budget": {"evaluations": [10000]}}}
+    for level, budgets in (("nsga2@1000", {"nsga2": 1000, "mopso": 20000}),
+                           ("nsga2@10000", {"nsga2": 10000, "mopso": 200000})):
+        for alg, b in budgets.items():
+            for seed in range(4):
+                d = make_run(tmp_path, f"map1_{alg}_seed{seed}_{level}", algorithm=alg,
+                             seed=seed, budget=b, energy=100.0 + seed + (alg == "mopso"))
+                s = json.loads((d / SUMMARY).read_text())
+                s["config"]["budget"]["equal_cpu"] = level
+                s["config"]["report"] = {"baseline": "nsga2", "confirmatory": confirmatory}
+                s["config_hash"] = config_hash(s["config"])
+                (d / SUMMARY).write_text(summary_json(s))
+    write_report(tmp_path)
+    stats = pd.read_csv(tmp_path / "stats.csv")
+    rows = stats[stats["metric"] == "total_energy_J"].set_index("budget.equal_cpu")
+    assert rows.loc["nsga2@10000", "family"] == "confirmatory"
+    assert rows.loc["nsga2@1000", "family"] == "exploratory: total_energy_J"

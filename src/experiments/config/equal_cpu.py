@@ -61,6 +61,13 @@ def equal_cpu_budget(level: str, algorithm: str, path: Path = TABLE) -> int:
     return table[level][algorithm]
 
 
+def reference_budget(level: str) -> int | None:
+    """The reference optimiser's evaluations of a level (``nsga2@10000`` -> 10000): what an
+    equal-CPU group's budget is compared at; None for a text without one."""
+    _, at, tail = str(level).rpartition("@")
+    return int(tail) if at and tail.isdigit() else None
+
+
 def budget_at(evaluations: Sequence[int], cpu_s: Sequence[float], target_s: float,
               multiple: int = 100) -> int | None:
     """Evaluations at which CPU per step is ``target_s``, given the measured (evaluations,

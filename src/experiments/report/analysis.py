@@ -86,6 +86,8 @@ def compute(sweep: Sweep, frame: pd.DataFrame, baseline: str, note: str) -> Stat
     spec, margin = families.declared(sweep, STATS_METRICS)
     frame, all_runs = with_all_runs(frame)
     where_keys = [k for k, _ in spec.where if k not in keys] if spec is not None else []
+    if families.EVALUATIONS in where_keys and families.LEVEL not in keys:
+        where_keys.append(families.LEVEL)  # an equal-CPU group's budget is its level's
     family_of = families.family_function(spec, keys, families.common_values(sweep, where_keys))
     stats = compare(frame, metrics=[*RUN_METRICS, *all_runs], group_keys=keys,
                     baseline=baseline, higher_is_better={SUCCESS: True}, all_runs=all_runs,

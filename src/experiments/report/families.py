@@ -121,6 +121,8 @@ def family_function(spec: Confirmatory | None, group_keys: Sequence[str],
                 row["metric"] in spec.metrics:
             for key, allowed in spec.where:
                 have = value_text(row[key]) if key in keys else common.get(key)
+                if have is None and key == EVALUATIONS:
+                    have = _level_budget(row, keys, common)
                 if have not in allowed:
                     break
             else:
@@ -128,6 +130,21 @@ def family_function(spec: Confirmatory | None, group_keys: Sequence[str],
         return f"{EXPLORATORY}: {row['metric']}"
 
     return family_of
+
+
+EVALUATIONS = "budget.evaluations"
+LEVEL = "budget.equal_cpu"
+
+
+def _level_budget(row: Mapping[str, Any], keys: set[str],
+                  common: Mapping[str, str]) -> str | None:
+    """An equal-CPU group's budget as a ``where`` condition reads it: its level's reference
+    evaluations (``nsga2@10000`` -> 10000), since each optimiser's own evaluations differ."""
+    from experiments.config.equal_cpu import reference_budget
+
+    level = row[LEVEL] if LEVEL in keys else common.get(LEVEL)
+    budget = reference_budget(level) if isinstance(level, str) else None
+    return None if budget is None else value_text(budget)
 
 
 def _declared_value(sweep: Sweep, key: str, default: Any) -> tuple[Any, str]:
