@@ -97,27 +97,6 @@ def _move(cell, u1, u2, x, X, V, pbest_X, rep_X, w, r1, r2, vmax, limit, xl, xu,
 
 
 @njit
-def _fly(address, cell, x, X, V, pbest_X, rep_X, w, vmax, limit, xl, xu, factor, p, mutate):
-    """_move with its draws from the bit generator at ``address`` (boxpush.mopso.draws), in
-    the order of the numpy kernels' calls: the leaders' u1, u2 (n,), the velocity's r1, r2
-    (n, d), then, when ``mutate``, Coello's flip (random(n) < p), dim (integers(0, d, n))
-    and u (n,) -> (X, V) (n, d)."""
-    n, d = X.shape
-    u1 = uniform(address, n)
-    u2 = uniform(address, n)
-    r1 = uniform(address, n * d).reshape((n, d))
-    r2 = uniform(address, n * d).reshape((n, d))
-    lead = _leaders(cell, u1, u2, x)
-    Xn, Vn = _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor)
-    if mutate:
-        flip = uniform(address, n) < p
-        dim = integers(address, d, n)
-        u = uniform(address, n)
-        Xn = _coello_mutate(Xn, xl, xu, p, flip, dim, u)
-    return Xn, Vn
-
-
-@njit
 def _leaders_drawn(address, cell, n, x):
     """_leaders for u1, u2 = random(n), random(n) from the bit generator at address."""
     u1 = uniform(address, n)
@@ -131,6 +110,22 @@ def _coello_mutation_drawn(address, X, xl, xu, p):
     flip = uniform(address, n) < p
     dim = integers(address, d, n)
     return _coello_mutate(X, xl, xu, p, flip, dim, uniform(address, n))
+
+
+@njit
+def _fly(address, cell, x, X, V, pbest_X, rep_X, w, vmax, limit, xl, xu, factor, p, mutate):
+    """_move with its draws from the bit generator at ``address`` (boxpush.mopso.draws), in
+    the order of the numpy kernels' calls: the leaders' u1, u2 (n,) (_leaders_drawn), the
+    velocity's r1, r2 (n, d), then, when ``mutate``, Coello's flip, dim and u
+    (_coello_mutation_drawn) -> (X, V) (n, d)."""
+    n, d = X.shape
+    lead = _leaders_drawn(address, cell, n, x)
+    r1 = uniform(address, n * d).reshape((n, d))
+    r2 = uniform(address, n * d).reshape((n, d))
+    Xn, Vn = _fly_bound(X, V, pbest_X, rep_X, lead, w, r1, r2, vmax, limit, xl, xu, factor)
+    if mutate:
+        Xn = _coello_mutation_drawn(address, Xn, xl, xu, p)
+    return Xn, Vn
 
 
 @njit
