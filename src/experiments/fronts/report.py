@@ -263,10 +263,7 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
     table = (per_run.groupby([*GROUP, "budget.evaluations", "algorithm"], sort=True)
              .agg(runs=("seed", "count"), hv_norm_median=("hv_norm", "median"),
                   hv_norm_min=("hv_norm", "min"), igd_plus_median=("igd_plus", "median"),
-                  regret_median=("regret", "median"),
-                  decision_loss_median=("decision_loss", "median"),
-                  front_loss_median=("front_loss", "median"),
-                  regret_fixed_median=("regret_fixed", "median"),
+                  **{f"{c}_median": (c, "median") for c in REGRET_METRICS},
                   empty_states=("empty_states", "sum"),
                   cpu_s_per_state=("cpu_s", lambda s: float(np.median(s)))))
     n_states = per_run.groupby(GROUP)["states"].max()

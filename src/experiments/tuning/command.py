@@ -31,9 +31,17 @@ def _label(algorithm: str) -> str:
     return algorithm_label(algorithm_config(algorithm))
 
 
-def _tune(protocol: dict) -> None:
-    from .outputs import SUFFIX, tuned_yaml, write_curve
+def _curve(out: Path) -> Path:
+    """results/tuning/curve.png of every optimiser tuned into ``out``."""
+    from .outputs import write_curve
     from .protocol import space_names
+
+    names = [a for a in space_names() if (out / a).is_dir()]
+    return write_curve(out, names, {a: _label(a) for a in names})
+
+
+def _tune(protocol: dict) -> None:
+    from .outputs import SUFFIX, tuned_yaml
     from .study import tune
 
     out, algorithm = Path(protocol["out"]), str(protocol["algorithm"])
@@ -44,8 +52,7 @@ def _tune(protocol: dict) -> None:
         path = Path(protocol["config_dir"]) / f"{algorithm}{SUFFIX}.yaml"
         path.write_text(text)
         log.info("wrote %s", path)
-    names = [a for a in space_names() if (out / a).is_dir()]
-    write_curve(out, names, {a: _label(a) for a in names})
+    _curve(out)
 
 
 def _test(protocol: dict) -> None:
@@ -84,7 +91,7 @@ def main(argv: Sequence[str]) -> int:
         print(USAGE, end="")
         return 0
     logging.basicConfig(level=logging.INFO, format="[%(asctime)s] %(message)s")
-    from .protocol import load_protocol, space_names
+    from .protocol import load_protocol
 
     try:
         protocol = load_protocol(argv)
@@ -93,11 +100,7 @@ def main(argv: Sequence[str]) -> int:
         elif protocol["action"] == "test":
             _test(protocol)
         else:
-            from .outputs import write_curve
-
-            out = Path(protocol["out"])
-            names = [a for a in space_names() if (out / a).is_dir()]
-            log.info("wrote %s", write_curve(out, names, {a: _label(a) for a in names}))
+            log.info("wrote %s", _curve(Path(protocol["out"])))
     except InputError as exc:
         print(f"error: {exc.line()}", file=sys.stderr)
         return 2

@@ -63,10 +63,10 @@ def _leaf_keys(node: Any, prefix: str = "") -> list[str]:
     return out
 
 
-def _positive(data: dict[str, Any], key: str) -> None:
+def _integer(data: dict[str, Any], key: str, least: int, rule: str) -> None:
     value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise TuningError(key, value, "must be a positive integer")
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise TuningError(key, value, rule)
 
 
 def check_protocol(data: dict[str, Any]) -> None:
@@ -75,13 +75,9 @@ def check_protocol(data: dict[str, Any]) -> None:
         raise TuningError("action", Typed(str(data["action"])),
                           f"must be one of {', '.join(ACTIONS)}")
     for key in ("trials", "budget_evaluations", "jobs"):
-        _positive(data, key)
-    if isinstance(data["startup_trials"], bool) or not isinstance(data["startup_trials"], int) \
-            or data["startup_trials"] < 0:
-        raise TuningError("startup_trials", data["startup_trials"], "must be an integer >= 0")
-    if isinstance(data["sampler_seed"], bool) or not isinstance(data["sampler_seed"], int) \
-            or data["sampler_seed"] < 0:
-        raise TuningError("sampler_seed", data["sampler_seed"], "must be an integer >= 0")
+        _integer(data, key, 1, "must be a positive integer")
+    for key in ("startup_trials", "sampler_seed"):
+        _integer(data, key, 0, "must be an integer >= 0")
     score = data["failure_score"]
     if isinstance(score, bool) or not isinstance(score, int | float) or not score > 0:
         raise TuningError("failure_score", score, "must be a number > 0")
