@@ -13,6 +13,9 @@ from boxpush.errors import InputError
 # conf/ at the repository root (src/experiments/config/equal_cpu.py -> parents[3])
 TABLE: Path = Path(__file__).resolve().parents[3] / "conf" / "equal_cpu.csv"
 COLUMNS = ("level", "algorithm", "evaluations", "target_cpu_s")
+# the config keys as the report names them (flattened): the level, and the budget it sets
+LEVEL = "budget.equal_cpu"
+EVALUATIONS = "budget.evaluations"
 
 
 class EqualCpuError(InputError):

@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from boxpush.errors import InputError, Typed
+from experiments.config.equal_cpu import EVALUATIONS, LEVEL, reference_budget
 
 from .stats import CONFIRMATORY
 from .sweep import Sweep, value_text
@@ -132,16 +133,10 @@ def family_function(spec: Confirmatory | None, group_keys: Sequence[str],
     return family_of
 
 
-EVALUATIONS = "budget.evaluations"
-LEVEL = "budget.equal_cpu"
-
-
 def _level_budget(row: Mapping[str, Any], keys: set[str],
                   common: Mapping[str, str]) -> str | None:
     """An equal-CPU group's budget as a ``where`` condition reads it: its level's reference
     evaluations (``nsga2@10000`` -> 10000), since each optimiser's own evaluations differ."""
-    from experiments.config.equal_cpu import reference_budget
-
     level = row[LEVEL] if LEVEL in keys else common.get(LEVEL)
     budget = reference_budget(level) if isinstance(level, str) else None
     return None if budget is None else value_text(budget)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
+from experiments.config.equal_cpu import EVALUATIONS, LEVEL
 from experiments.rundir.reading import (
     flatten,  # one flattening for run files and the report
     )
@@ -65,14 +66,13 @@ def group_keys(runs: list[Run]) -> list[str]:
     if all(_equal_cpu(c) for c in configs):
         # each algorithm's budget follows from budget.equal_cpu (the calibration table): the
         # optimisers of one level are compared with each other, not per evaluation count
-        keys.discard("budget.evaluations")
+        keys.discard(EVALUATIONS)
     return ["arena", *sorted(keys, key=natural)]
 
 
 def _equal_cpu(config: dict[str, Any]) -> bool:
     """The run was planned at an equal-CPU level (budget.equal_cpu set)."""
-    budget = config.get("budget")
-    return isinstance(budget, dict) and budget.get("equal_cpu") is not None
+    return _config_value(config, LEVEL) not in (NOT_SET, value_text(None))
 
 
 def _distinct_texts(values: Any) -> set[str]:
