@@ -279,3 +279,37 @@ def test_a_bad_report_declaration_fails_before_any_run(tmp_path):
     with pytest.raises(ConfigError) as err:
         check_report({"equivalence_margin": 1.5})
     assert err.value.key == "report.equivalence_margin"
+
+
+def _signed_rank_cdf_by_enumeration(n: int) -> list[float]:
+    """P(T+ <= t) for t = 0 .. n(n+1)/2, counted over all 2**n sign vectors."""
+    counts = [0] * (n * (n + 1) // 2 + 1)
+    for signs in itertools.product((0, 1), repeat=n):
+        counts[sum(r for r, s in zip(range(1, n + 1), signs, strict=True) if s)] += 1
+    total, acc, cdf = 2 ** n, 0, []
+    for c in counts:
+        acc += c
+        cdf.append(acc / total)
+    return cdf
+
+
+@pytest.mark.parametrize("n", [6, 9, 12])
+def test_paired_shift_is_tukeys_interval_of_the_walsh_averages(n):
+    from experiments.report.exact import paired_shift
+
+    d = np.random.default_rng(n).normal(0.3, 1.0, n)
+    cdf = _signed_rank_cdf_by_enumeration(n)
+    k = max(t + 1 for t in range(len(cdf)) if cdf[t] <= 0.025)  # P(T+ <= k - 1) <= 0.025
+    walsh = sorted((d[i] + d[j]) / 2 for i in range(n) for j in range(i, n))
+    sh = paired_shift(d)
+    assert sh.estimate == pytest.approx(float(np.median(walsh)))
+    assert (sh.low, sh.high) == (walsh[k - 1], walsh[len(walsh) - k])
+
+
+def test_paired_shift_textbook_critical_values_and_too_few_pairs():
+    from experiments.report.exact import _signed_rank_critical, paired_shift
+
+    # two-sided 5 % lower critical values of T (Hollander & Wolfe): n=10: 8, 15: 25, 30: 137
+    assert [_signed_rank_critical(n, 0.05) for n in (10, 15, 30)] == [9, 26, 138]
+    sh = paired_shift([1.0, 2.0, 3.0, 4.0, 5.0])  # P(T+ = 0) = 1/32 > 0.025: no interval
+    assert sh.estimate == 3.0 and (sh.low, sh.high) == (-math.inf, math.inf)

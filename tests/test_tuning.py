@@ -98,3 +98,42 @@ def test_bad_tuning_input_is_one_line_exit_2(tmp_path, args, expected):
     lines = res.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and expected in lines[0], \
         res.stderr
+
+
+def test_tuned_against_tuned_pairs_by_instance_and_summary_rewrites_test_md(tmp_path):
+    from experiments.tuning.outputs import paired_lines, read_test, write_test
+
+    rows = []
+    for i in range(8):
+        inst = f"generated20{i % 4}/seed{i // 4}" if i < 6 else f"map1/seed{i}"
+        for config, score in (("nsga2", 1.0), ("mopso", 0.98 - 0.001 * i),
+                              ("nsga2_optuna", 1.0), ("mopso_optuna", 1.0 + 0.001 * (i - 3.5))):
+            rows.append({"algorithm": config.split("_")[0], "config": config,
+                         "instance": inst, "status": "reached", "steps": 9,
+                         "total_energy_J": 30000.0, "total_time_s": 400.0, "score": score})
+    lines = paired_lines(rows)
+    cells = [ln[2:-2].split(" | ") for ln in lines if ln.startswith("| ") and "---" not in ln]
+    table = {tuple(c[:3]): c for c in cells[1:]}
+    assert len(table) == 6  # 2 pairs (default, tuned) x generated, hand-made, all
+    default = table[("mopso", "nsga2", "all")]
+    assert default[3:5] == ["8", "8"]  # 8 pairs, MOPSO lower in all 8
+    assert default[5].startswith("-2.35 %")  # the Walsh averages' median of -2.0 .. -2.7
+    assert default[-1] == "A lower"  # exact p = 2 / 2**8, Holm over 6 rows: 0.047
+    assert table[("mopso", "nsga2", "generated")][-1] == "inconclusive"  # 2/64 x 5 = 0.16
+    assert table[("mopso_optuna", "nsga2_optuna", "all")][-1] == "equivalent"
+    assert ("mopso", "smsemoa", "all") not in table  # no SMS-EMOA rows: no pair
+    write_test(tmp_path, rows)
+    before = (tmp_path / "test.md").read_text()
+    (tmp_path / "test.md").unlink()
+    res = subprocess.run([sys.executable, "-m", "experiments", "tune", "action=summary",
+                          f"out={tmp_path}", "config_dir=null"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "test.md").read_text() == before
+    assert read_test(tmp_path)[0]["score"] == 1.0
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    res = subprocess.run([sys.executable, "-m", "experiments", "tune", "action=summary",
+                          f"out={empty}", "config_dir=null"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "test.csv" in res.stderr

@@ -3,7 +3,7 @@
 # instances, reference and score; only its search space (conf/tuning/space/NAME.yaml)
 # differs. Any key can be set on the command line as key=value (e.g. trials=4).
 algorithm: null            # the optimiser tuned: a conf/algorithm name with a space file
-action: tune               # tune | test (default vs tuned on the test instances) | curve
+action: tune               # tune | test (default vs tuned on the test instances) | summary (test.md from test.csv) | curve
 trials: 20                 # trials per optimiser, evaluated one after another
 sampler_seed: 20           # Optuna TPESampler(seed=...)
 startup_trials: 8          # TPE's random trials before it models the history

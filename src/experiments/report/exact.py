@@ -208,6 +208,33 @@ def wilcoxon(d: Sequence[float]) -> SignedRank:
     return SignedRank(t_plus, min(1.0, 2.0 * min(ge, le)), n, test)
 
 
+def _signed_rank_critical(n: int, alpha: float) -> int | None:
+    """The largest k with P(T+ <= k - 1) <= alpha / 2 under the exact no-tie signed-rank null."""
+    counts = _subset_sum_counts(tuple(range(2, 2 * n + 1, 2)), None)  # doubled ranks 1..n
+    cdf = np.cumsum(counts[::2] / counts.sum())  # P(T+ <= t) for t = 0, 1, ...
+    k = int(np.searchsorted(cdf, alpha / 2.0, side="right"))
+    return k if k >= 1 else None
+
+
+def paired_shift(d: Sequence[float], alpha: float = 0.05) -> Shift:
+    """Hodges-Lehmann estimate of paired differences ``d`` (the median of the Walsh averages
+    (d_i + d_j) / 2, i <= j) and Tukey's interval [W(k), W(N + 1 - k)], N = n (n + 1) / 2,
+    with k the exact no-tie signed-rank critical value: it covers the centre of a symmetric
+    distribution with probability >= 1 - alpha. (-inf, inf) where no k exists."""
+    da = np.asarray(d, dtype=float)
+    da = da[np.isfinite(da)]
+    n = len(da)
+    if not n:
+        return Shift(math.nan, math.nan, math.nan)
+    i, j = np.triu_indices(n)
+    w = np.sort((da[i] + da[j]) / 2.0)
+    est = float(np.median(w))
+    k = _signed_rank_critical(n, alpha)
+    if k is None:
+        return Shift(est, -math.inf, math.inf)
+    return Shift(est, float(w[k - 1]), float(w[len(w) - k]))
+
+
 def smallest_p(n: int, m: int) -> float:
     """The smallest two-sided exact p of n against m values (complete separation)."""
     if not n or not m:

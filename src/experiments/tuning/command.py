@@ -16,6 +16,7 @@ usage: python -m experiments tune [key=value ...]   (the keys of conf/tuning/pro
   python -m experiments tune algorithm=nsga2          tune NSGA-II (or finish its trials)
   python -m experiments tune algorithm=mopso trials=4 out=/tmp/t config_dir=null
   python -m experiments tune action=test              default vs tuned on the test instances
+  python -m experiments tune action=summary           test.md again from test.csv (no runs)
   python -m experiments tune action=curve             results/tuning/curve.png
 
 The protocol (sampler, trials, budget, training and test instances, score) is the same for
@@ -99,6 +100,11 @@ def main(argv: Sequence[str]) -> int:
             _tune(protocol)
         elif protocol["action"] == "test":
             _test(protocol)
+        elif protocol["action"] == "summary":
+            from .outputs import read_test, write_test
+
+            out = Path(protocol["out"])
+            log.info("wrote %s", write_test(out, read_test(out))[1])
         else:
             log.info("wrote %s", _curve(Path(protocol["out"])))
     except InputError as exc:

@@ -7,7 +7,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .protocol import load_space
+from boxpush.errors import Typed
+
+from .protocol import TuningError, load_space
 from .study import TRIALS, _read_trials, best_trial
 
 SUFFIX = "_optuna"  # conf/algorithm/<algorithm>_optuna.yaml
@@ -132,5 +134,79 @@ def write_test(out: Path, rows: list[dict[str, Any]]) -> tuple[Path, Path]:
                      f"{sum(r['total_energy_J'] for r in rs) / len(rs):.1f} | "
                      f"{sum(r['total_time_s'] for r in rs) / len(rs):.1f} |")
     md_path = out / "test.md"
-    md_path.write_text("\n".join(lines) + "\n")
+    md_path.write_text("\n".join(lines + paired_lines(rows)) + "\n")
     return csv_path, md_path
+
+
+def read_test(out: Path) -> list[dict[str, Any]]:
+    """The rows of ``out``/test.csv, as write_test wrote them (numbers as floats)."""
+    path = out / "test.csv"
+    if not path.is_file():
+        raise TuningError("out", Typed(str(out)), "must hold a test.csv (run action=test)")
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    for r in rows:
+        for c in ("steps", "total_energy_J", "total_time_s", "score"):
+            r[c] = float(r[c])
+    return rows
+
+
+# the tuned-against-tuned table: each optimiser against the reference, and MOPSO against
+# SMS-EMOA, once with the default configs and once with the tuned ones
+PAIRS = (("mopso", "nsga2"), ("smsemoa", "nsga2"), ("mopso", "smsemoa"))
+MARGIN_PCT = 1.0  # the equivalence margin of the reports (report.equivalence_margin: 1 %)
+
+
+def _verdict(sh, p_holm: float) -> str:
+    if p_holm < 0.05:
+        return "A lower" if sh.estimate < 0 else "A higher"
+    if -MARGIN_PCT < sh.low and sh.high < MARGIN_PCT:
+        return "equivalent"
+    return "inconclusive"
+
+
+def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Markdown: optimiser A against B on the same test instances (the same arena and run
+    seed), default against default and tuned against tuned, over the generated arenas, the
+    hand-made ones and all: the score difference A - B (in % of the reference's score, which
+    is 1), its Hodges-Lehmann estimate with the exact 95 % interval, the instances where A
+    scores lower, and the exact Wilcoxon signed-rank p, Holm over the table's rows."""
+    from experiments.report.exact import paired_shift, wilcoxon
+    from experiments.report.stats import holm
+
+    score = {(r["config"], r["instance"]): r["score"] for r in rows}
+    instances = sorted({r["instance"] for r in rows})
+    kinds = {"generated": [i for i in instances if i.startswith("generated")],
+             "hand-made": [i for i in instances if not i.startswith("generated")]}
+    kinds["all"] = instances
+    table = []
+    for tuned in (False, True):
+        for a, b in PAIRS:
+            ca, cb = (f"{a}{SUFFIX}", f"{b}{SUFFIX}") if tuned else (a, b)
+            for kind, insts in kinds.items():
+                pairs = [(score[(ca, i)], score[(cb, i)]) for i in insts
+                         if (ca, i) in score and (cb, i) in score]
+                d = [100.0 * (x - y) for x, y in pairs if math.isfinite(x - y)]
+                if not d:
+                    continue
+                table.append((ca, cb, kind, d, paired_shift(d), wilcoxon(d)))
+    if not table:
+        return []
+    adjusted = holm([t[5].p for t in table])
+    lines = ["", "## Tuned against tuned, default against default",
+             "",
+             "Paired by test instance (the same arena and run seed). Difference = score A - "
+             "score B in % of the reference's score (lower is better for A); shift = "
+             "Hodges-Lehmann estimate of the paired differences with its exact 95 % "
+             "interval; p = exact Wilcoxon signed-rank test (two-sided), p_holm = Holm over "
+             "the table's rows (one exploratory family). Equivalent = not different and the "
+             f"95 % interval inside +-{MARGIN_PCT:g} % (two one-sided tests at 2.5 % each, "
+             "not adjusted).",
+             "",
+             "| A | B | arenas | pairs | A lower | shift [95 % CI] | p | p_holm | verdict |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for (ca, cb, kind, d, sh, w), ph in zip(table, adjusted, strict=True):
+        lines.append(f"| {ca} | {cb} | {kind} | {len(d)} | {sum(x < 0 for x in d)} | "
+                     f"{sh.estimate:+.2f} % [{sh.low:+.2f}, {sh.high:+.2f}] | "
+                     f"{w.p:.3g} | {ph:.3g} | {_verdict(sh, ph)} |")
+    return lines

@@ -14,7 +14,7 @@ from boxpush.errors import InputError, Typed
 from experiments.config.schema import CONF_DIR
 
 TUNING_DIR = CONF_DIR / "tuning"
-ACTIONS = ("tune", "test", "curve")
+ACTIONS = ("tune", "test", "summary", "curve")
 PARAM_TYPES = ("float", "int", "categorical")
 
 
