@@ -1,0 +1,5 @@
+- arena=map1
+- algorithm=smsemoa
+- budget.equal_cpu=nsga2@10000
+- +experiment=equal_cpu
+- seed=7
