@@ -279,6 +279,10 @@ def test_fronts_command_writes_the_report_byte_identical_per_seed(tmp_path):
                  "fig_front_eaf_map1_euclidean_mopso_vs_nsga2.png",
                  "front_eaf_map1_euclidean_mopso_vs_nsga2.csv"):
         assert (one / name).is_file(), name
+    md = (one / "front_quality.md").read_text()
+    # the figures are images; the EAF surfaces behind them are links, not images
+    assert "![fig_front_eaf_map1_euclidean_mopso_vs_nsga2](" in md
+    assert ".csv)" in md and not re.search(r"!\[[^]]*\]\([^)]*\.csv\)", md)
     a, b = (pd.read_csv(d / "front_quality.csv", dtype=str) for d in (one, two))
     indicators = [c for c in a.columns if not c.startswith("cpu")]
     assert a.columns[-1] == "cpu_s"

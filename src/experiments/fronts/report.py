@@ -321,5 +321,9 @@ def _markdown(per_run: pd.DataFrame, states: pd.DataFrame, stats: pd.DataFrame |
     lines += [f"- {n}" for n in eaf_notes] or ["- (needs the baseline and one other algorithm)"]
     lines += ["", "## States", "", states.to_markdown(index=False, floatfmt=".4g"), "",
               "## Figures", ""]
-    lines += [f"![{f.stem}]({f.name})" for f in figures]
+    lines += [f"![{f.stem}]({f.name})" for f in figures if f.suffix == ".png"]
+    surfaces = [f for f in figures if f.suffix != ".png"]
+    if surfaces:  # the EAF surfaces behind the figures: data, not images
+        lines += ["", "The attainment surfaces behind the EAF figures: "
+                  + ", ".join(f"[{f.name}]({f.name})" for f in surfaces) + "."]
     return "\n".join(lines) + "\n"
