@@ -1,0 +1,6 @@
+- arena=map1
+- algorithm=mopso
+- budget.evaluations=10000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=13

@@ -1,0 +1,6 @@
+- arena=map1
+- algorithm=nsga2
+- budget.evaluations=5000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=19

@@ -1,0 +1,6 @@
+- arena=map1
+- algorithm=smsemoa
+- budget.evaluations=1000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=26

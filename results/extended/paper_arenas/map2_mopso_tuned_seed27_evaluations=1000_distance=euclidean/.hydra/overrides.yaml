@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=mopso_tuned
+- budget.evaluations=1000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=27

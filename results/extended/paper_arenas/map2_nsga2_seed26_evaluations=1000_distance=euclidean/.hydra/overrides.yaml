@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=nsga2
+- budget.evaluations=1000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=26

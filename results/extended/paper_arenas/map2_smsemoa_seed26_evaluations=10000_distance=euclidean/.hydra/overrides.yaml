@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=smsemoa
+- budget.evaluations=10000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=26

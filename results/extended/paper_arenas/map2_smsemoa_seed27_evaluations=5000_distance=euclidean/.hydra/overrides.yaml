@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=smsemoa
+- budget.evaluations=5000
+- planner.distance=euclidean
+- +experiment=extended
+- seed=27
