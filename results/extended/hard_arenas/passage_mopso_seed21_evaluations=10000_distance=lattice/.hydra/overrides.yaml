@@ -1,0 +1,6 @@
+- arena=passage
+- algorithm=mopso
+- budget.evaluations=10000
+- planner.distance=lattice
+- +experiment=extended
+- seed=21

@@ -1,0 +1,6 @@
+- arena=passage
+- algorithm=nsga2
+- budget.evaluations=10000
+- planner.distance=lattice
+- +experiment=extended
+- seed=12

@@ -1,0 +1,6 @@
+- arena=slalom
+- algorithm=mopso
+- budget.evaluations=1000
+- planner.distance=lattice
+- +experiment=extended
+- seed=24

@@ -1,0 +1,6 @@
+- arena=slalom
+- algorithm=nsga2
+- budget.evaluations=1000
+- planner.distance=lattice
+- +experiment=extended
+- seed=17

@@ -1,0 +1,6 @@
+- arena=slalom
+- algorithm=smsemoa
+- budget.evaluations=1000
+- planner.distance=lattice
+- +experiment=extended
+- seed=21

@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=mopso
+- budget.evaluations=10000
+- planner.distance=lattice
+- +experiment=extended
+- seed=15

@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=smsemoa
+- budget.evaluations=10000
+- planner.distance=lattice
+- +experiment=extended
+- seed=26
