@@ -154,13 +154,12 @@ def read_test(out: Path) -> list[dict[str, Any]]:
 # the tuned-against-tuned table: each optimiser against the reference, and MOPSO against
 # SMS-EMOA, once with the default configs and once with the tuned ones
 PAIRS = (("mopso", "nsga2"), ("smsemoa", "nsga2"), ("mopso", "smsemoa"))
-MARGIN_PCT = 1.0  # the equivalence margin of the reports (report.equivalence_margin: 1 %)
 
 
-def _verdict(sh, p_holm: float) -> str:
-    if p_holm < 0.05:
+def _verdict(sh, p_holm: float, margin_pct: float, alpha: float) -> str:
+    if p_holm < alpha:
         return "A lower" if sh.estimate < 0 else "A higher"
-    if -MARGIN_PCT < sh.low and sh.high < MARGIN_PCT:
+    if -margin_pct < sh.low and sh.high < margin_pct:
         return "equivalent"
     return "inconclusive"
 
@@ -172,7 +171,9 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
     is 1), its Hodges-Lehmann estimate with the exact 95 % interval, the instances where A
     scores lower, and the exact Wilcoxon signed-rank p, Holm over the table's rows."""
     from experiments.report.exact import paired_shift, wilcoxon
-    from experiments.report.stats import holm
+    from experiments.report.stats import ALPHA, MARGIN, holm
+
+    margin_pct = 100.0 * MARGIN  # the reports' default equivalence margin, in % of the score
 
     score = {(r["config"], r["instance"]): r["score"] for r in rows}
     instances = sorted({r["instance"] for r in rows})
@@ -189,7 +190,7 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
                 d = [100.0 * (x - y) for x, y in pairs if math.isfinite(x - y)]
                 if not d:
                     continue
-                table.append((ca, cb, kind, d, paired_shift(d), wilcoxon(d)))
+                table.append((ca, cb, kind, d, paired_shift(d, ALPHA), wilcoxon(d)))
     if not table:
         return []
     adjusted = holm([t[5].p for t in table])
@@ -200,7 +201,7 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
              "Hodges-Lehmann estimate of the paired differences with its exact 95 % "
              "interval; p = exact Wilcoxon signed-rank test (two-sided), p_holm = Holm over "
              "the table's rows (one exploratory family). Equivalent = not different and the "
-             f"95 % interval inside +-{MARGIN_PCT:g} % (two one-sided tests at 2.5 % each, "
+             f"95 % interval inside +-{margin_pct:g} % (two one-sided tests at 2.5 % each, "
              "not adjusted).",
              "",
              "| A | B | arenas | pairs | A lower | shift [95 % CI] | p | p_holm | verdict |",
@@ -208,5 +209,5 @@ def paired_lines(rows: list[dict[str, Any]]) -> list[str]:
     for (ca, cb, kind, d, sh, w), ph in zip(table, adjusted, strict=True):
         lines.append(f"| {ca} | {cb} | {kind} | {len(d)} | {sum(x < 0 for x in d)} | "
                      f"{sh.estimate:+.2f} % [{sh.low:+.2f}, {sh.high:+.2f}] | "
-                     f"{w.p:.3g} | {ph:.3g} | {_verdict(sh, ph)} |")
+                     f"{w.p:.3g} | {ph:.3g} | {_verdict(sh, ph, margin_pct, ALPHA)} |")
     return lines
