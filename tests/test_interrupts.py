@@ -1,5 +1,5 @@
 """Ctrl-C in joblib's pool workers: interrupts a job, ignored between jobs; in the launching
-process: held while omegaconf is at work."""
+process: held while fragile code runs (omegaconf, Hydra's config loading, llvmlite)."""
 
 from __future__ import annotations
 
@@ -13,33 +13,47 @@ from joblib import Parallel, delayed
 from experiments.launch.interrupts import (
     in_pool_worker,
     interruptible_job,
-    interrupts_outside_omegaconf,
+    interrupts_outside_fragile_code,
 )
 
 
-def _handlers() -> tuple[bool, object, object]:
+def _handlers() -> tuple[bool, object, object, bool]:
+    interrupted = False
     with interruptible_job():
         during = signal.getsignal(signal.SIGINT)
-    return in_pool_worker(), during, signal.getsignal(signal.SIGINT)
+        if in_pool_worker():
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(2)
+            except KeyboardInterrupt:
+                interrupted = True
+    return in_pool_worker(), during, signal.getsignal(signal.SIGINT), interrupted
 
 
 def test_a_pool_worker_is_interruptible_during_a_job_and_ignores_ctrl_c_after_it():
-    for worker, during, after in Parallel(n_jobs=2, backend="loky")(
+    for worker, during, after, interrupted in Parallel(n_jobs=2, backend="loky")(
             delayed(_handlers)() for _ in range(4)):
-        assert worker
-        assert during is signal.default_int_handler
+        assert worker and interrupted
+        assert callable(during)
         assert after == signal.SIG_IGN
 
 
 def test_outside_a_pool_worker_the_signals_are_left_alone():
     before = signal.getsignal(signal.SIGINT)
-    worker, during, after = _handlers()
+    worker, during, after, _ = _handlers()
     assert not worker and during is before and after is before
 
 
-def test_ctrl_c_is_held_while_omegaconf_is_at_work_then_raised():
-    # a function that omegaconf's modules would run: Ctrl-C arrives inside it
-    namespace = {"__name__": "omegaconf.fake", "os": os, "signal": signal}
+# omegaconf; the Hydra 1.3 config source whose ``finally: f.close()`` raised
+# UnboundLocalError in place of a KeyboardInterrupt that arrived before ``f`` was bound;
+# llvmlite, whose ctypes callback printed the KeyboardInterrupt and dropped it
+@pytest.mark.parametrize("module", [
+    "omegaconf.fake", "hydra._internal.core_plugins.importlib_resources_config_source",
+    "hydra._internal.defaults_list", "hydra._internal.config_loader_impl",
+    "llvmlite.binding.executionengine"])
+def test_ctrl_c_is_held_in_fragile_code_then_raised(module):
+    # a function that the fragile module would run: Ctrl-C arrives inside it
+    namespace = {"__name__": module, "os": os, "signal": signal}
     exec("def work(log):\n"  # noqa: S102
          "    os.kill(os.getpid(), signal.SIGINT)\n"
          "    for _ in range(10000):\n"
@@ -48,7 +62,7 @@ def test_ctrl_c_is_held_while_omegaconf_is_at_work_then_raised():
     log = []
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)
     with pytest.raises(KeyboardInterrupt):
-        with interrupts_outside_omegaconf():
+        with interrupts_outside_fragile_code():
             namespace["work"](log)
             log.append("back")
             time.sleep(2)  # the held interrupt is raised here, about 10 ms later
@@ -57,10 +71,28 @@ def test_ctrl_c_is_held_while_omegaconf_is_at_work_then_raised():
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGALRM)) == before
 
 
-def test_ctrl_c_outside_omegaconf_is_raised_at_once():
+def test_ctrl_c_outside_fragile_code_is_raised_at_once():
     t0 = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        with interrupts_outside_omegaconf():
+        with interrupts_outside_fragile_code():
             os.kill(os.getpid(), signal.SIGINT)
             time.sleep(2)
     assert time.perf_counter() - t0 < 1.0
+
+
+@pytest.mark.parametrize("module", ["hydra._internal.core_plugins.basic_launcher",
+                                    "hydra.core.utils", "omegaconfig_lookalike",
+                                    "numba.core.dispatcher"])
+def test_ctrl_c_in_a_job_under_hydras_launcher_is_raised_at_once(module):
+    # the launcher and run_job run the job itself: it must stay interruptible
+    namespace = {"__name__": module, "os": os, "signal": signal, "time": time}
+    exec("def job(log):\n"  # noqa: S102
+         "    os.kill(os.getpid(), signal.SIGINT)\n"
+         "    time.sleep(2)\n"
+         "    log.append('not reached')\n", namespace)
+    log = []
+    t0 = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts_outside_fragile_code():
+            namespace["job"](log)
+    assert log == [] and time.perf_counter() - t0 < 1.0

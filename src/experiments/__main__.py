@@ -1,21 +1,59 @@
 """Entry point of ``python -m experiments``."""
 
+import atexit
 import os
 import sys
 
 
 def _main() -> int:
-    from .cli import main  # imported here: a Ctrl-C while the packages load is caught below
+    from .launch.interrupts import held_in_fragile_code  # the standard library only
 
-    return main()
+    with held_in_fragile_code(ended=False):
+        from .cli import main  # imported here: a Ctrl-C while the packages load is caught below
+
+        return main()
+
+
+def _interrupted(exc: BaseException | None) -> bool:
+    """True for a KeyboardInterrupt, or an error raised while one was handled (a library's
+    cleanup or a C extension's import that failed on the interrupt)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+INTERRUPTED = 130  # the shell's code for a process ended by Ctrl-C
+
+
+def _exit_interrupted() -> None:
+    """Exit 130 after the exit handlers. Not sys.exit: a KeyboardInterrupt raised in code
+    that C ran through PyRun_* (seen in imports) marks the interpreter, which then ends
+    itself by SIGINT (exit -2) whatever code sys.exit was given."""
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    os._exit(INTERRUPTED)
 
 
 if __name__ == "__main__":
     try:
-        sys.exit(_main())
-    except KeyboardInterrupt:  # before a command took charge of Ctrl-C: one line
-        print("interrupted", file=sys.stderr)
-        sys.exit(130)
+        code = _main()
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         sys.exit(1)
+    except BaseException as exc:
+        # before a command took charge of Ctrl-C: one line
+        if isinstance(exc, SystemExit) or not _interrupted(exc):
+            raise
+        print("interrupted", file=sys.stderr)
+        _exit_interrupted()
+    if code == INTERRUPTED:
+        _exit_interrupted()
+    sys.exit(code)

@@ -1,5 +1,6 @@
-"""Ctrl-C: in pool workers it interrupts a run in progress and is ignored between runs; in
-the launching process it is held while omegaconf is at work."""
+"""Ctrl-C: in pool workers it interrupts a run in progress and is ignored between runs;
+everywhere it is held while fragile code runs (omegaconf, Hydra's config loading,
+llvmlite)."""
 
 from __future__ import annotations
 
@@ -25,20 +26,17 @@ def interruptible_job() -> Iterator[None]:
     """Around one Hydra job.
 
     A terminal's Ctrl-C reaches the whole process group, pool workers included. During a job
-    it interrupts the job as always (its files are cleaned up); between jobs a worker ignores
-    it, so that an idle worker never prints a traceback, and the launching process reports
-    the interrupt in one line. Outside a pool worker this does nothing.
+    it interrupts the job as always (its files are cleaned up; held in fragile code, as in
+    interrupts_outside_fragile_code); between jobs a worker ignores it, so that an idle
+    worker never prints a traceback, and the launching process reports the interrupt in one
+    line. Outside a pool worker this does nothing.
     """
-    if not in_pool_worker():
+    if not in_pool_worker() or threading.current_thread() is not threading.main_thread():
         yield
         return
     try:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    except ValueError:  # not the main thread: leave the signals alone
-        yield
-        return
-    try:
-        yield
+        with held_in_fragile_code(ended=False):
+            yield
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
@@ -46,53 +44,80 @@ def interruptible_job() -> Iterator[None]:
 HOLD_RETRY_S = 0.01  # [s] a held Ctrl-C is tried again this often
 
 
-def _in_omegaconf(frame: FrameType | None) -> bool:
-    """True if omegaconf's code is on the stack of the interrupted frame."""
+# Code whose own cleanup fails when an interrupt arrives inside it: an import (a C extension
+# turns the interrupt into an ImportError and leaves its module half made); omegaconf and
+# Hydra's composition (the override parser, the config loader, the defaults list, the config
+# repository and its sources); llvmlite, whose ctypes callbacks (numba's compiler and cache)
+# cannot pass an exception on, so Python prints it and drops the interrupt. Hydra's
+# launchers and run_job are not among them, so a job itself stays interruptible.
+FRAGILE_MODULES = ("importlib._bootstrap", "importlib._bootstrap_external", "llvmlite",
+                   "omegaconf", "hydra.core.override_parser", "hydra.grammar",
+                   "hydra._internal.config_loader_impl", "hydra._internal.config_repository",
+                   "hydra._internal.defaults_list",
+                   "hydra._internal.core_plugins.importlib_resources_config_source",
+                   "hydra._internal.core_plugins.file_config_source",
+                   "hydra._internal.core_plugins.structured_config_source")
+
+
+def _in_fragile_code(frame: FrameType | None) -> bool:
+    """True if code of FRAGILE_MODULES is on the stack of the interrupted frame."""
     while frame is not None:
-        if str(frame.f_globals.get("__name__", "")).startswith("omegaconf"):
+        name = str(frame.f_globals.get("__name__", ""))
+        if any(name == m or name.startswith(m + ".") for m in FRAGILE_MODULES):
             return True
         frame = frame.f_back
     return False
 
 
-@contextlib.contextmanager
-def interrupts_outside_omegaconf() -> Iterator[None]:
+def interrupts_outside_fragile_code() -> contextlib.AbstractContextManager[None]:
     """In the launching process: Ctrl-C raises KeyboardInterrupt as always (SIGTERM and
-    SIGHUP raise experiments.launch.faults.Terminated), except while omegaconf is building or
-    changing a config.
+    SIGHUP raise experiments.launch.faults.Terminated), except while code of FRAGILE_MODULES
+    runs: omegaconf, Hydra's config loading, llvmlite.
 
-    Under the basic launcher Hydra composes each job's config in this process. An interrupt
-    inside omegaconf can leave a half-built node whose repair, in omegaconf's own cleanup,
-    raises another error (``'NoneType' object has no attribute '_invalidate_flags_cache'``)
-    that replaces the KeyboardInterrupt: exit 1 and Hydra's message instead of the one
-    line and 130. So there the interrupt is held and tried again every HOLD_RETRY_S (a
-    SIGALRM timer) until omegaconf has returned.
+    Under the basic launcher Hydra composes each job's config in this process, and the first
+    job compiles (or loads) numba's kernels. An interrupt there can raise another error in
+    the interrupted code's own cleanup, which replaces the KeyboardInterrupt: in omegaconf
+    the repair of a half-built node (``'NoneType' object has no attribute
+    '_invalidate_flags_cache'``), in Hydra 1.3's config source a ``finally: f.close()``
+    before ``f`` was bound (``UnboundLocalError``). That is exit 1 and a traceback instead of
+    the one line and 130. In llvmlite's ctypes callbacks it is printed and dropped: the
+    sweep goes on. So there the interrupt is held and tried again every HOLD_RETRY_S (a
+    SIGALRM timer) until that code has returned.
     """
+    return held_in_fragile_code(ended=True)
+
+
+@contextlib.contextmanager
+def held_in_fragile_code(ended: bool = False) -> Iterator[None]:
+    """SIGINT raises KeyboardInterrupt outside FRAGILE_MODULES and is held inside them;
+    with ``ended``, SIGTERM and SIGHUP raise Terminated the same way. Main thread only."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     from .faults import Terminated
 
-    pending: list[int] = []  # the signal held while omegaconf works
+    pending: list[int] = []  # the signal held while fragile code runs
 
     def handler(signum: int, frame: FrameType | None) -> None:
         if signum != signal.SIGALRM:
             pending[:] = [signum]
-        if _in_omegaconf(frame):
+        if not pending:  # a stray timer: nothing is held
+            return
+        if _in_fragile_code(frame):
             signal.setitimer(signal.ITIMER_REAL, HOLD_RETRY_S)
             return
-        signum = pending.pop() if pending else signal.SIGINT
+        signum = pending.pop()
         if signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise Terminated(signum)
 
     # SIGTERM and SIGHUP end the sweep as Ctrl-C does (Terminated, exit 128 + signal): joblib
     # kills its workers, which a SIGTERM to this process alone would leave running
-    ended = [signal.SIGTERM, signal.SIGHUP]
-    old = {sig: signal.getsignal(sig) for sig in [signal.SIGINT, signal.SIGALRM, *ended]}
+    stops = [signal.SIGTERM, signal.SIGHUP] if ended else []
+    old = {sig: signal.getsignal(sig) for sig in [signal.SIGINT, signal.SIGALRM, *stops]}
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGALRM, handler)
-    for sig in ended:
+    for sig in stops:
         if old[sig] is not signal.SIG_IGN:  # nohup: stays ignored
             signal.signal(sig, handler)
     try:

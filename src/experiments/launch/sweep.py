@@ -19,7 +19,7 @@ from experiments.rundir.runfiles import unwritable
 
 from .faults import SweepRefused, SweepStopped, stop_head
 from .hydra_api import args_parser
-from .interrupts import interrupts_outside_omegaconf
+from .interrupts import interrupts_outside_fragile_code
 from .messages import UsageError, quote_value
 from .prevalidate import Launch, prevalidate
 from .ranges import is_override, rewrite_ranges
@@ -177,7 +177,7 @@ def launch(app: AppCommand, argv: Sequence[str]) -> int:
             write_sweep_plan(launch.output_dir, command,
                              [{"name": n, "overrides": o} for n, o in launch.jobs])
         try:
-            with interrupts_outside_omegaconf():
+            with interrupts_outside_fragile_code():
                 _run_main(app, [*options, *kept, *extra])
         except KeyboardInterrupt:
             return _stopped(app, launch, multirun, command)
