@@ -1,0 +1,5 @@
+- arena=map1
+- algorithm=mopso
+- planner.decision=fixed
+- +experiment=decision
+- seed=14

@@ -1,0 +1,5 @@
+- arena=map1
+- algorithm=nsga2
+- planner.decision=fixed
+- +experiment=decision
+- seed=1

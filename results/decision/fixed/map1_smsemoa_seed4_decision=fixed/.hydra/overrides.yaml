@@ -1,0 +1,5 @@
+- arena=map1
+- algorithm=smsemoa
+- planner.decision=fixed
+- +experiment=decision
+- seed=4

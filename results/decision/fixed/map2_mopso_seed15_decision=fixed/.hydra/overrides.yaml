@@ -1,0 +1,5 @@
+- arena=map2
+- algorithm=mopso
+- planner.decision=fixed
+- +experiment=decision
+- seed=15

@@ -1,0 +1,5 @@
+- arena=map2
+- algorithm=smsemoa
+- planner.decision=fixed
+- +experiment=decision
+- seed=14
