@@ -208,6 +208,7 @@ def wilcoxon(d: Sequence[float]) -> SignedRank:
     return SignedRank(t_plus, min(1.0, 2.0 * min(ge, le)), n, test)
 
 
+@lru_cache(maxsize=256)  # the null distribution depends on n only: counted once per n
 def _signed_rank_critical(n: int, alpha: float) -> int | None:
     """The largest k with P(T+ <= k - 1) <= alpha / 2 under the exact no-tie signed-rank null."""
     counts = _subset_sum_counts(tuple(range(2, 2 * n + 1, 2)), None)  # doubled ranks 1..n

@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 
 from boxpush.errors import InputError, Typed
+from experiments.config.schema import DEFAULT_MARGIN
 
 from . import exact
 from .effects import a12, a12_interval  # noqa: F401  (a12: part of this module's API)
@@ -48,7 +49,8 @@ VERDICTS = ("better", "worse", "equivalent", "inconclusive")
 MAGNITUDES: tuple[tuple[float, str], ...] = ((0.56, "negligible"), (0.64, "small"),
                                              (0.71, "medium"))
 ALPHA = 0.05  # significance level of the verdicts, the intervals and the CD diagram
-MARGIN = 0.01  # default equivalence margin: a fraction of the baseline's median
+# default equivalence margin, a fraction of the baseline's median: the schema's, named once
+MARGIN = DEFAULT_MARGIN
 
 FamilyOf = Callable[[Mapping[str, Any]], str]
 
