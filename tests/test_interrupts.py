@@ -14,6 +14,7 @@ from experiments.launch.interrupts import (
     in_pool_worker,
     interruptible_job,
     interrupts_outside_fragile_code,
+    raised_by_interrupt,
 )
 
 
@@ -96,3 +97,48 @@ def test_ctrl_c_in_a_job_under_hydras_launcher_is_raised_at_once(module):
         with interrupts_outside_fragile_code():
             namespace["job"](log)
     assert log == [] and time.perf_counter() - t0 < 1.0
+
+
+def _system_error_from_interrupt() -> SystemError:
+    # what CPython raises when C code (numba's dispatcher) returns a result while the
+    # interrupt is set: a SystemError whose cause is the KeyboardInterrupt
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ki:
+            raise SystemError("CPUDispatcher(<function f>) returned a result with an "
+                              "exception set") from ki
+    except SystemError as exc:
+        return exc
+
+
+def test_an_error_caused_by_an_interrupt_is_raised_as_the_interrupt_in_a_job():
+    err = _system_error_from_interrupt()
+    assert raised_by_interrupt(err) and raised_by_interrupt(KeyboardInterrupt())
+    with pytest.raises(KeyboardInterrupt) as info:
+        with interruptible_job():
+            raise err
+    assert info.value.__cause__ is err
+    # an error raised while handling an interrupt, not from it: still the interrupt
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            f = None
+            f.close()  # the Hydra 1.3 config source's finally, in short
+    except AttributeError as exc:
+        assert raised_by_interrupt(exc)
+
+
+def test_any_other_error_in_a_job_is_raised_as_it_is():
+    with pytest.raises(ValueError, match="bad") as info:
+        with interruptible_job():
+            raise ValueError("bad")
+    assert not raised_by_interrupt(info.value)
+    try:
+        try:
+            raise ValueError("first")
+        except ValueError:
+            raise RuntimeError("second") from None
+    except RuntimeError as exc:
+        assert not raised_by_interrupt(exc)

@@ -4,26 +4,14 @@ import atexit
 import os
 import sys
 
+from experiments.launch.interrupts import held_in_fragile_code, raised_by_interrupt  # stdlib only
+
 
 def _main() -> int:
-    from .launch.interrupts import held_in_fragile_code  # the standard library only
-
     with held_in_fragile_code(ended=False):
         from .cli import main  # imported here: a Ctrl-C while the packages load is caught below
 
         return main()
-
-
-def _interrupted(exc: BaseException | None) -> bool:
-    """True for a KeyboardInterrupt, or an error raised while one was handled (a library's
-    cleanup or a C extension's import that failed on the interrupt)."""
-    seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
-            return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
-    return False
 
 
 INTERRUPTED = 130  # the shell's code for a process ended by Ctrl-C
@@ -50,7 +38,7 @@ if __name__ == "__main__":
         sys.exit(1)
     except BaseException as exc:
         # before a command took charge of Ctrl-C: one line
-        if isinstance(exc, SystemExit) or not _interrupted(exc):
+        if isinstance(exc, SystemExit) or not raised_by_interrupt(exc):
             raise
         print("interrupted", file=sys.stderr)
         _exit_interrupted()

@@ -21,24 +21,46 @@ def in_pool_worker() -> bool:
     return isinstance(multiprocessing.current_process(), LokyProcess)
 
 
+def raised_by_interrupt(exc: BaseException | None) -> bool:
+    """True for a KeyboardInterrupt, or an error raised while one was being handled: its
+    ``__cause__`` / ``__context__`` chain holds one (a library's cleanup that failed on the
+    interrupt, or C code that returned a result with the interrupt set: SystemError)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
 @contextlib.contextmanager
 def interruptible_job() -> Iterator[None]:
     """Around one Hydra job.
+
+    An error that an interrupt caused (raised_by_interrupt: numba's dispatcher, interrupted,
+    returns "a result with an exception set", a SystemError) is raised as the
+    KeyboardInterrupt it is, so the sweep ends in its one line, not in Hydra's traceback.
 
     A terminal's Ctrl-C reaches the whole process group, pool workers included. During a job
     it interrupts the job as always (its files are cleaned up; held in fragile code, as in
     interrupts_outside_fragile_code); between jobs a worker ignores it, so that an idle
     worker never prints a traceback, and the launching process reports the interrupt in one
-    line. Outside a pool worker this does nothing.
+    line. Outside a pool worker the signals are left alone.
     """
-    if not in_pool_worker() or threading.current_thread() is not threading.main_thread():
-        yield
-        return
     try:
-        with held_in_fragile_code(ended=False):
+        if not in_pool_worker() or threading.current_thread() is not threading.main_thread():
             yield
-    finally:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+            return
+        try:
+            with held_in_fragile_code(ended=False):
+                yield
+        finally:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except Exception as exc:
+        if raised_by_interrupt(exc):
+            raise KeyboardInterrupt from exc
+        raise
 
 
 HOLD_RETRY_S = 0.01  # [s] a held Ctrl-C is tried again this often
