@@ -15,12 +15,19 @@ Prints, as markdown:
 - per arena, the order of the optimisers by the fronts' IGD+ (median of the per-run means)
   and by ``regret_fixed``, and whether each rule's Table III order on each endpoint is that
   order (Kendall's tau between the two orders);
-- what the rule changes per optimiser: the Hodges-Lehmann shift of fixed - front in % of
-  the front rule's median, its 95 % Moses interval and the exact two-sided Mann-Whitney p,
-  Holm-adjusted over all rows of the table (one family).
+- what the rule changes per optimiser, paired by seed (the same seed gives the same random
+  streams under both rules): the Hodges-Lehmann estimate of fixed - front (median of the
+  Walsh averages) in % of the front rule's median, Tukey's exact 95 % interval and the
+  exact two-sided Wilcoxon signed-rank p, Holm-adjusted over all rows of the table (one
+  family).
 
-Only runs that reached the goal are used (every run of both committed sweeps does).
-Nothing is written; the script exits 2 with one line if a folder lacks runs.csv.
+Kendall's tau of four optimisers moves in steps of 1/3 and carries no uncertainty: it says
+whether two orders agree, not whether the disagreement is more than noise (the verdicts in
+each sweep's stats.md say that). Table III's order is by means, the fronts' by medians.
+
+Only runs that reached the goal are used (every run of both committed sweeps does). Both
+sweeps must hold the same seeds of every arena and optimiser, NSGA-II among them. Nothing
+is written; a folder without runs.csv, or sweeps that do not match, is one line and exit 2.
 """
 
 from __future__ import annotations
@@ -44,13 +51,32 @@ NAMES = {"nsga2": "NSGA-II", "mopso": "MOPSO", "mopso_tuned": "MOPSO-tuned",
          "smsemoa": "SMS-EMOA"}
 
 
-def _runs(folder: Path) -> pd.DataFrame:
+def _fail(line: str) -> None:
+    print(f"error: {line}", file=sys.stderr)
+    sys.exit(2)
+
+
+def _runs(folder: Path, evaluations: int) -> pd.DataFrame:
+    """The runs of ``folder`` at ``evaluations`` per step with the Euclidean distance."""
     path = folder / "runs.csv"
     if not path.is_file():
-        print(f"error: {folder}: holds no runs.csv (write it with python -m experiments "
-              f"report {folder})", file=sys.stderr)
-        sys.exit(2)
-    return pd.read_csv(path)
+        _fail(f"{folder}: holds no runs.csv (write it with python -m experiments report "
+              f"{folder})")
+    runs = pd.read_csv(path)
+    return runs[(runs["budget_evaluations"] == evaluations) & (runs["distance"] == "euclidean")]
+
+
+def _check_matching(both: pd.DataFrame) -> None:
+    """Both rules hold the same seeds of every arena and optimiser, and NSGA-II is there."""
+    seeds = both.groupby(["arena", "algorithm", "rule"])["seed"].apply(frozenset).unstack("rule")
+    if "nsga2" not in set(both["algorithm"]):
+        _fail("no NSGA-II runs (the baseline of the spread) in the folders given")
+    for (arena, algo), row in seeds.iterrows():
+        front, fixed = row.get("front"), row.get("fixed")
+        if not isinstance(front, frozenset) or not isinstance(fixed, frozenset) or front != fixed:
+            _fail(f"{arena} {algo}: the two sweeps hold other seeds (front rule: "
+                  f"{sorted(front) if isinstance(front, frozenset) else 'none'}, fixed rule: "
+                  f"{sorted(fixed) if isinstance(fixed, frozenset) else 'none'})")
 
 
 def _front_order(fronts: Path) -> dict[str, dict[str, list[str]]]:
@@ -71,12 +97,11 @@ def main() -> int:
     parser.add_argument("--evaluations", type=int, default=10000)
     args = parser.parse_args()
 
-    front = _runs(args.front)
-    front = front[(front["budget_evaluations"] == args.evaluations)
-                  & (front["distance"] == "euclidean")].assign(rule="front")
-    fixed = _runs(args.fixed).assign(rule="fixed")
+    front = _runs(args.front, args.evaluations).assign(rule="front")
+    fixed = _runs(args.fixed, args.evaluations).assign(rule="fixed")
     both = pd.concat([front, fixed], ignore_index=True)
     both = both[both["status"] == "reached"]
+    _check_matching(both)
     algos = [a for a in ORDER if a in set(both["algorithm"])]
     arenas = sorted(both["arena"].unique())
     counts = both.groupby(["rule", "arena", "algorithm"]).size()
@@ -120,28 +145,29 @@ def main() -> int:
         print("|---|---|---|---|---|---|")
         print("\n".join(taus))
 
-    print("\n## What the fixed rule changes (fixed - front)\n")
-    print("Hodges-Lehmann shift in % of the front rule's median, 95 % Moses interval, exact "
-          "two-sided Mann-Whitney p, Holm over the rows of this table.\n")
+    print("\n## What the fixed rule changes (fixed - front, paired by seed)\n")
+    print("Hodges-Lehmann estimate of the paired differences in % of the front rule's median, "
+          "Tukey's exact 95 % interval, exact two-sided Wilcoxon signed-rank p, Holm over the "
+          "rows of this table.\n")
     rows = []
     for arena in arenas:
         for algo in algos:
+            sel = both[(both["arena"] == arena) & (both["algorithm"] == algo)]
+            pairs = sel.pivot_table(index="seed", columns="rule", values=list(ENDPOINTS))
             for metric, (label, _, _) in ENDPOINTS.items():
-                sel = both[(both["arena"] == arena) & (both["algorithm"] == algo)]
-                x = sel.loc[sel["rule"] == "fixed", metric].to_numpy(float)
-                y = sel.loc[sel["rule"] == "front", metric].to_numpy(float)
-                base = float(np.median(y))
-                s = exact.hodges_lehmann(x, y)
+                d = (pairs[(metric, "fixed")] - pairs[(metric, "front")]).to_numpy(float)
+                base = float(np.median(pairs[(metric, "front")]))
+                s = exact.paired_shift(d)
                 rows.append({"arena": arena, "algo": algo, "label": label,
                              "shift": s.estimate / base * 100, "low": s.low / base * 100,
-                             "high": s.high / base * 100,
-                             "p": exact.mann_whitney(x, y).p_two_sided, "n": (len(x), len(y))})
+                             "high": s.high / base * 100, "p": exact.wilcoxon(d).p,
+                             "n": len(d)})
     p_holm = stats.holm([r["p"] for r in rows])
-    print("| arena | optimiser | endpoint | shift % [95 % interval] | p_holm | n (fixed, front) |")
+    print("| arena | optimiser | endpoint | shift % [95 % interval] | p_holm | pairs |")
     print("|---|---|---|---|---|---|")
     for r, p in zip(rows, p_holm, strict=True):
         print(f"| {r['arena']} | {NAMES[r['algo']]} | {r['label']} | {r['shift']:+.2f} "
-              f"[{r['low']:+.2f}, {r['high']:+.2f}] | {p:.2g} | {r['n'][0]}, {r['n'][1]} |")
+              f"[{r['low']:+.2f}, {r['high']:+.2f}] | {p:.2g} | {r['n']} |")
     return 0
 
 

@@ -11,6 +11,7 @@ import pytest
 from joblib import Parallel, delayed
 
 from experiments.launch.interrupts import (
+    held_in_fragile_code,
     in_pool_worker,
     interruptible_job,
     interrupts_outside_fragile_code,
@@ -142,3 +143,56 @@ def test_any_other_error_in_a_job_is_raised_as_it_is():
             raise RuntimeError("second") from None
     except RuntimeError as exc:
         assert not raised_by_interrupt(exc)
+
+
+def _fragile(body: str, module: str = "omegaconf.fake"):
+    """A function of a fragile module: ``body`` (lines, indented 4) runs inside it."""
+    namespace = {"__name__": module, "os": os, "signal": signal, "time": time}
+    exec("def work(log):\n" + body + "    log.append('fragile done')\n", namespace)  # noqa: S102
+    return namespace["work"]
+
+
+def _handlers_now() -> tuple[object, ...]:
+    return tuple(signal.getsignal(s) for s in (signal.SIGINT, signal.SIGALRM, signal.SIGTERM,
+                                                signal.SIGHUP))
+
+
+def test_nested_holds_pass_a_held_interrupt_on_to_the_outer_one():
+    work = _fragile("    os.kill(os.getpid(), signal.SIGINT)\n")
+    log: list[str] = []
+    before = _handlers_now()
+    with pytest.raises(KeyboardInterrupt):
+        with held_in_fragile_code():  # as __main__ holds around every command
+            with interrupts_outside_fragile_code():  # as launch holds around the sweep
+                work(log)  # held here; the inner hold ends before the 10 ms retry
+            log.append("inner ended")
+            time.sleep(2)  # the retry raises it here
+            log.append("not reached")
+    assert log == ["fragile done", "inner ended"]
+    assert _handlers_now() == before
+
+
+def test_an_interrupt_held_to_the_end_of_the_last_hold_is_raised_there():
+    work = _fragile("    os.kill(os.getpid(), signal.SIGINT)\n")
+    log: list[str] = []
+    before = _handlers_now()
+    with pytest.raises(KeyboardInterrupt):
+        with held_in_fragile_code():
+            work(log)  # the block ends while the interrupt is still held
+        log.append("not reached")
+    assert log == ["fragile done"]
+    assert _handlers_now() == before
+
+
+def test_a_second_ctrl_c_while_one_is_held_is_raised_at_once():
+    work = _fragile("    os.kill(os.getpid(), signal.SIGINT)\n"
+                    "    for _ in range(1000):\n"
+                    "        pass\n"
+                    "    os.kill(os.getpid(), signal.SIGINT)\n"
+                    "    for _ in range(1000):\n"
+                    "        pass\n")
+    log: list[str] = []
+    with pytest.raises(KeyboardInterrupt):
+        with held_in_fragile_code():
+            work(log)
+    assert log == []  # raised inside the fragile code: the user asked twice

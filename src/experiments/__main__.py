@@ -18,9 +18,10 @@ INTERRUPTED = 130  # the shell's code for a process ended by Ctrl-C
 
 
 def _exit_interrupted() -> None:
-    """Exit 130 after the exit handlers. Not sys.exit: a KeyboardInterrupt raised in code
-    that C ran through PyRun_* (seen in imports) marks the interpreter, which then ends
-    itself by SIGINT (exit -2) whatever code sys.exit was given."""
+    """Exit 130 after the exit handlers, for an interrupt no command took charge of (while
+    the packages load, mostly). Not sys.exit: a KeyboardInterrupt raised in code that C ran
+    through PyRun_* marks the interpreter, which then ends itself by SIGINT (exit -2)
+    whatever code sys.exit was given. No pool exists yet at that stage."""
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:
@@ -32,16 +33,15 @@ def _exit_interrupted() -> None:
 
 if __name__ == "__main__":
     try:
-        code = _main()
+        sys.exit(_main())
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         sys.exit(1)
     except BaseException as exc:
-        # before a command took charge of Ctrl-C: one line
+        # before a command took charge of Ctrl-C: one line (naming the error the interrupt
+        # caused, if it was not the KeyboardInterrupt itself)
         if isinstance(exc, SystemExit) or not raised_by_interrupt(exc):
             raise
-        print("interrupted", file=sys.stderr)
+        caused = "" if isinstance(exc, KeyboardInterrupt) else f" ({type(exc).__name__})"
+        print(f"interrupted{caused}", file=sys.stderr)
         _exit_interrupted()
-    if code == INTERRUPTED:
-        _exit_interrupted()
-    sys.exit(code)

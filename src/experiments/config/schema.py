@@ -27,6 +27,7 @@ from boxpush import ModelParams
 from boxpush.arena_generator import GeneratorParams
 from boxpush.mopso import MOPSO
 from boxpush.noise import NoiseParams
+from experiments.config.equivalence import DEFAULT_MARGIN
 from experiments.rundir.runnames import register_resolver
 
 from .equal_cpu import register_resolver as register_equal_cpu
@@ -112,8 +113,6 @@ class ConfirmatoryConfig:
     where: dict[str, Any] = field(default_factory=_paper_claim_where)
 
 
-# the default equivalence margin and ROPE: +-1 % of the baseline's median
-DEFAULT_MARGIN = 0.01
 
 
 @dataclass

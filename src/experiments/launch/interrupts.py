@@ -10,6 +10,7 @@ import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
 from types import FrameType
+from typing import Any
 
 
 def in_pool_worker() -> bool:
@@ -23,14 +24,17 @@ def in_pool_worker() -> bool:
 
 def raised_by_interrupt(exc: BaseException | None) -> bool:
     """True for a KeyboardInterrupt, or an error raised while one was being handled: its
-    ``__cause__`` / ``__context__`` chain holds one (a library's cleanup that failed on the
+    ``__cause__`` and ``__context__`` chains hold one (a library's cleanup that failed on the
     interrupt, or C code that returned a result with the interrupt set: SystemError)."""
-    seen: set[int] = set()
-    while exc is not None and id(exc) not in seen:
-        if isinstance(exc, KeyboardInterrupt):
+    todo, seen = [exc], set()
+    while todo:
+        e = todo.pop()
+        if e is None or id(e) in seen:
+            continue
+        if isinstance(e, KeyboardInterrupt):
             return True
-        seen.add(id(exc))
-        exc = exc.__cause__ or exc.__context__
+        seen.add(id(e))
+        todo += [e.__cause__, e.__context__]
     return False
 
 
@@ -109,45 +113,94 @@ def interrupts_outside_fragile_code() -> contextlib.AbstractContextManager[None]
     return held_in_fragile_code(ended=True)
 
 
-@contextlib.contextmanager
-def held_in_fragile_code(ended: bool = False) -> Iterator[None]:
-    """SIGINT raises KeyboardInterrupt outside FRAGILE_MODULES and is held inside them;
-    with ``ended``, SIGTERM and SIGHUP raise Terminated the same way. Main thread only."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    from .faults import Terminated
+class _Hold:
+    """The one holding handler of the process and its state, shared by nested holds: the
+    signal held (``pending``) survives a hold's end inside another, and a hold that ends
+    with a signal still held raises it there."""
 
-    pending: list[int] = []  # the signal held while fragile code runs
+    def __init__(self) -> None:
+        self.depth = 0
+        self.pending: list[int] = []  # the signal held while fragile code runs
 
-    def handler(signum: int, frame: FrameType | None) -> None:
+    def handler(self, signum: int, frame: FrameType | None) -> None:
         if signum != signal.SIGALRM:
-            pending[:] = [signum]
-        if not pending:  # a stray timer: nothing is held
+            again = bool(self.pending) and self.pending[-1] == signum
+            self.pending[:] = [signum]
+            if again:  # the second Ctrl-C while one is held: no more waiting
+                self.deliver()
+        if not self.pending:  # a stray timer: nothing is held
             return
         if _in_fragile_code(frame):
             signal.setitimer(signal.ITIMER_REAL, HOLD_RETRY_S)
             return
-        signum = pending.pop()
+        self.deliver()
+
+    def deliver(self) -> None:
+        """Raise the held signal: KeyboardInterrupt, or Terminated for SIGTERM and SIGHUP."""
+        from .faults import Terminated
+
+        signum = self.pending.pop()
+        self.pending.clear()
+        signal.setitimer(signal.ITIMER_REAL, 0)
         if signum == signal.SIGINT:
             raise KeyboardInterrupt
         raise Terminated(signum)
 
-    # SIGTERM and SIGHUP end the sweep as Ctrl-C does (Terminated, exit 128 + signal): joblib
-    # kills its workers, which a SIGTERM to this process alone would leave running
+
+_HOLD = _Hold()
+_MASKED = {signal.SIGINT, signal.SIGALRM, signal.SIGTERM, signal.SIGHUP}
+
+
+@contextlib.contextmanager
+def held_in_fragile_code(ended: bool = False) -> Iterator[None]:
+    """SIGINT raises KeyboardInterrupt outside FRAGILE_MODULES and is held inside them (a
+    second SIGINT while one is held raises at once); with ``ended``, SIGTERM and SIGHUP raise
+    Terminated the same way. Main thread only. Nested holds share one handler and one held
+    signal; the handlers are installed and restored with the signals blocked, so that none
+    arrives half-way."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     stops = [signal.SIGTERM, signal.SIGHUP] if ended else []
-    old = {sig: signal.getsignal(sig) for sig in [signal.SIGINT, signal.SIGALRM, *stops]}
-    signal.signal(signal.SIGINT, handler)
-    signal.signal(signal.SIGALRM, handler)
-    for sig in stops:
-        if old[sig] is not signal.SIG_IGN:  # nohup: stays ignored
-            signal.signal(sig, handler)
+    mine = ([signal.SIGINT, signal.SIGALRM] if _HOLD.depth == 0 else []) + [
+        sig for sig in stops if signal.getsignal(sig) != _HOLD.handler]
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, _MASKED)
+    old: dict[int, Any] = {}
     try:
+        for sig in mine:
+            old[sig] = signal.getsignal(sig)
+            # SIGTERM and SIGHUP end the sweep as Ctrl-C does (Terminated, exit 128 +
+            # signal): joblib kills its workers, which a SIGTERM to this process alone would
+            # leave running; a signal the process ignores (nohup) stays ignored
+            if sig in (signal.SIGINT, signal.SIGALRM) or old[sig] is not signal.SIG_IGN:
+                signal.signal(sig, _HOLD.handler)
+        _HOLD.depth += 1
+    except BaseException:
+        _restore(old, blocked)
+        raise
+    try:
+        signal.pthread_sigmask(signal.SIG_SETMASK, blocked)  # inside: a signal now is handled
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.pthread_sigmask(signal.SIG_BLOCK, _MASKED)
+        _HOLD.depth -= 1
+        held: list[int] = []
+        if _HOLD.depth == 0:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            held, _HOLD.pending[:] = _HOLD.pending[:], []
+        _restore(old, blocked)
+        if held:  # held to the end of the last hold: it is raised here, not lost
+            _HOLD.pending[:] = held
+            _HOLD.deliver()
+
+
+def _restore(old: dict[int, Any], mask: Any) -> None:
+    """The handlers in ``old`` back, then the signal mask ``mask``."""
+    try:
         for sig, previous in old.items():
             signal.signal(sig, previous)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
 
 
 @contextlib.contextmanager

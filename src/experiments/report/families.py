@@ -162,7 +162,8 @@ def declared(sweep: Sweep, known_metrics: Sequence[str]) -> tuple[Confirmatory |
     Runs made before ``report.confirmatory`` existed get the schema's default (the paper's
     claim). Raises InputError for a malformed declaration or margin.
     """
-    from experiments.config.schema import DEFAULT_MARGIN, ConfirmatoryConfig
+    from experiments.config.equivalence import DEFAULT_MARGIN
+    from experiments.config.schema import ConfirmatoryConfig
     from experiments.config.validation import check_margin
 
     spec, note = _declared_value(sweep, "confirmatory", asdict(ConfirmatoryConfig()))

@@ -30,7 +30,7 @@ import numpy as np
 import pandas as pd
 
 from boxpush.errors import InputError, Typed
-from experiments.config.schema import DEFAULT_MARGIN
+from experiments.config.equivalence import DEFAULT_MARGIN
 
 from . import exact
 from .effects import a12, a12_interval  # noqa: F401  (a12: part of this module's API)
