@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=mopso
+- noise=low
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=12

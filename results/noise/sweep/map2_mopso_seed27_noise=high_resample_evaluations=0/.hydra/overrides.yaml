@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=mopso
+- noise=high
+- noise.resample_evaluations=0
+- +experiment=noise
+- seed=27

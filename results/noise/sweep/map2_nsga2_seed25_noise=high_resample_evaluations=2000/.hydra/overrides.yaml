@@ -1,0 +1,6 @@
+- arena=map2
+- algorithm=nsga2
+- noise=high
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=25
