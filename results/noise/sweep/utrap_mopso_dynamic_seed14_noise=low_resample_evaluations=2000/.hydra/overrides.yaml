@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=mopso_dynamic
+- noise=low
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=14

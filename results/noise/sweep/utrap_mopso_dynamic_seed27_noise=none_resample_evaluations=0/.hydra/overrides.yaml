@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=mopso_dynamic
+- noise=none
+- noise.resample_evaluations=0
+- +experiment=noise
+- seed=27

@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=mopso
+- noise=low
+- noise.resample_evaluations=0
+- +experiment=noise
+- seed=20

@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=mopso
+- noise=high
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=28

@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=nsga2
+- noise=high
+- noise.resample_evaluations=0
+- +experiment=noise
+- seed=11

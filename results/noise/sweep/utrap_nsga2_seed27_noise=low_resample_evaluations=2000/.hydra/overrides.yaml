@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=nsga2
+- noise=low
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=27

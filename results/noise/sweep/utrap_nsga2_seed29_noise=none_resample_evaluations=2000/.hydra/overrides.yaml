@@ -1,0 +1,6 @@
+- arena=utrap
+- algorithm=nsga2
+- noise=none
+- noise.resample_evaluations=2000
+- +experiment=noise
+- seed=29
