@@ -79,6 +79,9 @@ BAD = [
                         "smsemoa_optuna)"),
     (["seed=abc"], "error: seed=abc: must be an integer"),
     (["model.mass_kg=heavy"], "error: model.mass_kg=heavy: must be a number"),
+    # an element of a list of numbers: OmegaConf's message spans four lines
+    (["arena.start=[true,2,0]"], "error: arena.start[0]=True: must be a number"),
+    (["arena.bounds=[0,0,x,12]"], "error: arena.bounds[2]='x': must be a number"),
     (["model.mas_kg=1"], "error: model.mas_kg=1: unknown key (allowed under model: "),
     (["+model.mas_kg=1"], "error: +model.mas_kg=1: cannot add keys"),
     (["~seed"], "error: ~seed: cannot delete keys"),

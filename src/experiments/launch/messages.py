@@ -79,10 +79,15 @@ def omegaconf_line(cause: Any, overrides: Sequence[str]) -> str:
         return (f"{key}={value}: unknown key (allowed under {parent}: "
                 f"{_allowed(cause.object_type, cause.parent_node)})")
     if isinstance(cause, ValidationError):
-        word = _type_word(_field_type(cause.object_type, cause.key))
+        tp = _field_type(cause.object_type, cause.key)
+        if tp is None and isinstance(cause.key, int):  # an element: the list's element type
+            tp = next(iter(typing.get_args(cause.ref_type)), None)
+        word = _type_word(tp)
         if word:
             return f"{key}={value}: must be {word}"
-    return f"{key}={value}: {cause.msg}" if key else str(cause.msg)
+    # OmegaConf's msg carries its context (full_key, reference_type...) on further lines
+    rule = str(cause.msg).splitlines()[0] if cause.msg else type(cause).__name__
+    return f"{key}={value}: {rule}" if key else rule
 
 
 def quote_value(text: str) -> str:
