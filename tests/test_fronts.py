@@ -252,6 +252,29 @@ def test_front_quality_writes_the_regret_per_state_and_per_run(tmp_path):
     assert "## The decision" in md and "regret_fixed_median" in md
 
 
+def test_eaf_of_two_algorithms_with_the_same_fronts(tmp_path):
+    """Two algorithms with the same front in every run (e.g. one seed of one config under
+    two names): no EAF rectangle differs, which moocore 0.3 raises on; the figure is drawn."""
+    runs = [[[1.0, 9.0], [4.0, 4.0], [9.0, 1.0]]] * 2
+    rows = [{"algorithm": alg, "state": 0, "seed": seed, "f1_s": f1, "f2_J": f2}
+            for alg in ("a", "b") for seed, front in enumerate(runs) for f1, f2 in front]
+    final = pd.DataFrame(rows)
+    ref = {"ideal": np.zeros(2), "scale": np.full(2, 10.0),
+           "front_n": np.array([[0.1, 0.9], [0.4, 0.4], [0.9, 0.1]])}
+    quality = pd.DataFrame({"algorithm": ["a", "b"], "state": [0, 0], "hv_norm": [0.5, 0.4]})
+    made, _ = fronts_report._eaf(final, {("map1", "euclidean", 0): ref}, quality, "map1",
+                                 "euclidean", "a", "b", tmp_path)
+    assert sorted(p.name for p in made) == ["fig_front_eaf_map1_euclidean_a_vs_b.png",
+                                            "front_eaf_map1_euclidean_a_vs_b.csv"]
+    x = np.array([[f1, f2, k] for k, front in enumerate(runs, 1) for f1, f2 in front]) / [10, 10, 1]
+    assert fronts_report.eaf_rectangles(x, x.copy()).shape == (0, 5)
+    # different fronts still give rectangles, with the differences' signs
+    other = x.copy()
+    other[:, :2] += 0.05
+    rect = fronts_report.eaf_rectangles(x, other)
+    assert len(rect) > 0 and (rect[:, 4] > 0).all()
+
+
 # ----------------------------------------------------------------------------- the command
 
 

@@ -64,6 +64,22 @@ def _fig_anytime(curves: pd.DataFrame, arena: str, distance: str, path: Path) ->
     save_png(fig, path, dpi=110)
 
 
+def eaf_rectangles(xa: np.ndarray, xb: np.ndarray) -> np.ndarray:
+    """moocore.eafdiff's rectangles (n, 5: x1, y1, x2, y2, difference) of two sets of runs
+    (rows f1, f2, run), and none, shape (0, 5), where the two EAFs coincide."""
+    import moocore
+
+    try:
+        return moocore.eafdiff(xa, xb, rectangles=True)
+    except ValueError:
+        # moocore 0.3 fails to reshape its empty result when no rectangle differs (e.g. two
+        # algorithms with the same fronts); that case is told apart by the EAFs themselves
+        ea, eb = (moocore.eaf(x[:, :2], x[:, 2]) for x in (xa, xb))
+        if ea.shape == eb.shape and np.array_equal(ea, eb):
+            return np.zeros((0, 5))
+        raise
+
+
 def _eaf(final: pd.DataFrame, refs: dict, quality: pd.DataFrame, arena: str, distance: str,
          a: str, baseline: str, sweep_dir: Path) -> tuple[list[Path], str]:
     """EAF difference of algorithm ``a`` against the baseline at their most different state."""
@@ -89,7 +105,7 @@ def _eaf(final: pd.DataFrame, refs: dict, quality: pd.DataFrame, arena: str, dis
     (xa, na), (xb, nb) = sets[a], sets[baseline]
     if na == 0 or nb == 0 or len(xa) == 0 or len(xb) == 0:
         return [], ""
-    rect = moocore.eafdiff(xa, xb, rectangles=True)
+    rect = eaf_rectangles(xa, xb)
     surfaces = []
     for alg, (x, _) in sets.items():
         s = moocore.eaf(x[:, :2], x[:, 2], percentiles=[10, 50, 90])
