@@ -10,9 +10,11 @@ import time
 import pytest
 from joblib import Parallel, delayed
 
+from experiments.launch.faults import Terminated
 from experiments.launch.interrupts import (
     held_in_fragile_code,
     in_pool_worker,
+    interrupt_of,
     interruptible_job,
     interrupts_outside_fragile_code,
     raised_by_interrupt,
@@ -129,6 +131,26 @@ def test_an_error_caused_by_an_interrupt_is_raised_as_the_interrupt_in_a_job():
             f.close()  # the Hydra 1.3 config source's finally, in short
     except AttributeError as exc:
         assert raised_by_interrupt(exc)
+
+
+def test_an_error_caused_by_sigterm_is_raised_as_terminated_in_a_job():
+    """SIGTERM (a scheduler's preemption, `timeout`) inside numba code: the same SystemError,
+    whose cause is Terminated; the job raises Terminated (a BaseException Hydra lets through
+    to the sweep's one line), with the same signal."""
+    try:
+        try:
+            raise Terminated(signal.SIGTERM)
+        except Terminated as term:
+            raise SystemError("<function _numba_unpickle> returned a result with an "
+                              "exception set") from term
+    except SystemError as exc:
+        err = exc
+    assert isinstance(interrupt_of(err), Terminated) and raised_by_interrupt(err)
+    with pytest.raises(Terminated) as info:
+        with interruptible_job():
+            raise err
+    assert info.value.signum == signal.SIGTERM and info.value.exit_code == 143
+    assert info.value.__cause__ is err and interrupt_of(ValueError("x")) is None
 
 
 def test_any_other_error_in_a_job_is_raised_as_it_is():

@@ -4,7 +4,7 @@ import atexit
 import os
 import sys
 
-from experiments.launch.interrupts import held_in_fragile_code, raised_by_interrupt  # stdlib only
+from experiments.launch.interrupts import held_in_fragile_code, interrupt_of  # stdlib only
 
 
 def _main() -> int:
@@ -17,18 +17,18 @@ def _main() -> int:
 INTERRUPTED = 130  # the shell's code for a process ended by Ctrl-C
 
 
-def _exit_interrupted() -> None:
-    """Exit 130 after the exit handlers, for an interrupt no command took charge of (while
-    the packages load, mostly). Not sys.exit: a KeyboardInterrupt raised in code that C ran
-    through PyRun_* marks the interpreter, which then ends itself by SIGINT (exit -2)
-    whatever code sys.exit was given. No pool exists yet at that stage."""
+def _exit_interrupted(code: int = INTERRUPTED) -> None:
+    """Exit ``code`` after the exit handlers, for an interrupt (or SIGTERM) no command took
+    charge of (while the packages load, mostly). Not sys.exit: a KeyboardInterrupt raised
+    in code that C ran through PyRun_* marks the interpreter, which then ends itself by
+    SIGINT (exit -2) whatever code sys.exit was given. No pool exists yet at that stage."""
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:
             stream.flush()
         except (OSError, ValueError):
             pass
-    os._exit(INTERRUPTED)
+    os._exit(code)
 
 
 if __name__ == "__main__":
@@ -40,8 +40,12 @@ if __name__ == "__main__":
     except BaseException as exc:
         # before a command took charge of Ctrl-C: one line (naming the error the interrupt
         # caused, if it was not the KeyboardInterrupt itself)
-        if isinstance(exc, SystemExit) or not raised_by_interrupt(exc):
+        signal_exc = interrupt_of(exc)
+        if isinstance(exc, SystemExit) or signal_exc is None:
             raise
-        caused = "" if isinstance(exc, KeyboardInterrupt) else f" ({type(exc).__name__})"
-        print(f"interrupted{caused}", file=sys.stderr)
-        _exit_interrupted()
+        caused = "" if exc is signal_exc else f" ({type(exc).__name__})"
+        if isinstance(signal_exc, KeyboardInterrupt):
+            print(f"interrupted{caused}", file=sys.stderr)
+            _exit_interrupted()
+        print(f"{signal_exc.reason}{caused}", file=sys.stderr)  # SIGTERM, SIGHUP: Terminated
+        _exit_interrupted(signal_exc.exit_code)

@@ -22,29 +22,50 @@ def in_pool_worker() -> bool:
     return isinstance(multiprocessing.current_process(), LokyProcess)
 
 
-def raised_by_interrupt(exc: BaseException | None) -> bool:
-    """True for a KeyboardInterrupt, or an error raised while one was being handled: its
-    ``__cause__`` and ``__context__`` chains hold one (a library's cleanup that failed on the
-    interrupt, or C code that returned a result with the interrupt set: SystemError)."""
+def interrupt_of(exc: BaseException | None) -> BaseException | None:
+    """The KeyboardInterrupt or the Terminated (SIGTERM, SIGHUP) that ``exc`` is, or that was
+    being handled when it was raised: its ``__cause__`` and ``__context__`` chains hold it (a
+    library's cleanup that failed on the signal, or C code that returned a result with the
+    signal's exception set: SystemError); None for any other error."""
+    from .faults import Terminated
+
     todo, seen = [exc], set()
     while todo:
         e = todo.pop()
         if e is None or id(e) in seen:
             continue
-        if isinstance(e, KeyboardInterrupt):
-            return True
+        if isinstance(e, (KeyboardInterrupt, Terminated)):
+            return e
         seen.add(id(e))
         todo += [e.__cause__, e.__context__]
-    return False
+    return None
+
+
+def raised_by_interrupt(exc: BaseException | None) -> bool:
+    """True for a KeyboardInterrupt or Terminated, or an error one of them caused."""
+    return interrupt_of(exc) is not None
+
+
+def reraise_as_signal(exc: BaseException) -> None:
+    """Raise the signal that caused ``exc`` as itself (a new KeyboardInterrupt, or Terminated
+    with the same signal), from ``exc``; return if no signal caused it."""
+    from .faults import Terminated
+
+    signal_exc = interrupt_of(exc)
+    if isinstance(signal_exc, Terminated):
+        raise Terminated(signal_exc.signum) from exc
+    if signal_exc is not None:
+        raise KeyboardInterrupt from exc
 
 
 @contextlib.contextmanager
 def interruptible_job() -> Iterator[None]:
     """Around one Hydra job.
 
-    An error that an interrupt caused (raised_by_interrupt: numba's dispatcher, interrupted,
-    returns "a result with an exception set", a SystemError) is raised as the
-    KeyboardInterrupt it is, so the sweep ends in its one line, not in Hydra's traceback.
+    An error that an interrupt or a SIGTERM caused (interrupt_of: numba's dispatcher,
+    interrupted, returns "a result with an exception set", a SystemError) is raised as the
+    KeyboardInterrupt or Terminated it is, so the sweep ends in its one line, not in Hydra's
+    traceback.
 
     A terminal's Ctrl-C reaches the whole process group, pool workers included. During a job
     it interrupts the job as always (its files are cleaned up; held in fragile code, as in
@@ -62,8 +83,7 @@ def interruptible_job() -> Iterator[None]:
         finally:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
     except Exception as exc:
-        if raised_by_interrupt(exc):
-            raise KeyboardInterrupt from exc
+        reraise_as_signal(exc)
         raise
 
 
