@@ -37,7 +37,7 @@ model:
   d_max_m: 2.0             # [m] upper bound of the translation distance
 
 planner:
-  max_steps: 30            # steps before a run ends with status max_steps
+  max_steps: 30            # steps before a run ends with status max_steps (at most 100,000)
   distance: euclidean      # distance to goal S: euclidean (paper's eq. 12), geodesic or lattice
   geodesic_cell_m: 0.1     # [m] grid cell of the geodesic distance
   geodesic_max_cells: 4000000  # a larger geodesic grid is refused before the run (~0.8 GB)

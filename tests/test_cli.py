@@ -91,6 +91,8 @@ BAD = [
      "error: model.f_rot_min_n=50.0: lower bound must not exceed upper bound "
      "model.f_rot_max_n=10.0"),
     (["budget.evaluations=0"], "error: budget.evaluations=0: must be a positive integer"),
+    (["planner.max_steps=1000000000"], "error: planner.max_steps=1000000000: must be at most "
+                                       "100,000"),
     (["budget.evaluations=-10"], "error: budget.evaluations=-10: must be a positive integer"),
     (["-m", "seed=5..2"], "error: seed=5..2: malformed range"),
     (["-m", "seed=0..x"], "error: seed=0..x: malformed range"),

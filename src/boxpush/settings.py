@@ -10,6 +10,8 @@ from .decision import DECISIONS
 from .distances import DISTANCES, Distance, LatticeSettings
 from .errors import ArgumentError
 
+MAX_STEPS = 100_000  # a run's step limit at the most (its per-step seeds are drawn at once)
+
 
 @dataclass(frozen=True)
 class PlanSettings:
@@ -55,6 +57,8 @@ class PlanSettings:
             value = getattr(self, name)
             if not _integer(value) or value < 1:
                 raise ArgumentError(name, value, "must be a positive integer")
+        if self.max_steps > MAX_STEPS:
+            raise ArgumentError("max_steps", self.max_steps, f"must be at most {MAX_STEPS:,}")
         if isinstance(self.distance, str) and self.distance not in DISTANCES:
             raise ArgumentError("distance", self.distance,
                                 f"must be one of {', '.join(DISTANCES)}")
