@@ -137,3 +137,24 @@ def test_tuned_against_tuned_pairs_by_instance_and_summary_rewrites_test_md(tmp_
                           f"out={empty}", "config_dir=null"], cwd=ROOT,
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "test.csv" in res.stderr
+
+
+@pytest.mark.parametrize("override, line", [
+    ("out={file}", "out={file}: is a file, not a folder"),
+    ("out={file}/sub", "out={file}/sub: cannot be made (Not a directory)"),
+    ("config_dir=/proc/boxpush_tuned", "config_dir=/proc/boxpush_tuned: cannot be made ("),
+    ("reference_algorithm=pso", "reference_algorithm=pso: unknown algorithm (available: mopso,"),
+    ("test.arenas=[map1,map9]", "test.arenas=map9: unknown arena (available: generated,"),
+    ("planner.max_steps=1000000000", "planner.max_steps=1000000000: must be an integer in "
+                                     "[1, 100,000]"),
+    ("planner.distance=warp", "planner.distance=warp: must be one of euclidean, geodesic, "),
+])
+def test_a_bad_protocol_value_is_one_line_before_any_run(override, line, tmp_path):
+    """Values the tuner's runs or its writes would only fail on later, in worker processes
+    (a traceback each), are refused when the protocol is read."""
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    override, line = (x.replace("{file}", str(afile)) for x in (override, line))
+    with pytest.raises(TuningError) as info:
+        load_protocol(["algorithm=mopso", f"out={tmp_path / 'out'}", override])
+    assert info.value.line().startswith(line), info.value.line()

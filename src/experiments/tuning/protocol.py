@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -10,7 +11,9 @@ from typing import Any
 import yaml
 from omegaconf import OmegaConf
 
+from boxpush.distances import DISTANCES
 from boxpush.errors import InputError, Typed
+from boxpush.settings import MAX_STEPS
 from experiments.config.schema import CONF_DIR
 
 TUNING_DIR = CONF_DIR / "tuning"
@@ -63,10 +66,32 @@ def _leaf_keys(node: Any, prefix: str = "") -> list[str]:
     return out
 
 
-def _integer(data: dict[str, Any], key: str, least: int, rule: str) -> None:
+def _integer(data: dict[str, Any], key: str, least: int, rule: str, *,
+             key_name: str | None = None, most: int | None = None) -> None:
     value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < least:
-        raise TuningError(key, value, rule)
+    if isinstance(value, bool) or not isinstance(value, int) or value < least \
+            or (most is not None and value > most):
+        raise TuningError(key_name or key, value, rule)
+
+
+def _names(name: Any, key: str, group: str) -> None:
+    """``name`` is a config of conf/<group>/."""
+    names = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    if not isinstance(name, str) or name not in names:
+        raise TuningError(key, Typed(str(name)), f"unknown {group} (available: "
+                          f"{', '.join(names)})")
+
+
+def _writable_folder(path: Any, key: str) -> None:
+    folder = Path(str(path))
+    if folder.exists() and not folder.is_dir():
+        raise TuningError(key, Typed(str(path)), "is a file, not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise TuningError(key, Typed(str(path)), f"cannot be made ({exc.strerror})") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise TuningError(key, Typed(str(path)), "is not a folder this user can write into")
 
 
 def check_protocol(data: dict[str, Any]) -> None:
@@ -94,6 +119,23 @@ def check_protocol(data: dict[str, Any]) -> None:
     if seen:
         raise TuningError("test.generator_seeds", sorted(seen), "must not be training "
                           "arenas (train.generator_seeds)")
+    _names(data["reference_algorithm"], "reference_algorithm", "algorithm")
+    arenas = data["test"]["arenas"]
+    if not isinstance(arenas, list):
+        raise TuningError("test.arenas", arenas, "must be a list of arena names")
+    for name in arenas:
+        _names(name, "test.arenas", "arena")
+    planner = data["planner"]
+    if planner["distance"] not in DISTANCES:
+        raise TuningError("planner.distance", Typed(str(planner["distance"])),
+                          f"must be one of {', '.join(DISTANCES)}")
+    _integer(planner, "max_steps", 1, f"must be an integer in [1, {MAX_STEPS:,}]",
+             key_name="planner.max_steps", most=MAX_STEPS)
+    # the folders an action writes into: made now, so a bad one fails before any run
+    writes = {"tune": ("out", "config_dir"), "test": ("out",)}.get(data["action"], ())
+    for key in writes:
+        if data[key] is not None:
+            _writable_folder(data[key], key)
     if data["action"] == "tune" and not data["algorithm"]:
         raise TuningError("algorithm", None, "missing: the optimiser to tune (e.g. "
                           "algorithm=nsga2; spaces: " + ", ".join(space_names()) + ")")
