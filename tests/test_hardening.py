@@ -685,6 +685,33 @@ def test_report_of_a_read_only_folder_is_one_line_and_out_writes_elsewhere(tmp_p
         ro.undo()
 
 
+def test_report_into_a_run_folder_is_refused_and_the_run_kept(tmp_path):
+    """--out naming one of the sweep's runs (or a sweep folder that is a run's): the
+    report's steps.csv (Tables I and II) would replace the run's, which a resume would then
+    take for incomplete and redo."""
+    import shutil
+
+    sweep = tmp_path / "sweep"
+    shutil.copytree(ROOT / "results" / "reference", sweep,
+                    ignore=shutil.ignore_patterns("*.png", "*.md", "*.csv"))
+    run = next(p.parent for p in sorted(sweep.glob("*/summary.json")))
+    shutil.copy(ROOT / "results" / "reference" / run.name / "steps.csv", run / "steps.csv")
+    before = {p: p.read_bytes() for p in run.rglob("*") if p.is_file()}
+    res = _report(str(sweep), "--out", str(run))
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert res.stderr.strip().splitlines() == [
+        f"error: {run}: is a run's folder (it holds summary.json); the report would replace "
+        "its steps.csv: write it elsewhere with --out DIR"]
+    assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file()} == before
+    # a sweep of runs inside a run's folder (hydra.sweep.dir=<a run>): its report is refused
+    shutil.copytree(sweep / next(p.name for p in sweep.iterdir() if p != run and p.is_dir()),
+                    run / "inner")
+    res = _report(str(run))
+    assert res.returncode == 2 and "is a run's folder" in res.stderr, res.stderr[-2000:]
+    assert {p: p.read_bytes() for p in run.rglob("*") if p.is_file() and
+            "inner" not in p.parts} == before
+
+
 class _ReadOnly:
     def __init__(self, root: Path, mount: bool) -> None:
         self.root, self.mount = root, mount

@@ -13,6 +13,7 @@ import pandas as pd
 from boxpush.atomic import atomic_write_text
 from boxpush.errors import InputError, Typed
 from experiments.config.schema import DEFAULT_BASELINE
+from experiments.rundir.layout import SUMMARY
 from experiments.rundir.runfiles import unwritable
 
 from . import analysis, figures, latex, markdown, profiles, statspage, tables
@@ -90,7 +91,11 @@ def _ranks_table(ranks: list[Ranks]) -> pd.DataFrame:
 
 
 def _check_writable(folder: Path) -> None:
-    """Raise ReportError (one line) unless a file can be made in ``folder``."""
+    """Raise ReportError (one line) unless a file can be made in ``folder``, and it is not a
+    run's own folder (the report's steps.csv would replace the run's)."""
+    if (folder / SUMMARY).is_file():
+        raise ReportError(f"{folder}: is a run's folder (it holds {SUMMARY}); the report would "
+                          "replace its steps.csv: write it elsewhere with --out DIR")
     problem = unwritable(folder)
     if problem is not None:
         raise ReportError(f"{folder}: the report cannot be written there ({problem[1]}); "
