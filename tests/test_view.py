@@ -270,6 +270,9 @@ def test_save_writes_the_combined_recording_and_opens_nothing(sweep, tmp_path, m
     (["{sweep}", "--web-port", "0"], "error: --web-port=0: must be a port number"),
     (["{sweep}", "--bogus"], "error: view=--bogus: unknown argument"),
     (["{sweep}", "--save", "{tmp}/out.txt"], "error: --save={tmp}/out.txt: must be a .rrd"),
+    # a finished run's own recording (or any file beside its summary.json) is never replaced
+    (["{sweep}", "--seed", "0", "--save", "{run}/recording.rrd"],
+     "error: --save={run}/recording.rrd: is in a run's folder (it holds summary.json)"),
     (["{run}", "--seed", "0"], "error: DIR={run}: is one run"),
     (["{tmp}"], "error: DIR={tmp}: holds no run"),
 ])

@@ -431,6 +431,9 @@ def _main(argv: Sequence[str]) -> int:
                     or (save.exists() and not save.is_file())):
                 raise InputError("--save", Typed(args.save), "must be a .rrd file in an "
                                  "existing directory")
+            if (save.parent / SUMMARY).is_file():  # a finished run's own recording.rrd
+                raise InputError("--save", Typed(args.save), "is in a run's folder (it holds "
+                                 f"{SUMMARY}); save the recording elsewhere")
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
