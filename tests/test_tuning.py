@@ -141,12 +141,12 @@ def test_tuned_against_tuned_pairs_by_instance_and_summary_rewrites_test_md(tmp_
 
 @pytest.mark.parametrize("override, line", [
     ("out={file}", "out={file}: is a file, not a folder"),
-    ("out={file}/sub", "out={file}/sub: cannot be made (Not a directory)"),
-    ("config_dir=/proc/boxpush_tuned", "config_dir=/proc/boxpush_tuned: cannot be made ("),
+    ("out={file}/sub", "out={file}/sub: cannot be created (Not a directory)"),
+    ("config_dir=/proc/boxpush_tuned", "config_dir=/proc/boxpush_tuned: cannot be created ("),
     ("reference_algorithm=pso", "reference_algorithm=pso: unknown algorithm (available: mopso,"),
     ("test.arenas=[map1,map9]", "test.arenas=map9: unknown arena (available: generated,"),
-    ("planner.max_steps=1000000000", "planner.max_steps=1000000000: must be an integer in "
-                                     "[1, 100,000]"),
+    ("planner.max_steps=1000000000", "planner.max_steps=1000000000: must be at most "
+                                     "100,000"),
     ("planner.distance=warp", "planner.distance=warp: must be one of euclidean, geodesic, "),
 ])
 def test_a_bad_protocol_value_is_one_line_before_any_run(override, line, tmp_path):

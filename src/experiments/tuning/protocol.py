@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,10 +10,10 @@ from typing import Any
 import yaml
 from omegaconf import OmegaConf
 
-from boxpush.distances import DISTANCES
-from boxpush.errors import InputError, Typed
-from boxpush.settings import MAX_STEPS
+from boxpush.errors import ArgumentError, InputError, Typed
+from boxpush.settings import PlanSettings
 from experiments.config.schema import CONF_DIR
+from experiments.rundir.runfiles import unwritable
 
 TUNING_DIR = CONF_DIR / "tuning"
 ACTIONS = ("tune", "test", "summary", "curve")
@@ -66,12 +65,10 @@ def _leaf_keys(node: Any, prefix: str = "") -> list[str]:
     return out
 
 
-def _integer(data: dict[str, Any], key: str, least: int, rule: str, *,
-             key_name: str | None = None, most: int | None = None) -> None:
+def _integer(data: dict[str, Any], key: str, least: int, rule: str) -> None:
     value = data[key]
-    if isinstance(value, bool) or not isinstance(value, int) or value < least \
-            or (most is not None and value > most):
-        raise TuningError(key_name or key, value, rule)
+    if isinstance(value, bool) or not isinstance(value, int) or value < least:
+        raise TuningError(key, value, rule)
 
 
 def _names(name: Any, key: str, group: str) -> None:
@@ -86,12 +83,9 @@ def _writable_folder(path: Any, key: str) -> None:
     folder = Path(str(path))
     if folder.exists() and not folder.is_dir():
         raise TuningError(key, Typed(str(path)), "is a file, not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise TuningError(key, Typed(str(path)), f"cannot be made ({exc.strerror})") from None
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise TuningError(key, Typed(str(path)), "is not a folder this user can write into")
+    problem = unwritable(folder)  # made if missing, and a probe file written
+    if problem is not None:
+        raise TuningError(key, Typed(str(path)), f"cannot be {problem[0]} ({problem[1]})")
 
 
 def check_protocol(data: dict[str, Any]) -> None:
@@ -126,11 +120,11 @@ def check_protocol(data: dict[str, Any]) -> None:
     for name in arenas:
         _names(name, "test.arenas", "arena")
     planner = data["planner"]
-    if planner["distance"] not in DISTANCES:
-        raise TuningError("planner.distance", Typed(str(planner["distance"])),
-                          f"must be one of {', '.join(DISTANCES)}")
-    _integer(planner, "max_steps", 1, f"must be an integer in [1, {MAX_STEPS:,}]",
-             key_name="planner.max_steps", most=MAX_STEPS)
+    try:  # the planner's own rules (as for a run), under the protocol's keys
+        PlanSettings(max_steps=planner["max_steps"], distance=planner["distance"])
+    except ArgumentError as exc:
+        value = Typed(exc.value) if isinstance(exc.value, str) else exc.value
+        raise TuningError(f"planner.{exc.name}", value, exc.rule) from None
     # the folders an action writes into: made now, so a bad one fails before any run
     writes = {"tune": ("out", "config_dir"), "test": ("out",)}.get(data["action"], ())
     for key in writes:
